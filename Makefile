@@ -1,0 +1,34 @@
+# hx — make targets. `make test` is what CI runs; `make demo` runs the pipeline on the simulated hand.
+CARGO ?= cargo
+HX = target/release/hx
+
+.PHONY: build release test fmt fmt-check clippy bench demo demos clean
+
+build:
+	$(CARGO) build
+
+release:
+	$(CARGO) build --release
+
+fmt:
+	$(CARGO) fmt
+
+fmt-check:
+	$(CARGO) fmt --check
+
+clippy:
+	$(CARGO) clippy --all-targets -- -D warnings
+
+# fmt check, clippy with warnings denied, all tests.
+test: fmt-check clippy
+	$(CARGO) test --all-targets
+	$(CARGO) test --doc
+
+bench:
+	$(CARGO) bench
+
+demo: release
+	@sh demos/demo.sh $(HX)
+
+clean:
+	$(CARGO) clean

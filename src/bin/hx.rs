@@ -1,0 +1,43 @@
+//! The hx command line: parses arguments, calls the library, prints. One module per subcommand.
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "hx", version, about = "Haptic exploration and robust in-hand manipulation of unknown objects")]
+struct Cli {
+    #[command(subcommand)]
+    command: Cmd,
+}
+
+#[derive(Subcommand)]
+enum Cmd {}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = e.print();
+            return ExitCode::from(if e.use_stderr() { 2 } else { 0 });
+        }
+    };
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("hx: error: {e:#}");
+            ExitCode::from(exit_code(&e))
+        }
+    }
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {}
+}
+
+/// 2 for bad usage or input, 1 for a job that ran and failed (see `hx::Error::exit_code`).
+fn exit_code(e: &anyhow::Error) -> u8 {
+    match e.downcast_ref::<hx::Error>() {
+        Some(err) => err.exit_code() as u8,
+        None => 1,
+    }
+}

@@ -1,0 +1,1 @@
+//! The hybrid force/position manipulation controller (paper eq. 8).

@@ -1,0 +1,1 @@
+//! Dynamical movement primitives: learning a demonstrated object trajectory and reproducing it.

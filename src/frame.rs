@@ -1,0 +1,1 @@
+//! Virtual object frame (paper Sec. IV-A, eq. 1).

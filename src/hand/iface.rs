@@ -1,0 +1,80 @@
+//! The one interface through which exploration and manipulation drive a hand.
+//!
+//! The simulated hand (`sim`) implements [`Hand`]; a logged hand (replay of an MCAP) implements the read side,
+//! [`HandSensors`]. Code that explores or manipulates never knows which it drives.
+//!
+//! Conventions: every position, force and pose is expressed in the **palm frame** (the hand's root link),
+//! SI units (m, N, N m, rad, s). Fingers are indexed in the order of [`HandLayout::fingers`]; for the Allegro
+//! hand that is index, middle, ring, thumb.
+
+use crate::error::Result;
+use nalgebra::{DVector, Isometry3, Point3, Vector3};
+
+/// What a hand is made of, as the control code needs it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HandLayout {
+    /// Finger names, e.g. `["index", "middle", "ring", "thumb"]`.
+    pub fingers: Vec<String>,
+    /// Fingertip link of each finger (URDF link names).
+    pub tip_links: Vec<String>,
+    /// Index (into `fingers`) of the opposing thumb: the reference for slip detection (paper eq. 5).
+    pub thumb: usize,
+    /// Actuated joint names, in the order of every joint vector.
+    pub joints: Vec<String>,
+    /// Control period (s): one [`HandSensors::advance`] moves time on by this much.
+    pub dt: f64,
+}
+
+/// One reading of every sensor of the hand, at time `t`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Observation {
+    /// Time since the start (s).
+    pub t: f64,
+    /// Joint positions from the encoders (rad or m), in [`HandLayout::joints`] order.
+    pub q: DVector<f64>,
+    /// Joint velocities (rad/s or m/s).
+    pub qd: DVector<f64>,
+    /// Fingertip contact points (the tip spheres' centres moved by their radius toward the contact, or the
+    /// tip centres when not in touch), palm frame (m).
+    pub tips: Vec<Point3<f64>>,
+    /// Fingertip force sensor readings: force the finger applies to the object, palm frame (N).
+    pub forces: Vec<Vector3<f64>>,
+    /// Touch flags: force sensor magnitude above the touch threshold.
+    pub touch: Vec<bool>,
+    /// Latest object pose from the marker tracker (palm frame), if one has been seen.
+    pub marker: Option<Isometry3<f64>>,
+}
+
+/// A command for the next control period. The parts add up: joint torques
+/// `tau = J^T f (tip_forces) + PD(joint_targets or IK(tip_targets)) + joint_torques (+ gravity compensation)`.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Command {
+    /// Fingertip forces to apply to the object (palm frame, N), mapped to torques by `J^T`.
+    pub tip_forces: Option<Vec<Vector3<f64>>>,
+    /// Fingertip position targets (palm frame, m), reached by per-finger IK and joint position control.
+    pub tip_targets: Option<Vec<Point3<f64>>>,
+    /// Joint position targets (rad), tracked by the hand's joint position controller.
+    pub joint_targets: Option<DVector<f64>>,
+    /// Extra joint torques (N m).
+    pub joint_torques: Option<DVector<f64>>,
+    /// Gravity compensation of the fingers (u_g of eq. 8).
+    pub gravity_compensation: bool,
+    /// Target height of the arm that carries the palm (m, relative to its start), e.g. to lift the object.
+    pub arm_height: Option<f64>,
+}
+
+/// The read side of a hand: a real hand's sensors, a simulator, or a replayed log.
+pub trait HandSensors {
+    /// Fingers, joints, thumb and control period.
+    fn layout(&self) -> &HandLayout;
+    /// The latest reading of every sensor.
+    fn observe(&self) -> Observation;
+    /// Moves time on by one control period. Returns `Ok(false)` when there is nothing more (end of a log).
+    fn advance(&mut self) -> Result<bool>;
+}
+
+/// A hand that can be commanded.
+pub trait Hand: HandSensors {
+    /// Sets the command applied from now on, until the next call.
+    fn command(&mut self, command: &Command) -> Result<()>;
+}

@@ -1,0 +1,1 @@
+//! `hx inspect`: a profile of any MCAP file.

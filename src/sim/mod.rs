@@ -1,0 +1,1 @@
+//! The simulated world (rapier3d): table, object, articulated hand, sensors.
