@@ -1,17 +1,29 @@
 //! The hx command line: parses arguments, calls the library, prints. One module per subcommand.
+//!
+//! Subcommand modules live in `src/bin/hx/` and are included with `#[path = "hx/CMD.rs"] mod CMD;`.
+
+#[path = "hx/inspect.rs"]
+mod inspect;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "hx", version, about = "Haptic exploration and robust in-hand manipulation of unknown objects")]
+#[command(
+    name = "hx",
+    version,
+    about = "Haptic exploration and robust in-hand manipulation of unknown objects"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Cmd,
 }
 
 #[derive(Subcommand)]
-enum Cmd {}
+enum Cmd {
+    /// Profile of MCAP files: channels, counts, times, metadata (any MCAP, ROS 2 bags included).
+    Inspect(inspect::Args),
+}
 
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
@@ -31,7 +43,9 @@ fn main() -> ExitCode {
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
-    match cli.command {}
+    match cli.command {
+        Cmd::Inspect(a) => inspect::run(a),
+    }
 }
 
 /// 2 for bad usage or input, 1 for a job that ran and failed (see `hx::Error::exit_code`).

@@ -1,0 +1,32 @@
+//! `hx inspect FILE.mcap... [--json]`
+
+use std::path::PathBuf;
+
+/// Profile, library, channels, message counts, times and metadata of MCAP files (any writer's).
+#[derive(clap::Args)]
+pub struct Args {
+    /// MCAP files to inspect.
+    #[arg(required = true)]
+    files: Vec<PathBuf>,
+    /// Print JSON (one array of file summaries) instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let mut summaries = Vec::new();
+    for f in &args.files {
+        summaries.push(hx::inspect::inspect(f)?);
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&summaries)?);
+    } else {
+        for (i, s) in summaries.iter().enumerate() {
+            if i > 0 {
+                println!();
+            }
+            print!("{s}");
+        }
+    }
+    Ok(())
+}

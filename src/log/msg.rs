@@ -1,0 +1,317 @@
+//! hx's standard log messages. Positions and forces are in the palm frame (SI units); quaternions are
+//! `[x, y, z, w]`. Each message carries `t`, seconds since the start of the run.
+
+use super::Message;
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
+use serde::{Deserialize, Serialize};
+use serde_json::{json, Value};
+
+/// Topic of [`JointState`] messages.
+pub const JOINT_STATES: &str = "/hand/joint_states";
+/// Topic of measured [`Fingertips`].
+pub const TIPS: &str = "/hand/tips";
+/// Topic of commanded fingertip forces ([`TipCommand`]).
+pub const COMMAND: &str = "/hand/command";
+/// Topic of the marker-tracked object pose ([`Pose`]).
+pub const OBJECT_MARKER: &str = "/object/marker";
+/// Topic of the simulator's true object pose ([`Pose`]).
+pub const OBJECT_TRUE: &str = "/object/true";
+/// Topic of the desired object pose ([`Pose`]).
+pub const OBJECT_DESIRED: &str = "/object/desired";
+/// Topic of the virtual object frame computed from the fingertips ([`Pose`]).
+pub const VIRTUAL_FRAME: &str = "/frame/virtual";
+/// Topic of stage and trial events ([`Event`]).
+pub const EVENTS: &str = "/events";
+/// Topic of [`FrameTransforms`] for Foxglove.
+pub const TF: &str = "/tf";
+
+fn number_array(n: usize) -> Value {
+    json!({"type": "array", "items": {"type": "number"}, "minItems": n, "maxItems": n})
+}
+
+fn schema_object(title: &str, properties: Value, required: &[&str]) -> Value {
+    json!({
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": title,
+        "type": "object",
+        "properties": properties,
+        "required": required,
+    })
+}
+
+/// Joint encoder readings (like `sensor_msgs/JointState`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct JointState {
+    /// Time (s).
+    pub t: f64,
+    /// Joint names.
+    pub name: Vec<String>,
+    /// Positions (rad or m).
+    pub position: Vec<f64>,
+    /// Velocities (rad/s or m/s).
+    pub velocity: Vec<f64>,
+    /// Efforts: applied torques (N m) or forces (N).
+    pub effort: Vec<f64>,
+}
+
+impl Message for JointState {
+    const SCHEMA_NAME: &'static str = "hx.JointState";
+    fn schema() -> Value {
+        let nums = json!({"type": "array", "items": {"type": "number"}});
+        schema_object(
+            Self::SCHEMA_NAME,
+            json!({"t": {"type": "number"}, "name": {"type": "array", "items": {"type": "string"}},
+                   "position": nums, "velocity": nums, "effort": nums}),
+            &["t", "name", "position", "velocity", "effort"],
+        )
+    }
+}
+
+/// Measured fingertips: contact points, force sensor readings and touch flags, one entry per finger.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Fingertips {
+    /// Time (s).
+    pub t: f64,
+    /// Contact points (m).
+    pub position: Vec<[f64; 3]>,
+    /// Force sensor readings: force applied to the object (N).
+    pub force: Vec<[f64; 3]>,
+    /// Touch flags.
+    pub touch: Vec<bool>,
+}
+
+impl Message for Fingertips {
+    const SCHEMA_NAME: &'static str = "hx.Fingertips";
+    fn schema() -> Value {
+        let vecs = json!({"type": "array", "items": number_array(3)});
+        schema_object(
+            Self::SCHEMA_NAME,
+            json!({"t": {"type": "number"}, "position": vecs, "force": vecs,
+                   "touch": {"type": "array", "items": {"type": "boolean"}}}),
+            &["t", "position", "force", "touch"],
+        )
+    }
+}
+
+/// Commanded fingertip forces and how they were obtained.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TipCommand {
+    /// Time (s).
+    pub t: f64,
+    /// Commanded force per finger (N).
+    pub force: Vec<[f64; 3]>,
+    /// Where the forces came from, e.g. `solved`, `fallback`, `vsf`, `balanced`.
+    pub status: String,
+    /// Solver time (s), 0 when no solver ran.
+    pub solve_time_s: f64,
+}
+
+impl Message for TipCommand {
+    const SCHEMA_NAME: &'static str = "hx.TipCommand";
+    fn schema() -> Value {
+        schema_object(
+            Self::SCHEMA_NAME,
+            json!({"t": {"type": "number"}, "force": {"type": "array", "items": number_array(3)},
+                   "status": {"type": "string"}, "solve_time_s": {"type": "number"}}),
+            &["t", "force", "status", "solve_time_s"],
+        )
+    }
+}
+
+/// A pose: position (m) and orientation quaternion `[x, y, z, w]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Pose {
+    /// Time (s).
+    pub t: f64,
+    /// Position (m).
+    pub position: [f64; 3],
+    /// Unit quaternion `[x, y, z, w]`.
+    pub orientation: [f64; 4],
+}
+
+impl Pose {
+    /// The pose of an isometry at time `t`.
+    pub fn from_isometry(t: f64, iso: &Isometry3<f64>) -> Self {
+        let p = iso.translation.vector;
+        let q = iso.rotation.quaternion();
+        Pose {
+            t,
+            position: [p.x, p.y, p.z],
+            orientation: [q.i, q.j, q.k, q.w],
+        }
+    }
+
+    /// The isometry of this pose (the quaternion is normalised).
+    pub fn isometry(&self) -> Isometry3<f64> {
+        let [x, y, z, w] = self.orientation;
+        Isometry3::from_parts(
+            Translation3::new(self.position[0], self.position[1], self.position[2]),
+            UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z)),
+        )
+    }
+}
+
+impl Message for Pose {
+    const SCHEMA_NAME: &'static str = "hx.Pose";
+    fn schema() -> Value {
+        schema_object(
+            Self::SCHEMA_NAME,
+            json!({"t": {"type": "number"}, "position": number_array(3), "orientation": number_array(4)}),
+            &["t", "position", "orientation"],
+        )
+    }
+}
+
+/// A stage or trial event (exploration stages, grasp phases, failures).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Event {
+    /// Time (s).
+    pub t: f64,
+    /// The stage, e.g. `stage1`, `stage2`, `lift`, `task`.
+    pub stage: String,
+    /// What happened, e.g. `start`, `trial`, `slip`, `end`.
+    pub kind: String,
+    /// The finger concerned, if any.
+    #[serde(default)]
+    pub finger: Option<usize>,
+    /// Free-form details.
+    #[serde(default)]
+    pub data: Value,
+}
+
+impl Message for Event {
+    const SCHEMA_NAME: &'static str = "hx.Event";
+    fn schema() -> Value {
+        schema_object(
+            Self::SCHEMA_NAME,
+            json!({"t": {"type": "number"}, "stage": {"type": "string"}, "kind": {"type": "string"},
+                   "finger": {"type": ["integer", "null"]}, "data": {}}),
+            &["t", "stage", "kind"],
+        )
+    }
+}
+
+/// Foxglove's `Time`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct FoxgloveTime {
+    /// Seconds.
+    pub sec: u32,
+    /// Nanoseconds.
+    pub nsec: u32,
+}
+
+impl FoxgloveTime {
+    /// From seconds.
+    pub fn from_secs(t: f64) -> Self {
+        let n = super::to_nanos(t);
+        FoxgloveTime {
+            sec: (n / 1_000_000_000) as u32,
+            nsec: (n % 1_000_000_000) as u32,
+        }
+    }
+}
+
+/// Foxglove's `Vector3`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct FoxgloveVector3 {
+    /// x.
+    pub x: f64,
+    /// y.
+    pub y: f64,
+    /// z.
+    pub z: f64,
+}
+
+/// Foxglove's `Quaternion`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct FoxgloveQuaternion {
+    /// x.
+    pub x: f64,
+    /// y.
+    pub y: f64,
+    /// z.
+    pub z: f64,
+    /// w.
+    pub w: f64,
+}
+
+/// Foxglove's `FrameTransform`: the pose of `child_frame_id` in `parent_frame_id`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FrameTransform {
+    /// Time.
+    pub timestamp: FoxgloveTime,
+    /// Parent frame.
+    pub parent_frame_id: String,
+    /// Child frame.
+    pub child_frame_id: String,
+    /// Translation (m).
+    pub translation: FoxgloveVector3,
+    /// Rotation.
+    pub rotation: FoxgloveQuaternion,
+}
+
+impl FrameTransform {
+    /// The transform of `child` in `parent` at time `t`.
+    pub fn new(t: f64, parent: &str, child: &str, iso: &Isometry3<f64>) -> Self {
+        let p = iso.translation.vector;
+        let q = iso.rotation.quaternion();
+        FrameTransform {
+            timestamp: FoxgloveTime::from_secs(t),
+            parent_frame_id: parent.to_string(),
+            child_frame_id: child.to_string(),
+            translation: FoxgloveVector3 {
+                x: p.x,
+                y: p.y,
+                z: p.z,
+            },
+            rotation: FoxgloveQuaternion {
+                x: q.i,
+                y: q.j,
+                z: q.k,
+                w: q.w,
+            },
+        }
+    }
+}
+
+/// Foxglove's well-known `foxglove.FrameTransforms` (a batch of frame transforms).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FrameTransforms {
+    /// The transforms.
+    pub transforms: Vec<FrameTransform>,
+}
+
+impl Message for FrameTransforms {
+    const SCHEMA_NAME: &'static str = "foxglove.FrameTransforms";
+    fn schema() -> Value {
+        let time = json!({"type": "object", "title": "time",
+            "properties": {"sec": {"type": "integer", "minimum": 0}, "nsec": {"type": "integer", "minimum": 0, "maximum": 999999999}}});
+        let v3 = json!({"type": "object", "title": "foxglove.Vector3",
+            "properties": {"x": {"type": "number"}, "y": {"type": "number"}, "z": {"type": "number"}}});
+        let q = json!({"type": "object", "title": "foxglove.Quaternion",
+            "properties": {"x": {"type": "number"}, "y": {"type": "number"}, "z": {"type": "number"}, "w": {"type": "number"}}});
+        json!({
+            "title": "foxglove.FrameTransforms",
+            "description": "An array of FrameTransform messages",
+            "$comment": "Generated by https://github.com/foxglove/foxglove-sdk",
+            "type": "object",
+            "properties": {
+                "transforms": {
+                    "type": "array",
+                    "items": {
+                        "title": "foxglove.FrameTransform",
+                        "description": "A transform between two reference frames in 3D space",
+                        "type": "object",
+                        "properties": {
+                            "timestamp": time,
+                            "parent_frame_id": {"type": "string"},
+                            "child_frame_id": {"type": "string"},
+                            "translation": v3,
+                            "rotation": q
+                        }
+                    }
+                }
+            }
+        })
+    }
+}

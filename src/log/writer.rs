@@ -1,0 +1,165 @@
+//! Writing hx logs.
+
+use super::{to_nanos, Message, RunInfo, PROFILE, RUN_METADATA};
+use crate::error::{Error, Result};
+use std::collections::{BTreeMap, HashMap};
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+
+/// A channel of an open [`LogWriter`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ChannelId {
+    id: u16,
+}
+
+/// Writes an hx log. The file is written to a temporary file beside `path` and renamed into place by
+/// [`LogWriter::finish`]; a writer dropped without `finish` leaves nothing behind.
+pub struct LogWriter {
+    path: PathBuf,
+    writer: Option<mcap::Writer<BufWriter<tempfile::NamedTempFile>>>,
+    schemas: HashMap<&'static str, u16>,
+    topics: HashMap<String, (u16, &'static str)>,
+    sequence: u32,
+    buf: Vec<u8>,
+}
+
+impl LogWriter {
+    /// Creates a log at `path` with the run's configuration as the `hx.run` metadata record.
+    pub fn create(path: &Path, info: &RunInfo) -> Result<Self> {
+        let dir = match path.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
+        let tmp = tempfile::Builder::new()
+            .prefix(".hx-")
+            .suffix(".mcap.tmp")
+            .tempfile_in(&dir)
+            .map_err(|e| Error::io(&dir, e))?;
+        let mut writer = mcap::WriteOptions::new()
+            .compression(Some(mcap::Compression::Zstd))
+            .compression_threads(0)
+            .profile(PROFILE)
+            .library(format!("hx {}", env!("CARGO_PKG_VERSION")))
+            .create(BufWriter::new(tmp))
+            .map_err(|e| Error::mcap(path, format!("cannot start the log: {e}")))?;
+        writer
+            .write_metadata(&mcap::records::Metadata {
+                name: RUN_METADATA.to_string(),
+                metadata: info.to_map(),
+            })
+            .map_err(|e| Error::mcap(path, format!("cannot write metadata: {e}")))?;
+        Ok(LogWriter {
+            path: path.to_path_buf(),
+            writer: Some(writer),
+            schemas: HashMap::new(),
+            topics: HashMap::new(),
+            sequence: 0,
+            buf: Vec::with_capacity(512),
+        })
+    }
+
+    fn inner(&mut self) -> Result<&mut mcap::Writer<BufWriter<tempfile::NamedTempFile>>> {
+        let path = &self.path;
+        self.writer
+            .as_mut()
+            .ok_or_else(|| Error::mcap(path, "the log is already finished"))
+    }
+
+    /// Adds (or returns the existing) channel for messages of type `M` on `topic`.
+    pub fn channel<M: Message>(&mut self, topic: &str) -> Result<ChannelId> {
+        if let Some((id, schema)) = self.topics.get(topic) {
+            if *schema != M::SCHEMA_NAME {
+                return Err(Error::mcap(
+                    &self.path,
+                    format!(
+                        "topic {topic} already carries {schema}, not {}",
+                        M::SCHEMA_NAME
+                    ),
+                ));
+            }
+            return Ok(ChannelId { id: *id });
+        }
+        let path = self.path.clone();
+        let schema_id = match self.schemas.get(M::SCHEMA_NAME) {
+            Some(id) => *id,
+            None => {
+                let data = serde_json::to_vec(&M::schema())
+                    .map_err(|e| Error::mcap(&path, e.to_string()))?;
+                let id = self
+                    .inner()?
+                    .add_schema(M::SCHEMA_NAME, "jsonschema", &data)
+                    .map_err(|e| {
+                        Error::mcap(&path, format!("cannot add schema {}: {e}", M::SCHEMA_NAME))
+                    })?;
+                self.schemas.insert(M::SCHEMA_NAME, id);
+                id
+            }
+        };
+        let id = self
+            .inner()?
+            .add_channel(schema_id, topic, "json", &BTreeMap::new())
+            .map_err(|e| Error::mcap(&path, format!("cannot add channel {topic}: {e}")))?;
+        self.topics.insert(topic.to_string(), (id, M::SCHEMA_NAME));
+        Ok(ChannelId { id })
+    }
+
+    /// Writes one message at time `t` (s since the start of the run).
+    pub fn write<M: Message>(&mut self, channel: ChannelId, t: f64, msg: &M) -> Result<()> {
+        let mut buf = std::mem::take(&mut self.buf);
+        buf.clear();
+        let r = serde_json::to_writer(&mut buf, msg);
+        if let Err(e) = r {
+            self.buf = buf;
+            return Err(Error::mcap(
+                &self.path,
+                format!("cannot encode a message: {e}"),
+            ));
+        }
+        let nanos = to_nanos(t);
+        let header = mcap::records::MessageHeader {
+            channel_id: channel.id,
+            sequence: self.sequence,
+            log_time: nanos,
+            publish_time: nanos,
+        };
+        self.sequence = self.sequence.wrapping_add(1);
+        let path = self.path.clone();
+        let r = self
+            .inner()?
+            .write_to_known_channel(&header, &buf)
+            .map_err(|e| Error::mcap(&path, format!("cannot write a message: {e}")));
+        self.buf = buf;
+        r
+    }
+
+    /// Adds another metadata record (e.g. results known only at the end of a run).
+    pub fn metadata(&mut self, name: &str, values: BTreeMap<String, String>) -> Result<()> {
+        let path = self.path.clone();
+        self.inner()?
+            .write_metadata(&mcap::records::Metadata {
+                name: name.to_string(),
+                metadata: values,
+            })
+            .map_err(|e| Error::mcap(&path, format!("cannot write metadata: {e}")))
+    }
+
+    /// Finishes the file (summary, footer) and renames it into place.
+    pub fn finish(mut self) -> Result<()> {
+        let path = self.path.clone();
+        let mut writer = self
+            .writer
+            .take()
+            .ok_or_else(|| Error::mcap(&path, "the log is already finished"))?;
+        writer
+            .finish()
+            .map_err(|e| Error::mcap(&path, format!("cannot finish the log: {e}")))?;
+        let buffered = writer.into_inner();
+        let tmp = buffered
+            .into_inner()
+            .map_err(|e| Error::io(&path, e.into_error()))?;
+        tmp.as_file().sync_all().map_err(|e| Error::io(&path, e))?;
+        tmp.persist(&path).map_err(|e| Error::io(&path, e.error))?;
+        Ok(())
+    }
+}
