@@ -3,15 +3,25 @@
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+#[path = "hx/gfo.rs"]
+mod gfo;
+
 #[derive(Parser)]
-#[command(name = "hx", version, about = "Haptic exploration and robust in-hand manipulation of unknown objects")]
+#[command(
+    name = "hx",
+    version,
+    about = "Haptic exploration and robust in-hand manipulation of unknown objects"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Cmd,
 }
 
 #[derive(Subcommand)]
-enum Cmd {}
+enum Cmd {
+    /// Solve a grasping force optimisation problem (paper eq. 7) from a JSON file.
+    Gfo(gfo::Args),
+}
 
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
@@ -31,7 +41,9 @@ fn main() -> ExitCode {
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
-    match cli.command {}
+    match cli.command {
+        Cmd::Gfo(a) => gfo::run(a),
+    }
 }
 
 /// 2 for bad usage or input, 1 for a job that ran and failed (see `hx::Error::exit_code`).
