@@ -8,6 +8,9 @@ mod inspect;
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+#[path = "hx/gfo.rs"]
+mod gfo;
+
 #[derive(Parser)]
 #[command(
     name = "hx",
@@ -23,6 +26,8 @@ struct Cli {
 enum Cmd {
     /// Profile of MCAP files: channels, counts, times, metadata (any MCAP, ROS 2 bags included).
     Inspect(inspect::Args),
+    /// Solve a grasping force optimisation problem (paper eq. 7) from a JSON file.
+    Gfo(gfo::Args),
 }
 
 fn main() -> ExitCode {
@@ -45,6 +50,7 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Cmd::Inspect(a) => inspect::run(a),
+        Cmd::Gfo(a) => gfo::run(a),
     }
 }
 
