@@ -2,4 +2,13 @@
 
 mod iface;
 
+pub mod config;
+pub mod hand_model;
+pub mod kinematics;
+pub mod model;
+
+pub use config::{FingerSpec, HandConfig};
+pub use hand_model::{Finger, HandModel};
 pub use iface::{Command, Hand, HandLayout, HandSensors, Observation};
+pub use kinematics::{IkOptions, IkResult};
+pub use model::{Geometry, Inertial, Joint, JointKind, KinematicTree, Link, Shape};
