@@ -3,6 +3,9 @@
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+#[path = "hx/hand.rs"]
+mod hand;
+
 #[derive(Parser)]
 #[command(
     name = "hx",
@@ -15,7 +18,10 @@ struct Cli {
 }
 
 #[derive(Subcommand)]
-enum Cmd {}
+enum Cmd {
+    /// Hand description and kinematics: joints, fingertips, forward kinematics and Jacobians.
+    Hand(hand::Args),
+}
 
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
@@ -35,7 +41,9 @@ fn main() -> ExitCode {
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
-    match cli.command {}
+    match cli.command {
+        Cmd::Hand(a) => hand::run(a),
+    }
 }
 
 /// 2 for bad usage or input, 1 for a job that ran and failed (see `hx::Error::exit_code`).

@@ -6,6 +6,7 @@ pub mod config;
 pub mod hand_model;
 pub mod kinematics;
 pub mod model;
+pub mod report;
 
 pub use config::{FingerSpec, HandConfig};
 pub use hand_model::{Finger, HandModel};

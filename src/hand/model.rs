@@ -53,6 +53,8 @@ pub struct Joint {
     pub child: usize,
     /// Pose of the joint frame in the parent link frame (URDF `<origin xyz rpy>`).
     pub origin: Isometry3<f64>,
+    /// The origin's roll-pitch-yaw as written in the URDF (rad).
+    pub origin_rpy: [f64; 3],
     /// Unit joint axis in the joint frame (= child link frame). Meaningless for fixed joints.
     pub axis: Unit<Vector3<f64>>,
     /// Lower limit (rad or m); `-inf` for continuous joints.
@@ -470,6 +472,7 @@ impl KinematicTree {
                 parent,
                 child,
                 origin: iso_from_pose(&j.origin),
+                origin_rpy: j.origin.rpy.0,
                 axis,
                 lower,
                 upper,
