@@ -118,3 +118,44 @@ impl HandConfig {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn embedded_allegro_config_round_trips() {
+        let c = HandConfig::parse(
+            super::super::hand_model::ALLEGRO_CONFIG.as_bytes(),
+            "allegro",
+        )
+        .unwrap();
+        assert_eq!(c.fingers.len(), 4);
+        assert_eq!(c.thumb, "thumb");
+        let text = serde_json::to_vec(&c).unwrap();
+        assert_eq!(HandConfig::parse(&text, "again").unwrap(), c);
+    }
+
+    #[test]
+    fn duplicate_names_and_bad_radius_are_rejected() {
+        let dup = br#"{"version":1,"fingers":[{"name":"a","tip_link":"x"},{"name":"a","tip_link":"y"}],"thumb":"a","tip_radius":0.01}"#;
+        let m = HandConfig::parse(dup, "c.json").unwrap_err().to_string();
+        assert!(m.contains("fingers[1].name"), "{m}");
+        let same_tip = br#"{"version":1,"fingers":[{"name":"a","tip_link":"x"},{"name":"b","tip_link":"x"}],"thumb":"a","tip_radius":0.01}"#;
+        assert!(HandConfig::parse(same_tip, "c.json")
+            .unwrap_err()
+            .to_string()
+            .contains("fingers[1].tip_link"));
+        let neg =
+            br#"{"version":1,"fingers":[{"name":"a","tip_link":"x"}],"thumb":"a","tip_radius":-1}"#;
+        assert!(HandConfig::parse(neg, "c.json")
+            .unwrap_err()
+            .to_string()
+            .contains("tip_radius"));
+        let missing = br#"{"version":1,"fingers":[{"name":"a","tip_link":"x"}],"tip_radius":0.01}"#;
+        let m = HandConfig::parse(missing, "c.json")
+            .unwrap_err()
+            .to_string();
+        assert!(m.contains("c.json") && m.contains("thumb"), "{m}");
+    }
+}

@@ -311,3 +311,48 @@ pub struct IkResult {
     /// `error <= tolerance`.
     pub converged: bool,
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const ARM: &str = r#"<robot name="arm"><link name="base"/><link name="l1"/><link name="l2"/>
+      <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><axis xyz="0 0 1"/>
+        <limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+      <joint name="j2" type="prismatic"><parent link="l1"/><child link="l2"/><origin xyz="0.1 0 0"/>
+        <axis xyz="1 0 0"/><limit lower="0" upper="0.2" effort="1" velocity="1"/></joint></robot>"#;
+
+    #[test]
+    fn planar_arm_fk_and_jacobian_by_hand() {
+        let t = KinematicTree::from_urdf_str(ARM, "arm").unwrap();
+        let q = [std::f64::consts::FRAC_PI_2, 0.05];
+        let poses = t.fk(&q);
+        let l2 = t.link_index("l2").unwrap();
+        // Rotated 90 deg about z: the arm (0.1 + 0.05 along x) points along +y.
+        assert!((poses[l2].translation.vector - Vector3::new(0.0, 0.15, 0.0)).norm() < 1e-12);
+        let j = t.jacobian(&q, l2, &Point3::origin());
+        // d/dq1 = z x (0, 0.15, 0) = (-0.15, 0, 0); d/dq2 = the rotated x axis = +y.
+        let expect = Matrix6xX::from_column_slice(&[
+            -0.15, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0,
+        ]);
+        assert!((&j - expect).norm() < 1e-12, "{j}");
+    }
+
+    #[test]
+    fn ik_respects_prismatic_limit_and_reports_the_closest_point() {
+        let t = KinematicTree::from_urdf_str(ARM, "arm").unwrap();
+        let l2 = t.link_index("l2").unwrap();
+        // 0.5 m away along +x: the slider saturates at 0.2, the closest point is (0.3, 0, 0).
+        let r = t.ik_point(
+            l2,
+            &Point3::origin(),
+            &[0, 1],
+            &Point3::new(0.5, 0.0, 0.0),
+            &[0.3, 0.1],
+            &IkOptions::default(),
+        );
+        assert!(!r.converged);
+        assert!((r.q[1] - 0.2).abs() < 1e-12, "{}", r.q);
+        assert!((r.error - 0.2).abs() < 1e-4, "{}", r.error);
+    }
+}
