@@ -10,6 +10,8 @@ use std::process::ExitCode;
 
 #[path = "hx/gfo.rs"]
 mod gfo;
+#[path = "hx/hand.rs"]
+mod hand;
 
 #[derive(Parser)]
 #[command(
@@ -28,6 +30,8 @@ enum Cmd {
     Inspect(inspect::Args),
     /// Solve a grasping force optimisation problem (paper eq. 7) from a JSON file.
     Gfo(gfo::Args),
+    /// Hand description and kinematics: joints, fingertips, forward kinematics and Jacobians.
+    Hand(hand::Args),
 }
 
 fn main() -> ExitCode {
@@ -51,6 +55,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Cmd::Inspect(a) => inspect::run(a),
         Cmd::Gfo(a) => gfo::run(a),
+        Cmd::Hand(a) => hand::run(a),
     }
 }
 
