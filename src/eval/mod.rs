@@ -1,1 +1,49 @@
 //! Evaluation: contact loss (eq. 10), tracking errors (eq. 11), Welch's t-test, tables and figures.
+//!
+//! Pure parts: [`metrics`] (one run's time series to its metrics), [`stats`] (summaries, Welch's t-test),
+//! [`table`] (grouping and Table I as markdown/CSV/JSON), [`figures`] (Fig. 7 and Fig. 8 as SVG).
+//! The edge: [`write_outputs`] writes everything atomically. The run-log contract is in `docs/eval.md`.
+
+pub mod figures;
+pub mod metrics;
+pub mod stats;
+pub mod table;
+
+pub use metrics::{RunData, RunMetrics, DEFAULT_TOUCH_THRESHOLD};
+pub use stats::{summarize, welch_from_moments, welch_t_test, Summary, WelchTest};
+pub use table::{build_evaluation, Evaluation, Metric, RunRecord, Skipped};
+
+use crate::error::Result;
+use crate::output::{write_bytes_atomic, write_json_atomic};
+use std::path::{Path, PathBuf};
+
+/// Which case Fig. 8 shows (`None`: see [`figures::fig8_case`]).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Fig8Case {
+    /// Object name.
+    pub object: Option<String>,
+    /// Task name.
+    pub task: Option<String>,
+}
+
+/// Writes `table1.md`, `table1.csv`, `table1.json`, `fig7.svg` and `fig8.svg` (when a case exists) into
+/// `dir`, each atomically; returns the paths written.
+pub fn write_outputs(ev: &Evaluation, dir: &Path, fig8: &Fig8Case) -> Result<Vec<PathBuf>> {
+    let mut written = Vec::new();
+    let mut put = |name: &str, bytes: &[u8]| -> Result<()> {
+        let p = dir.join(name);
+        write_bytes_atomic(&p, bytes)?;
+        written.push(p);
+        Ok(())
+    };
+    put("table1.md", ev.to_markdown().as_bytes())?;
+    put("table1.csv", ev.to_csv().as_bytes())?;
+    put("fig7.svg", figures::fig7_svg(ev)?.as_bytes())?;
+    if let Some((o, t)) = figures::fig8_case(ev, fig8.object.as_deref(), fig8.task.as_deref()) {
+        put("fig8.svg", figures::fig8_svg(ev, &o, &t)?.as_bytes())?;
+    }
+    let p = dir.join("table1.json");
+    write_json_atomic(&p, &ev.to_json())?;
+    written.push(p);
+    Ok(written)
+}
