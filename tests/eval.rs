@@ -349,3 +349,118 @@ fn outputs_are_written_and_deterministic() {
         "asterisk for the significant e_rot"
     );
 }
+
+// ---- run logs and the CLI ----
+
+#[test]
+fn run_log_round_trip_gives_the_same_metrics() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = synthetic("baseline", 3, 2.0, 10.0, 0.004, &[1, 2], 2.0);
+    let p = dir.path().join("run.mcap");
+    hx::eval::write_run_log(&p, &run).unwrap();
+    let back = hx::eval::read_run(&p).unwrap();
+    assert_eq!(
+        (
+            back.object.as_str(),
+            back.task.as_str(),
+            back.method.as_str()
+        ),
+        ("obj1", "task2", "baseline")
+    );
+    assert_eq!(back.seed, Some(3));
+    assert!(!back.failed);
+    let (a, b) = (run.metrics(0.5).unwrap(), back.metrics(0.5).unwrap());
+    close(b.e_rot, a.e_rot, 1e-9);
+    close(b.e_pos, a.e_pos, 1e-12);
+    close(b.contact_loss, a.contact_loss, 1e-12);
+}
+
+#[test]
+fn run_log_without_required_metadata_names_the_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("bad.mcap");
+    let mut info = hx::log::RunInfo::new("test");
+    info.extra.insert("object".into(), "obj1".into());
+    info.extra.insert("task".into(), "task1".into());
+    info.extra.insert("method".into(), "exploration".into());
+    hx::log::LogWriter::create(&p, &info)
+        .unwrap()
+        .finish()
+        .unwrap();
+    let e = hx::eval::read_run(&p).unwrap_err().to_string();
+    assert!(
+        e.contains("bad.mcap") && e.contains("hx.run.outcome"),
+        "{e}"
+    );
+}
+
+#[test]
+fn cli_skips_a_corrupted_log_names_it_and_exits_1() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut files = Vec::new();
+    for seed in 0..3u64 {
+        for (method, rot) in [("exploration", 2.0), ("baseline", 9.0)] {
+            let run = synthetic(method, seed, 1.0, rot + seed as f64 * 0.3, 0.001, &[], 2.0);
+            let p = dir.path().join(format!("{method}-{seed}.mcap"));
+            hx::eval::write_run_log(&p, &run).unwrap();
+            files.push(p);
+        }
+    }
+    // a truncated copy of a good log
+    let good = std::fs::read(&files[0]).unwrap();
+    let bad = dir.path().join("corrupted.mcap");
+    std::fs::write(&bad, &good[..good.len() / 2]).unwrap();
+    files.insert(2, bad);
+    let out = dir.path().join("results");
+    let r = assert_cmd::Command::cargo_bin("hx")
+        .unwrap()
+        .arg("evaluate")
+        .args(&files)
+        .arg("--out")
+        .arg(&out)
+        .arg("--json")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("corrupted.mcap"), "{stderr}");
+    let json: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+    assert_eq!(json["runs"].as_array().unwrap().len(), 6);
+    assert_eq!(
+        json["skipped"][0]["file"].as_str().unwrap(),
+        bad_name(&files[2])
+    );
+    for name in [
+        "table1.md",
+        "table1.csv",
+        "table1.json",
+        "fig7.svg",
+        "fig8.svg",
+    ] {
+        assert!(out.join(name).exists(), "{name}");
+    }
+    let md = std::fs::read_to_string(out.join("table1.md")).unwrap();
+    assert!(md.contains("corrupted.mcap"));
+    // e_rot: exploration significantly better -> bold exploration cell
+    let c = json["comparisons"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["metric"] == "e_rot")
+        .unwrap();
+    assert_eq!(c["better"], "exploration");
+    // bad usage exits 2
+    let r = assert_cmd::Command::cargo_bin("hx")
+        .unwrap()
+        .args(["evaluate", "--touch-threshold", "-1"])
+        .arg(&files[0])
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(r.status.code(), Some(2));
+}
+
+fn bad_name(p: &std::path::Path) -> String {
+    p.display().to_string()
+}

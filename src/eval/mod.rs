@@ -2,14 +2,16 @@
 //!
 //! Pure parts: [`metrics`] (one run's time series to its metrics), [`stats`] (summaries, Welch's t-test),
 //! [`table`] (grouping and Table I as markdown/CSV/JSON), [`figures`] (Fig. 7 and Fig. 8 as SVG).
-//! The edge: [`write_outputs`] writes everything atomically. The run-log contract is in `docs/eval.md`.
+//! The edges: [`read_run`]/[`evaluate_logs`] read run logs, [`write_outputs`] writes everything atomically. The run-log contract is in `docs/eval.md`.
 
 pub mod figures;
 pub mod metrics;
+pub mod read;
 pub mod stats;
 pub mod table;
 
 pub use metrics::{RunData, RunMetrics, DEFAULT_TOUCH_THRESHOLD};
+pub use read::{evaluate_logs, read_run, write_run_log};
 pub use stats::{summarize, welch_from_moments, welch_t_test, Summary, WelchTest};
 pub use table::{build_evaluation, Evaluation, Metric, RunRecord, Skipped};
 

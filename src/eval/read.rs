@@ -1,0 +1,213 @@
+//! Reading run logs (the "run log" contract of `docs/eval.md`) into [`RunData`], and evaluating a batch.
+
+use super::metrics::{sample_previous, RunData};
+use super::table::{build_evaluation, Evaluation, RunRecord, Skipped};
+use crate::error::{Error, Result};
+use crate::log::msg::{self, Fingertips, Pose};
+use crate::log::{LogReader, LogWriter, RunInfo, RUN_METADATA};
+use nalgebra::Vector3;
+use rayon::prelude::*;
+use std::path::{Path, PathBuf};
+
+/// Name of the optional metadata record, written at the end of a run, that holds `outcome` and
+/// `failure_reason` (it takes precedence over the same keys in `hx.run`).
+pub const OUTCOME_METADATA: &str = "hx.outcome";
+
+/// Reads one run log: metadata `hx.run` (extra keys `object`, `task`, `method`, `outcome`, optional
+/// `failure_reason`; the seed from the record's `seed`), channels `/object/desired` and `/object/marker`
+/// (hx.Pose) and `/hand/tips` (hx.Fingertips, `force` = sensor readings). Message times are the messages'
+/// own `t` fields, sorted. The actual pose at each desired sample is the latest marker sample at or before
+/// it (the first marker sample before any arrives). A failed run may lack channels (they read as empty).
+pub fn read_run(path: &Path) -> Result<RunData> {
+    let source = path.display().to_string();
+    let r = LogReader::open(path)?;
+    let info = r.info()?.ok_or_else(|| {
+        Error::invalid(
+            &source,
+            format!("metadata {RUN_METADATA}"),
+            "a run metadata record",
+        )
+    })?;
+    let get = |k: &str| -> Result<String> {
+        info.extra.get(k).cloned().ok_or_else(|| {
+            Error::invalid(&source, format!("metadata {RUN_METADATA}.{k}"), "a value")
+        })
+    };
+    let (object, task, method) = (get("object")?, get("task")?, get("method")?);
+    if !super::metrics::METHODS.contains(&method.as_str()) {
+        return Err(Error::invalid_found(
+            &source,
+            format!("metadata {RUN_METADATA}.method"),
+            "\"exploration\" or \"baseline\"",
+            format!("{method:?}"),
+        ));
+    }
+    // The outcome is known only at the end of a run: a later `hx.outcome` record wins over `hx.run`.
+    let late = r.metadata_record(OUTCOME_METADATA);
+    let late_get = |k: &str| late.and_then(|m| m.get(k)).cloned();
+    let outcome = match late_get("outcome") {
+        Some(o) => o,
+        None => get("outcome")?,
+    };
+    let failed = match outcome.as_str() {
+        "success" => false,
+        "failure" => true,
+        other => {
+            return Err(Error::invalid_found(
+                &source,
+                format!("metadata {RUN_METADATA}.outcome"),
+                "\"success\" or \"failure\"",
+                format!("{other:?}"),
+            ))
+        }
+    };
+    let failure_reason = late_get("failure_reason")
+        .or_else(|| info.extra.get("failure_reason").cloned())
+        .filter(|s| !s.is_empty());
+    let read_poses = |topic: &str| -> Result<Vec<Pose>> {
+        if failed && !r.has_topic(topic) {
+            return Ok(Vec::new());
+        }
+        let mut v: Vec<Pose> = r.read::<Pose>(topic)?.into_iter().map(|(_, m)| m).collect();
+        sort_by_t(&source, topic, &mut v, |p| p.t)?;
+        Ok(v)
+    };
+    let desired = read_poses(msg::OBJECT_DESIRED)?;
+    let marker = read_poses(msg::OBJECT_MARKER)?;
+    let mut tips: Vec<Fingertips> = if failed && !r.has_topic(msg::TIPS) {
+        Vec::new()
+    } else {
+        r.read::<Fingertips>(msg::TIPS)?
+            .into_iter()
+            .map(|(_, m)| m)
+            .collect()
+    };
+    sort_by_t(&source, msg::TIPS, &mut tips, |m| m.t)?;
+    if !failed {
+        for (topic, empty) in [
+            (msg::OBJECT_DESIRED, desired.is_empty()),
+            (msg::OBJECT_MARKER, marker.is_empty()),
+            (msg::TIPS, tips.is_empty()),
+        ] {
+            if empty {
+                return Err(Error::invalid_found(
+                    &source,
+                    format!("channel {topic}"),
+                    "at least one message in a successful run",
+                    "none",
+                ));
+            }
+        }
+    }
+    let t: Vec<f64> = desired.iter().map(|p| p.t).collect();
+    let marker_t: Vec<f64> = marker.iter().map(|p| p.t).collect();
+    let actual = sample_previous(&t, &marker_t)
+        .into_iter()
+        .map(|k| marker[k].isometry())
+        .collect();
+    Ok(RunData {
+        source,
+        object,
+        task,
+        method,
+        seed: info.seed,
+        failed,
+        failure_reason,
+        desired: desired.iter().map(Pose::isometry).collect(),
+        t,
+        actual,
+        tip_t: tips.iter().map(|m| m.t).collect(),
+        tip_forces: tips
+            .iter()
+            .map(|m| {
+                m.force
+                    .iter()
+                    .map(|f| Vector3::new(f[0], f[1], f[2]))
+                    .collect()
+            })
+            .collect(),
+    })
+}
+
+fn sort_by_t<T>(source: &str, topic: &str, v: &mut [T], t: impl Fn(&T) -> f64) -> Result<()> {
+    if let Some(k) = v.iter().position(|m| !t(m).is_finite()) {
+        return Err(Error::invalid_found(
+            source,
+            format!("channel {topic} message #{k} t"),
+            "a finite time",
+            t(&v[k]),
+        ));
+    }
+    v.sort_by(|a, b| t(a).total_cmp(&t(b)));
+    Ok(())
+}
+
+/// Reads and evaluates every log (in parallel, results in input order), touch threshold `a_f` (N).
+/// `progress` is called once per finished log. A log that cannot be read or evaluated is recorded in
+/// [`Evaluation::skipped`] with its error and does not stop the batch.
+pub fn evaluate_logs(paths: &[PathBuf], a_f: f64, progress: &(dyn Fn() + Sync)) -> Evaluation {
+    let results: Vec<Result<RunRecord>> = paths
+        .par_iter()
+        .map(|p| {
+            let r = read_run(p).and_then(|run| RunRecord::from_run(&run, a_f));
+            progress();
+            r
+        })
+        .collect();
+    let mut runs = Vec::new();
+    let mut skipped = Vec::new();
+    for (p, r) in paths.iter().zip(results) {
+        match r {
+            Ok(rec) => runs.push(rec),
+            Err(e) => skipped.push(Skipped {
+                source: p.display().to_string(),
+                error: e.to_string(),
+            }),
+        }
+    }
+    build_evaluation(runs, skipped, a_f)
+}
+
+/// Writes `run` as a minimal run log of the contract (metadata `hx.run` with object, task, method, seed and
+/// outcome; `/object/desired`, `/object/marker` at the desired sample times (the `actual` poses) and
+/// `/hand/tips` with zero positions and touch flags from [`super::DEFAULT_TOUCH_THRESHOLD`]). For tests,
+/// benchmarks and examples; the manipulation writes richer logs.
+pub fn write_run_log(path: &Path, run: &RunData) -> Result<()> {
+    let mut info = RunInfo::new("hx eval write_run_log");
+    info.seed = run.seed;
+    for (k, v) in [
+        ("object", run.object.as_str()),
+        ("task", run.task.as_str()),
+        ("method", run.method.as_str()),
+        ("outcome", if run.failed { "failure" } else { "success" }),
+    ] {
+        info.extra.insert(k.to_string(), v.to_string());
+    }
+    if let Some(r) = &run.failure_reason {
+        info.extra.insert("failure_reason".to_string(), r.clone());
+    }
+    let mut w = LogWriter::create(path, &info)?;
+    let des = w.channel::<Pose>(msg::OBJECT_DESIRED)?;
+    let mar = w.channel::<Pose>(msg::OBJECT_MARKER)?;
+    let tips = w.channel::<Fingertips>(msg::TIPS)?;
+    for (k, &t) in run.t.iter().enumerate() {
+        w.write(des, t, &Pose::from_isometry(t, &run.desired[k]))?;
+        if let Some(a) = run.actual.get(k) {
+            w.write(mar, t, &Pose::from_isometry(t, a))?;
+        }
+    }
+    for (k, &t) in run.tip_t.iter().enumerate() {
+        let f = &run.tip_forces[k];
+        let m = Fingertips {
+            t,
+            position: vec![[0.0; 3]; f.len()],
+            force: f.iter().map(|v| [v.x, v.y, v.z]).collect(),
+            touch: f
+                .iter()
+                .map(|v| super::metrics::in_touch(v, super::DEFAULT_TOUCH_THRESHOLD))
+                .collect(),
+        };
+        w.write(tips, t, &m)?;
+    }
+    w.finish()
+}
