@@ -2,6 +2,8 @@
 //!
 //! Subcommand modules live in `src/bin/hx/` and are included with `#[path = "hx/CMD.rs"] mod CMD;`.
 
+#[path = "hx/evaluate.rs"]
+mod evaluate;
 #[path = "hx/inspect.rs"]
 mod inspect;
 
@@ -32,6 +34,8 @@ enum Cmd {
     Gfo(gfo::Args),
     /// Hand description and kinematics: joints, fingertips, forward kinematics and Jacobians.
     Hand(hand::Args),
+    /// Table I, Welch's t-tests and Fig. 7/8 from manipulation run logs.
+    Evaluate(evaluate::Args),
 }
 
 fn main() -> ExitCode {
@@ -56,6 +60,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Cmd::Inspect(a) => inspect::run(a),
         Cmd::Gfo(a) => gfo::run(a),
         Cmd::Hand(a) => hand::run(a),
+        Cmd::Evaluate(a) => evaluate::run(a),
     }
 }
 
