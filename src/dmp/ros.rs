@@ -1,0 +1,279 @@
+//! Pure decoders for the ROS 2 messages a real-robot demonstration carries (rosbag2, CDR serialisation):
+//! `sensor_msgs/msg/JointState` and `geometry_msgs/msg/PoseArray`. No ROS installation needed.
+//!
+//! A ROS 2 message is a 4-byte encapsulation header (`00 01 00 00` = CDR little endian, `00 00 00 00` = big
+//! endian) followed by the CDR body; primitives are aligned to their size relative to the start of the
+//! body; strings are a `u32` length (including the terminating NUL), the bytes and the NUL; sequences a
+//! `u32` count and the elements. Decoding goes through the `cdr` crate with serde structs mirroring the
+//! message definitions field by field.
+
+use crate::{Error, Result};
+use serde::de::{Deserializer, SeqAccess, Visitor};
+use serde::{Deserialize, Serialize};
+
+/// A CDR string. Decoded as a byte sequence (so a corrupt length cannot make the decoder allocate more
+/// than the message holds), then the terminating NUL is stripped and the rest checked as UTF-8.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct RosString(pub String);
+
+impl Serialize for RosString {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        s.serialize_str(&self.0)
+    }
+}
+
+impl<'de> Deserialize<'de> for RosString {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = RosString;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a CDR string")
+            }
+            fn visit_seq<A: SeqAccess<'de>>(
+                self,
+                mut a: A,
+            ) -> std::result::Result<RosString, A::Error> {
+                let mut bytes = Vec::new();
+                while let Some(b) = a.next_element::<u8>()? {
+                    bytes.push(b);
+                }
+                if bytes.last() == Some(&0) {
+                    bytes.pop();
+                }
+                String::from_utf8(bytes)
+                    .map(RosString)
+                    .map_err(|_| serde::de::Error::custom("string is not UTF-8"))
+            }
+        }
+        d.deserialize_seq(V)
+    }
+}
+
+/// `builtin_interfaces/msg/Time`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Time {
+    /// Seconds.
+    pub sec: i32,
+    /// Nanoseconds.
+    pub nanosec: u32,
+}
+
+impl Time {
+    /// Seconds as f64.
+    pub fn seconds(&self) -> f64 {
+        self.sec as f64 + self.nanosec as f64 * 1e-9
+    }
+}
+
+/// `std_msgs/msg/Header`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Header {
+    /// Stamp.
+    pub stamp: Time,
+    /// Frame id.
+    pub frame_id: RosString,
+}
+
+/// `sensor_msgs/msg/JointState`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct JointState {
+    /// Header.
+    pub header: Header,
+    /// Joint names.
+    pub name: Vec<RosString>,
+    /// Positions, rad.
+    pub position: Vec<f64>,
+    /// Velocities, rad/s.
+    pub velocity: Vec<f64>,
+    /// Efforts, N m.
+    pub effort: Vec<f64>,
+}
+
+/// `geometry_msgs/msg/Point`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Point {
+    /// x.
+    pub x: f64,
+    /// y.
+    pub y: f64,
+    /// z.
+    pub z: f64,
+}
+
+/// `geometry_msgs/msg/Quaternion`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RosQuaternion {
+    /// x.
+    pub x: f64,
+    /// y.
+    pub y: f64,
+    /// z.
+    pub z: f64,
+    /// w.
+    pub w: f64,
+}
+
+/// `geometry_msgs/msg/Pose`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RosPose {
+    /// Position.
+    pub position: Point,
+    /// Orientation.
+    pub orientation: RosQuaternion,
+}
+
+/// `geometry_msgs/msg/PoseArray`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PoseArray {
+    /// Header.
+    pub header: Header,
+    /// Poses.
+    pub poses: Vec<RosPose>,
+}
+
+fn decode<'de, T: Deserialize<'de>>(bytes: &[u8], source: &str, ty: &str) -> Result<T> {
+    if bytes.len() < 4 || bytes[0] != 0 || bytes[1] > 1 {
+        return Err(Error::invalid_found(
+            source,
+            ty,
+            "a CDR message starting with the encapsulation header 00 01 00 00 (LE) or 00 00 00 00 (BE)",
+            format!("{:02x?}", &bytes[..bytes.len().min(4)]),
+        ));
+    }
+    cdr::deserialize::<T>(bytes)
+        .map_err(|e| Error::invalid_found(source, ty, format!("a valid CDR {ty}"), e))
+}
+
+/// Decodes a CDR `sensor_msgs/msg/JointState` (`source` names the file/topic in errors) and checks it:
+/// names unique, `position` one per name, `velocity`/`effort` empty or one per name, all finite.
+pub fn decode_joint_state(bytes: &[u8], source: &str) -> Result<JointState> {
+    let m: JointState = decode(bytes, source, "sensor_msgs/msg/JointState")?;
+    let n = m.name.len();
+    for (field, v) in [
+        ("position", &m.position),
+        ("velocity", &m.velocity),
+        ("effort", &m.effort),
+    ] {
+        let ok = v.len() == n || (field != "position" && v.is_empty());
+        if !ok {
+            return Err(Error::invalid_found(
+                source,
+                field,
+                format!("one value per joint name ({n})"),
+                v.len(),
+            ));
+        }
+        crate::error::check_finite(source, field, v)?;
+    }
+    for (i, a) in m.name.iter().enumerate() {
+        if m.name[..i].contains(a) {
+            return Err(Error::invalid_found(
+                source,
+                "name",
+                "unique joint names",
+                &a.0,
+            ));
+        }
+    }
+    Ok(m)
+}
+
+/// Decodes a CDR `geometry_msgs/msg/PoseArray` and checks that every value is finite.
+pub fn decode_pose_array(bytes: &[u8], source: &str) -> Result<PoseArray> {
+    let m: PoseArray = decode(bytes, source, "geometry_msgs/msg/PoseArray")?;
+    for (i, p) in m.poses.iter().enumerate() {
+        let (a, b) = (&p.position, &p.orientation);
+        crate::error::check_finite(
+            source,
+            &format!("poses[{i}]"),
+            &[a.x, a.y, a.z, b.x, b.y, b.z, b.w],
+        )?;
+    }
+    Ok(m)
+}
+
+/// The Allegro driver's joint names, `joint_0.0` .. `joint_15.0`.
+pub fn allegro_joint_names() -> Vec<String> {
+    (0..16).map(|i| format!("joint_{i}.0")).collect()
+}
+
+/// Maps a message's joint positions onto `expected` names (any order in the message). Every expected
+/// name must be present; names not in `expected` are errors, reported by name.
+pub fn joint_positions(m: &JointState, expected: &[String], source: &str) -> Result<Vec<f64>> {
+    let unknown: Vec<&str> = m
+        .name
+        .iter()
+        .map(|n| n.0.as_str())
+        .filter(|n| !expected.iter().any(|e| e == n))
+        .collect();
+    if !unknown.is_empty() {
+        return Err(Error::invalid_found(
+            source,
+            "name",
+            format!("joint names among {}", expected.join(", ")),
+            format!("unknown joint names: {}", unknown.join(", ")),
+        ));
+    }
+    expected
+        .iter()
+        .map(|e| {
+            m.name
+                .iter()
+                .position(|n| &n.0 == e)
+                .map(|i| m.position[i])
+                .ok_or_else(|| {
+                    Error::invalid(source, "name", format!("joint `{e}` in the message"))
+                })
+        })
+        .collect()
+}
+
+/// Encodes a message as CDR little endian with the ROS 2 encapsulation header (via the `cdr` crate).
+pub fn encode<T: Serialize>(m: &T) -> Result<Vec<u8>> {
+    cdr::serialize::<_, _, cdr::CdrLe>(m, cdr::Infinite)
+        .map_err(|e| Error::failed(format!("CDR encoding failed: {e}")))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unknown_joint_names_are_named() {
+        let m = JointState {
+            name: vec![RosString("joint_0.0".into()), RosString("thumb_x".into())],
+            position: vec![0.1, 0.2],
+            ..Default::default()
+        };
+        let e = joint_positions(&m, &allegro_joint_names(), "bag.mcap")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("thumb_x"), "{e}");
+        let m = JointState {
+            name: vec![RosString("joint_1.0".into()), RosString("joint_0.0".into())],
+            position: vec![0.1, 0.2],
+            ..Default::default()
+        };
+        let exp = vec!["joint_0.0".to_string(), "joint_1.0".to_string()];
+        assert_eq!(joint_positions(&m, &exp, "b").unwrap(), vec![0.2, 0.1]);
+    }
+
+    #[test]
+    fn bad_header_and_truncation() {
+        let e = decode_joint_state(&[1, 2], "b").unwrap_err().to_string();
+        assert!(e.contains("encapsulation"), "{e}");
+        let m = JointState {
+            name: vec![RosString("joint_0.0".into())],
+            position: vec![0.1],
+            ..Default::default()
+        };
+        let bytes = encode(&m).unwrap();
+        assert_eq!(decode_joint_state(&bytes, "b").unwrap(), m);
+        assert!(decode_joint_state(&bytes[..bytes.len() - 3], "b").is_err());
+        // a huge string length must not allocate or panic
+        let mut evil = vec![0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0];
+        evil.extend_from_slice(&u32::MAX.to_le_bytes());
+        assert!(decode_joint_state(&evil, "b").is_err());
+    }
+}
