@@ -4,6 +4,10 @@
 
 #[path = "hx/inspect.rs"]
 mod inspect;
+#[path = "hx/learn.rs"]
+mod learn;
+#[path = "hx/reproduce.rs"]
+mod reproduce;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -23,6 +27,10 @@ struct Cli {
 enum Cmd {
     /// Profile of MCAP files: channels, counts, times, metadata (any MCAP, ROS 2 bags included).
     Inspect(inspect::Args),
+    /// Learn DMPs of the virtual object frame from a demonstration (hx/rosbag2 MCAP, DMPBBO text, task).
+    Learn(learn::Args),
+    /// Reproduce a learned motion with a new start, goal and duration.
+    Reproduce(reproduce::Args),
 }
 
 fn main() -> ExitCode {
@@ -45,6 +53,8 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Cmd::Inspect(a) => inspect::run(a),
+        Cmd::Learn(a) => learn::run(a),
+        Cmd::Reproduce(a) => reproduce::run(a),
     }
 }
 

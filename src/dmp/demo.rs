@@ -181,13 +181,13 @@ pub fn average_in_phase(demos: &[Demo], samples: usize) -> Result<Demo> {
 /// normalised, `y = z x x`. `None` when an axis is (nearly) zero or the two are (nearly) parallel.
 pub fn rotation_from_axes(x: &Vector3<f64>, z: &Vector3<f64>) -> Option<UnitQuaternion<f64>> {
     let xn = x.norm();
-    if !(xn > 1e-9) {
+    if xn.is_nan() || xn <= 1e-9 {
         return None;
     }
     let xh = x / xn;
     let zo = z - xh * xh.dot(z);
     let zn = zo.norm();
-    if !(zn > 1e-9) {
+    if zn.is_nan() || zn <= 1e-9 {
         return None;
     }
     let zh = zo / zn;

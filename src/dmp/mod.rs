@@ -6,6 +6,7 @@
 //! - [`demo`]: [`Demo`] (virtual-frame trajectory), validation, resampling, averaging, DMPBBO text reader.
 //! - [`task`]: [`Task`] keyframe files (`data/tasks/*.json`, embedded) sampled as ideal demonstrations.
 //! - [`model`]: the `*.dmp.json` model file, the trajectory file and pose JSON.
+//! - [`source`]: loading a demo from a task, a DMPBBO file, an hx log or a rosbag2 MCAP.
 //! - [`ros`]: CDR decoders for ROS 2 `sensor_msgs/msg/JointState` and `geometry_msgs/msg/PoseArray`.
 //!
 //! The formulation, every constant and the file formats are in `docs/dmp.md`.
@@ -15,6 +16,7 @@ pub mod dynamics;
 pub mod model;
 pub mod pose;
 pub mod ros;
+pub mod source;
 pub mod task;
 
 pub use demo::Demo;
@@ -22,3 +24,71 @@ pub use dynamics::Constants;
 pub use model::{ModelFile, PoseJson, TrajectoryFile};
 pub use pose::{Drift, Encoding, LearnOptions, PoseDmp, PoseErrors, Rollout};
 pub use task::Task;
+
+use crate::{Error, Result};
+use std::path::PathBuf;
+
+/// The result of [`learn_from_spec`]: the DMP, the demo it was learned from (resampled, times from 0), and the
+/// reproduction of that demo (same start, goal, duration, at the demo's sample times) with its errors.
+#[derive(Clone, Debug)]
+pub struct Learned {
+    /// The learned DMP.
+    pub dmp: PoseDmp,
+    /// The demonstration as learned.
+    pub demo: Demo,
+    /// The reproduction at the demo's times.
+    pub reproduction: Rollout,
+    /// Reproduction errors against the demo.
+    pub errors: PoseErrors,
+}
+
+/// Checks a rate or duration argument: finite and positive.
+pub fn check_positive(source: &str, field: &str, v: f64) -> Result<()> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(Error::invalid_found(
+            source,
+            field,
+            "a finite positive number",
+            v,
+        ))
+    }
+}
+
+/// Learns from one demonstration: loads `spec` ([`source::load_demo`]), thins it to `src.rate` when it is
+/// denser, learns, and reproduces it.
+pub fn learn_from_spec(
+    spec: &str,
+    opt: &LearnOptions,
+    src: &source::SourceOptions,
+) -> Result<Learned> {
+    check_positive("arguments", "--rate", src.rate)?;
+    let raw = source::load_demo(spec, src)?;
+    raw.validate(spec)?;
+    let demo = if raw.rate() > src.rate * 1.001 {
+        raw.resample(src.rate)
+    } else {
+        raw.rebased()
+    };
+    let dmp = PoseDmp::learn(&demo, opt)?;
+    let reproduction = dmp.reproduce(&demo.t);
+    let errors = pose::pose_errors(&demo.poses, &reproduction.poses);
+    Ok(Learned {
+        dmp,
+        demo,
+        reproduction,
+        errors,
+    })
+}
+
+/// Default model path for a demo spec: the task name or the file stem, plus `.dmp.json`, in the current
+/// folder (`task:task2` -> `task2.dmp.json`, `demos/a.mcap` -> `a.dmp.json`).
+pub fn default_model_path(spec: &str) -> PathBuf {
+    let name = spec.strip_prefix("task:").unwrap_or(spec);
+    let stem = std::path::Path::new(name)
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "demo".into());
+    PathBuf::from(format!("{stem}.dmp.json"))
+}

@@ -86,9 +86,7 @@ impl Task {
     /// Resolves a task by name (an embedded task, optionally written `task:NAME`) or by path to a JSON file.
     pub fn resolve(spec: &str) -> Result<Task> {
         let name = spec.strip_prefix("task:").unwrap_or(spec);
-        if EMBEDDED.contains(&name) {
-            Task::embedded(name)
-        } else if spec.starts_with("task:") {
+        if EMBEDDED.contains(&name) || spec.starts_with("task:") {
             Task::embedded(name)
         } else {
             Task::load(Path::new(spec))

@@ -1,0 +1,71 @@
+//! `hx learn`: learn a pose DMP from a demonstration and report how well it reproduces it.
+
+use hx::dmp::pose::DEFAULT_BASIS;
+use hx::dmp::source::{SourceOptions, DEFAULT_RATE, ROS_POSE_ARRAY_TOPIC};
+use hx::dmp::{Constants, Encoding, LearnOptions, ModelFile};
+use std::path::PathBuf;
+
+/// Learn DMPs of the virtual object frame from a demonstration.
+#[derive(clap::Args)]
+pub struct Args {
+    /// The demonstration: an hx demo `.mcap` (`/frame/virtual`), a rosbag2 `.mcap` with fingertip
+    /// PoseArrays, a DMPBBO trajectory `.txt`, or a task (`task:task2`, `data/tasks/task2.json`).
+    pub demo: String,
+    /// Model file to write (default: the demo's name + `.dmp.json` in the current folder).
+    #[arg(short = 'o', long)]
+    pub output: Option<PathBuf>,
+    /// Basis functions per dimension.
+    #[arg(long, default_value_t = DEFAULT_BASIS)]
+    pub basis: usize,
+    /// Orientation encoding: `axes` (the paper's 9 DMPs) or `quaternion` (Ude et al. 2014).
+    #[arg(long, default_value = "quaternion")]
+    pub orientation: Encoding,
+    /// Sample rate (Hz) of task demos; denser demos are thinned to it.
+    #[arg(long, default_value_t = DEFAULT_RATE)]
+    pub rate: f64,
+    /// Fingertip PoseArray topic of rosbag2 demos.
+    #[arg(long, default_value = ROS_POSE_ARRAY_TOPIC)]
+    pub topic: String,
+}
+
+/// Runs `hx learn`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let opt = LearnOptions {
+        encoding: args.orientation,
+        basis: args.basis,
+        constants: Constants::default(),
+    };
+    let src = SourceOptions {
+        rate: args.rate,
+        pose_array_topic: args.topic.clone(),
+    };
+    let l = hx::dmp::learn_from_spec(&args.demo, &opt, &src)?;
+    let out = args
+        .output
+        .unwrap_or_else(|| hx::dmp::default_model_path(&args.demo));
+    ModelFile::new(&l.dmp, &l.demo, &args.demo).write(&out)?;
+    println!(
+        "learned {} DMPs ({} encoding, {} basis functions each) from {} samples over {:.2} s -> {}",
+        l.dmp.encoding.forcing_dims(),
+        l.dmp.encoding.name(),
+        l.dmp.basis.len(),
+        l.demo.t.len(),
+        l.dmp.duration,
+        out.display()
+    );
+    let e = &l.errors;
+    println!(
+        "reproduction vs demo: position RMSE {:.4} mm (max {:.4} mm), orientation RMSE {:.4} deg (max {:.4} deg)",
+        e.position_rmse * 1e3,
+        e.position_max * 1e3,
+        e.orientation_rmse.to_degrees(),
+        e.orientation_max.to_degrees()
+    );
+    if let Some(d) = l.reproduction.drift {
+        println!(
+            "orthogonality drift before re-orthonormalisation: max |x.z| {:.2e}, max ||x|-1| {:.2e}, max ||z|-1| {:.2e}",
+            d.max_dot, d.max_x_norm, d.max_z_norm
+        );
+    }
+    Ok(())
+}
