@@ -6,6 +6,10 @@
 mod evaluate;
 #[path = "hx/inspect.rs"]
 mod inspect;
+#[path = "hx/learn.rs"]
+mod learn;
+#[path = "hx/reproduce.rs"]
+mod reproduce;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -36,6 +40,10 @@ enum Cmd {
     Hand(hand::Args),
     /// Table I, Welch's t-tests and Fig. 7/8 from manipulation run logs.
     Evaluate(evaluate::Args),
+    /// Learn DMPs of the virtual object frame from a demonstration (hx/rosbag2 MCAP, DMPBBO text, task).
+    Learn(learn::Args),
+    /// Reproduce a learned motion with a new start, goal and duration.
+    Reproduce(reproduce::Args),
 }
 
 fn main() -> ExitCode {
@@ -61,6 +69,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Cmd::Gfo(a) => gfo::run(a),
         Cmd::Hand(a) => hand::run(a),
         Cmd::Evaluate(a) => evaluate::run(a),
+        Cmd::Learn(a) => learn::run(a),
+        Cmd::Reproduce(a) => reproduce::run(a),
     }
 }
 
