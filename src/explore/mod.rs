@@ -1,1 +1,27 @@
-//! Haptic exploration (paper Sec. IV-B): stage 1 normals, stage 2 friction cone search, slip detection.
+//! Haptic exploration (paper Sec. IV-B, Alg. 1-2, eq. 2-6): after the initial grasp, find each contact's
+//! surface normal and the friction coefficient by touch alone, safely, and write the contact model.
+//!
+//! - [`math`]: the pure parts (slip detection eq. 5, normal eq. 2, search eq. 3-4, `mu = tan(alpha_mu)`).
+//! - [`explore`] / [`explore_into`]: the procedure driving any [`crate::hand::Hand`] (stage 1 then stage 2,
+//!   sequential or parallel search, regrasp between trials, balanced forces, safety stops).
+//! - [`estimate`]: the pure function from an observation stream ([`Trace`]) to a [`ContactModel`]; the
+//!   online model is built with it, and [`reestimate`] applies it to a recorded log.
+//! - [`ContactModel`]: the versioned contact model file, validated on read.
+//! - [`synthetic::PlaneHand`]: a small quasi-static test hand with known normals and friction.
+//!
+//! See `docs/explore.md` for the procedure, the parameters, the log channels and the file format.
+
+mod balance;
+pub mod math;
+mod model;
+mod run;
+pub mod synthetic;
+mod trace;
+
+pub use balance::balance;
+pub use model::*;
+pub use run::{explore, explore_into, Exploration, ExploreParams, Progress, SearchMode};
+pub use trace::{
+    estimate, overall_mu, slip_at, stage1_outcome, virtual_frame, CommandSample, EventRecord,
+    JudgeParams, MarkerSample, TipSample, Trace,
+};

@@ -1,0 +1,215 @@
+//! Pure math of the exploration (paper Sec. IV-B): slip detection (eq. 5), the normal from a slip (eq. 2),
+//! the stage-2 rotation (eq. 3) and binary search (eq. 4), and the friction coefficient of a cone angle.
+
+use nalgebra::{Point3, Rotation3, Unit, Vector3};
+
+/// Thumb-relative displacement of every contact (eq. 5 with the thumb as reference):
+/// `v_i = (p'_i - p'_thumb) - (p_i - p_thumb)`. The thumb's own entry is zero.
+///
+/// The expected position of a contact is its initial offset from the thumb tip, so a rigid translation of
+/// the object (all contacts moving together) is not taken for a slip (Sec. IV-B3).
+pub fn relative_displacements(
+    reference: &[Point3<f64>],
+    current: &[Point3<f64>],
+    thumb: usize,
+) -> Vec<Vector3<f64>> {
+    let r0 = reference[thumb];
+    let r1 = current[thumb];
+    reference
+        .iter()
+        .zip(current)
+        .map(|(p0, p1)| (p1 - r1) - (p0 - r0))
+        .collect()
+}
+
+/// Slip test of eq. 5: `H(||v|| > a_slip)` on a thumb-relative displacement.
+pub fn is_slip(displacement: &Vector3<f64>, a_slip: f64) -> bool {
+    displacement.norm() > a_slip
+}
+
+/// Surface normal estimate from a slip (eq. 2): the part of the applied force direction `f_c` perpendicular
+/// to the slip vector `v_s`, normalised. It points the way the finger presses (into the object).
+///
+/// Returns `None` if the slip vector is zero or parallel to the force (no normal can be told apart).
+pub fn normal_from_slip(force: &Vector3<f64>, slip: &Vector3<f64>) -> Option<Vector3<f64>> {
+    let s = slip.try_normalize(1e-12)?;
+    let v_n = force - s * force.dot(&s);
+    v_n.try_normalize(1e-9 * force.norm().max(1e-300))
+}
+
+/// Angle between two vectors (rad, in `[0, pi]`), robust near 0 and pi (atan2 of cross and dot).
+pub fn angle_between(a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
+    a.cross(b).norm().atan2(a.dot(b))
+}
+
+/// Stage-2 search direction (eq. 3): the unit force at angle `alpha` from the normal `v_n`, in the plane of
+/// `v_n` and the initial force `f_c`, on the side of `f_c`. With `v_R = v_n x f_c` this is
+/// `R(v_R, alpha - theta_0) f_c = R(v_R, alpha) v_n`, where `theta_0 = angle(f_c, v_n)`.
+///
+/// If `f_c` is parallel to `v_n` there is no plane: returns `v_n`.
+pub fn search_direction(v_n: &Vector3<f64>, f_c: &Vector3<f64>, alpha: f64) -> Vector3<f64> {
+    let n = v_n.normalize();
+    match Unit::try_new(n.cross(f_c), 1e-12) {
+        Some(axis) => Rotation3::from_axis_angle(&axis, alpha) * n,
+        None => n,
+    }
+}
+
+/// Next binary-search rotation of eq. 4: `-|theta|/2` after a slip, `+|theta|/2` otherwise.
+pub fn next_theta(theta: f64, slipped: bool) -> f64 {
+    if slipped {
+        -theta.abs() / 2.0
+    } else {
+        theta.abs() / 2.0
+    }
+}
+
+/// The force/normal angles the binary search visits (eq. 3-4), given the slip outcome of each visit.
+///
+/// `theta_0` is the stage-1 angle (which slipped); the first visit is at `theta_0 + theta_1` with
+/// `theta_1 = -theta_0/2`; each outcome halves the step and sets its sign (eq. 4). `outcomes[k]` is the slip
+/// of visit `k`; the returned vector has one more entry than `outcomes` (the next angle to visit), up to `steps`.
+pub fn search_angles(theta_0: f64, outcomes: &[bool], steps: usize) -> Vec<f64> {
+    let mut angles = Vec::with_capacity(steps);
+    let mut theta = -theta_0 / 2.0;
+    let mut a = theta_0;
+    for k in 0..steps {
+        a += theta;
+        angles.push(a);
+        match outcomes.get(k) {
+            Some(&s) => theta = next_theta(theta, s),
+            None => break,
+        }
+    }
+    angles
+}
+
+/// The minimum slipping angle `alpha_mu` (Alg. 2): the smallest force/normal angle that slipped, among the
+/// stage-1 angle `theta_0` (which slipped, or the finger would not be searched) and the stage-2 visits.
+///
+/// If no stage-2 visit slipped, `alpha_mu = theta_0`: the only slipping angle seen is the stage-1 one.
+pub fn min_slip_angle(theta_0: f64, history: &[(f64, bool)]) -> f64 {
+    history
+        .iter()
+        .filter(|(_, s)| *s)
+        .map(|(a, _)| *a)
+        .fold(theta_0, f64::min)
+}
+
+/// Friction coefficient of a cone half-angle: `mu = tan(alpha_mu)`.
+///
+/// The paper writes `mu = arctan(alpha_mu)`; that is a slip: the Coulomb cone `|f_t| <= mu |f_n|` has
+/// half-angle `atan(mu)`, so the coefficient is the tangent of the angle.
+pub fn mu_of_angle(alpha_mu: f64) -> f64 {
+    alpha_mu.tan()
+}
+
+/// Mid-range centre of the contact points (Sec. IV-A): per axis, `(max + min) / 2`.
+pub fn mid_range(points: &[Point3<f64>]) -> Point3<f64> {
+    let mut lo = Vector3::repeat(f64::INFINITY);
+    let mut hi = Vector3::repeat(f64::NEG_INFINITY);
+    for p in points {
+        lo = lo.inf(&p.coords);
+        hi = hi.sup(&p.coords);
+    }
+    Point3::from((lo + hi) / 2.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn object_translation_is_not_a_slip() {
+        let p0 = vec![
+            Point3::new(0.0, 0.03, 0.0),
+            Point3::new(0.02, 0.03, 0.0),
+            Point3::new(0.0, -0.03, 0.0),
+        ];
+        let shift = Vector3::new(0.004, -0.002, 0.003);
+        let p1: Vec<_> = p0.iter().map(|p| p + shift).collect();
+        let d = relative_displacements(&p0, &p1, 2);
+        assert!(d.iter().all(|v| v.norm() < 1e-15));
+        let mut p2 = p1.clone();
+        p2[1] += Vector3::new(0.0014, 0.0, 0.0);
+        let d = relative_displacements(&p0, &p2, 2);
+        assert!(is_slip(&d[1], 0.0013));
+        assert!(!is_slip(&d[0], 0.0013));
+    }
+
+    #[test]
+    fn normal_from_slip_is_perpendicular_and_coplanar() {
+        let n = Vector3::new(0.0, 0.0, -1.0);
+        let f = Vector3::new(0.5, 0.2, -1.0);
+        let slip = Vector3::new(0.5, 0.2, 0.0) * 0.003; // sliding along the tangential part
+        let v = normal_from_slip(&f, &slip).unwrap();
+        assert!((v - n).norm() < 1e-12);
+        assert!(v.dot(&slip).abs() < 1e-12);
+        assert!(v.dot(&f.cross(&slip)).abs() < 1e-12);
+        assert!(normal_from_slip(&f, &Vector3::zeros()).is_none());
+        assert!(normal_from_slip(&f, &f).is_none());
+    }
+
+    #[test]
+    fn search_direction_spans_normal_to_force() {
+        let n = Vector3::new(0.0, 0.0, -1.0);
+        let f = Vector3::new(1.0, 0.0, -1.0).normalize();
+        let t0 = angle_between(&f, &n);
+        assert!((search_direction(&n, &f, t0) - f).norm() < 1e-12);
+        assert!((search_direction(&n, &f, 0.0) - n).norm() < 1e-12);
+        let m = search_direction(&n, &f, t0 / 2.0);
+        assert!((angle_between(&m, &n) - t0 / 2.0).abs() < 1e-12);
+        assert!((angle_between(&m, &f) - t0 / 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn binary_search_brackets_the_cone() {
+        // A cone of half-angle 0.5 rad searched from theta_0 = 1.0: slip iff angle > 0.5.
+        let cone = 0.5;
+        let t0 = 1.0;
+        let mut outcomes = vec![];
+        let mut history = vec![];
+        for _ in 0..5 {
+            let a = *search_angles(t0, &outcomes, 5).last().unwrap();
+            let s = a > cone;
+            history.push((a, s));
+            outcomes.push(s);
+        }
+        assert_eq!(history.len(), 5);
+        assert!((history[0].0 - 0.5).abs() < 1e-15);
+        let alpha = min_slip_angle(t0, &history);
+        let stick = history
+            .iter()
+            .filter(|h| !h.1)
+            .map(|h| h.0)
+            .fold(0.0, f64::max);
+        assert!(alpha > cone && stick <= cone);
+        assert!(alpha - stick <= t0 / 32.0 + 1e-12);
+        assert_eq!(search_angles(t0, &outcomes, 5).len(), 5);
+    }
+
+    #[test]
+    fn no_slip_in_stage2_keeps_stage1_angle() {
+        let h = [(0.5, false), (0.75, false), (0.875, false)];
+        assert_eq!(min_slip_angle(1.0, &h), 1.0);
+    }
+
+    #[test]
+    fn mu_is_tangent_not_arctangent() {
+        let alpha = 0.5f64.atan();
+        assert!((mu_of_angle(alpha) - 0.5).abs() < 1e-15);
+        assert!((mu_of_angle(alpha) - alpha.atan()).abs() > 0.05);
+    }
+
+    #[test]
+    fn mid_range_ignores_finger_density() {
+        let p = [
+            Point3::new(0.0, 0.03, 0.0),
+            Point3::new(0.01, 0.03, 0.0),
+            Point3::new(0.02, 0.03, 0.0),
+            Point3::new(0.01, -0.03, 0.02),
+        ];
+        let c = mid_range(&p);
+        assert!((c - Point3::new(0.01, 0.0, 0.01)).norm() < 1e-15);
+    }
+}

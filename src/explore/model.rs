@@ -1,0 +1,411 @@
+//! The contact model file (`contact.json`, version 1): what the exploration found, validated when read.
+
+use crate::error::{check_finite, Error, Result};
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Version of the contact model format written by this build.
+pub const CONTACT_MODEL_VERSION: u32 = 1;
+
+/// The result of an exploration: per-contact normals and friction, and how they were found.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContactModel {
+    /// Format version ([`CONTACT_MODEL_VERSION`]).
+    pub version: u32,
+    /// Object id (e.g. `obj2`), as given by the caller.
+    pub object: String,
+    /// The hand that explored.
+    pub hand: HandInfo,
+    /// The virtual object frame at the start (eq. 1), palm frame: the "object frame" of the contact points.
+    pub object_frame: FramePose,
+    /// One entry per finger, in the hand's finger order.
+    pub fingers: Vec<FingerModel>,
+    /// Overall friction coefficient of the (assumed uniform) surface: the minimum of the per-finger
+    /// estimates (see [`overall_mu`](super::overall_mu)); `None` when no finger slipped in stage 1.
+    pub mu: Option<f64>,
+    /// How `mu` was made from the per-finger estimates (`"min"`).
+    pub mu_rule: String,
+    /// Exploration parameters that decide the result.
+    pub params: ModelParams,
+    /// Sim (or robot) time spent.
+    pub duration: Durations,
+    /// Number of force trials (stage 1 counts one).
+    pub trials: usize,
+    /// How far the object moved during the exploration.
+    pub object_displacement: Displacement,
+    /// The truth, when the caller knows it (a simulator).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ground_truth: Option<GroundTruth>,
+    /// Errors against the truth, when it is known.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub errors: Option<ModelErrors>,
+}
+
+/// The hand's fingers and thumb.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HandInfo {
+    /// Finger names, in order.
+    pub fingers: Vec<String>,
+    /// Index of the thumb (slip reference).
+    pub thumb: usize,
+}
+
+/// A pose in the palm frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FramePose {
+    /// Origin (m).
+    pub position: [f64; 3],
+    /// Orientation quaternion `[x, y, z, w]`.
+    pub orientation: [f64; 4],
+}
+
+/// One stage-2 visit: the force/normal angle tried and whether the finger slipped.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SearchStep {
+    /// Angle between the commanded force and the normal estimate (rad).
+    pub angle: f64,
+    /// Slip detected (eq. 5).
+    pub slipped: bool,
+}
+
+/// What the exploration found at one contact.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FingerModel {
+    /// Finger name.
+    pub name: String,
+    /// Initial contact point in the object frame (m).
+    pub contact_object: [f64; 3],
+    /// Initial contact point in the palm frame (m).
+    pub contact_palm: [f64; 3],
+    /// Initial (centre-bound) force direction, unit, palm frame.
+    pub initial_force_direction: [f64; 3],
+    /// The finger slipped under the initial force (stage 1).
+    pub slipped_stage1: bool,
+    /// Thumb-relative slip vector of stage 1 (m, palm frame), if it slipped.
+    #[serde(default)]
+    pub slip_vector: Option<[f64; 3]>,
+    /// Surface normal estimate, unit, palm frame, pointing INTO the object (the way the finger presses).
+    pub normal: [f64; 3],
+    /// The same normal in the object frame.
+    pub normal_object: [f64; 3],
+    /// Stage-2 search history, in order.
+    pub search: Vec<SearchStep>,
+    /// Minimum slipping angle (rad): the smallest slipping force/normal angle, the stage-1 one included.
+    #[serde(default)]
+    pub alpha_mu: Option<f64>,
+    /// This finger's friction estimate `tan(alpha_mu)`.
+    #[serde(default)]
+    pub mu: Option<f64>,
+}
+
+/// Parameters that decide the model (recorded so a reader knows how it was made).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelParams {
+    /// Slip threshold a_slip (m).
+    pub slip_threshold: f64,
+    /// Settling time after a force change before the slip reference is taken (s).
+    pub settle_s: f64,
+    /// Stage-2 search mode: `"sequential"` or `"parallel"`.
+    pub mode: String,
+    /// Binary-search steps per finger.
+    pub search_steps: usize,
+}
+
+/// Time spent (s).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Durations {
+    /// Whole exploration.
+    pub total_s: f64,
+    /// Stage 1 (centre-bound grasp and the regrasp along the normals).
+    pub stage1_s: f64,
+    /// Stage 2 (search trials, their regrasps, the final regrasp).
+    pub stage2_s: f64,
+}
+
+/// Object motion during the exploration, relative to its pose at the start.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Displacement {
+    /// Largest translation (m).
+    pub max_m: f64,
+    /// Translation at the end (m).
+    pub final_m: f64,
+    /// Largest rotation (rad); 0 when measured from the thumb.
+    pub max_rotation_rad: f64,
+    /// `"marker"` (object tracker) or `"thumb"` (thumb tip, when no marker was seen).
+    pub source: String,
+}
+
+/// The truth a simulator knows, given by the caller.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GroundTruth {
+    /// True surface normal at each initial contact, unit, palm frame at the start, pointing INTO the object.
+    pub normals: Vec<[f64; 3]>,
+    /// True friction coefficient.
+    pub mu: f64,
+}
+
+/// Errors of the model against the truth.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelErrors {
+    /// Angle between estimated and true normal, per finger (deg).
+    pub normal_deg: Vec<f64>,
+    /// Median of `normal_deg` (deg).
+    pub normal_deg_median: f64,
+    /// Largest of `normal_deg` (deg).
+    pub normal_deg_max: f64,
+    /// `|mu - mu_true|` of each finger's own estimate (None where the finger was not searched).
+    pub finger_mu_abs: Vec<Option<f64>>,
+    /// `|mu - mu_true|` of the overall estimate, if there is one.
+    pub mu_abs: Option<f64>,
+}
+
+fn unit_check(src: &str, field: &str, v: &[f64; 3]) -> Result<()> {
+    check_finite(src, field, v)?;
+    let n = Vector3::from(*v).norm();
+    if (n - 1.0).abs() > 1e-6 {
+        return Err(Error::invalid_found(
+            src,
+            field,
+            "a unit vector",
+            format!("norm {n}"),
+        ));
+    }
+    Ok(())
+}
+
+impl GroundTruth {
+    /// Checks the truth against the number of fingers.
+    pub fn validate(&self, src: &str, fingers: usize) -> Result<()> {
+        if self.normals.len() != fingers {
+            return Err(Error::invalid_found(
+                src,
+                "ground_truth.normals",
+                format!("one normal per finger ({fingers})"),
+                self.normals.len(),
+            ));
+        }
+        for (i, n) in self.normals.iter().enumerate() {
+            unit_check(src, &format!("ground_truth.normals[{i}]"), n)?;
+        }
+        check_finite(src, "ground_truth.mu", &[self.mu])?;
+        if self.mu < 0.0 {
+            return Err(Error::invalid_found(
+                src,
+                "ground_truth.mu",
+                "mu >= 0",
+                self.mu,
+            ));
+        }
+        Ok(())
+    }
+
+    /// The errors of `model` against this truth.
+    pub fn errors(&self, fingers: &[FingerModel], mu: Option<f64>) -> ModelErrors {
+        let normal_deg: Vec<f64> = fingers
+            .iter()
+            .zip(&self.normals)
+            .map(|(f, n)| {
+                super::math::angle_between(&Vector3::from(f.normal), &Vector3::from(*n))
+                    .to_degrees()
+            })
+            .collect();
+        let mut sorted = normal_deg.clone();
+        sorted.sort_by(f64::total_cmp);
+        let k = sorted.len();
+        let median = if k == 0 {
+            0.0
+        } else if k % 2 == 1 {
+            sorted[k / 2]
+        } else {
+            (sorted[k / 2 - 1] + sorted[k / 2]) / 2.0
+        };
+        ModelErrors {
+            normal_deg_median: median,
+            normal_deg_max: sorted.last().copied().unwrap_or(0.0),
+            normal_deg,
+            finger_mu_abs: fingers
+                .iter()
+                .map(|f| f.mu.map(|m| (m - self.mu).abs()))
+                .collect(),
+            mu_abs: mu.map(|m| (m - self.mu).abs()),
+        }
+    }
+}
+
+impl ContactModel {
+    /// Reads and validates a contact model file; errors name the file and the field.
+    pub fn load(path: &Path) -> Result<ContactModel> {
+        let m: ContactModel = crate::output::read_json(path)?;
+        m.validate(&path.display().to_string())?;
+        Ok(m)
+    }
+
+    /// Validates and writes the model atomically (pretty JSON).
+    pub fn save(&self, path: &Path) -> Result<()> {
+        self.validate(&path.display().to_string())?;
+        crate::output::write_json_atomic(path, self)
+    }
+
+    /// Checks every invariant of the format; `src` names the file in errors.
+    pub fn validate(&self, src: &str) -> Result<()> {
+        if self.version != CONTACT_MODEL_VERSION {
+            return Err(Error::invalid_found(
+                src,
+                "version",
+                format!("{CONTACT_MODEL_VERSION}"),
+                self.version,
+            ));
+        }
+        let n = self.hand.fingers.len();
+        if n < 2 {
+            return Err(Error::invalid_found(
+                src,
+                "hand.fingers",
+                "at least 2 fingers",
+                n,
+            ));
+        }
+        if self.hand.thumb >= n {
+            return Err(Error::invalid_found(
+                src,
+                "hand.thumb",
+                format!("a finger index below {n}"),
+                self.hand.thumb,
+            ));
+        }
+        if self.fingers.len() != n {
+            return Err(Error::invalid_found(
+                src,
+                "fingers",
+                format!("one entry per finger of hand.fingers ({n})"),
+                self.fingers.len(),
+            ));
+        }
+        check_finite(src, "object_frame.position", &self.object_frame.position)?;
+        check_finite(
+            src,
+            "object_frame.orientation",
+            &self.object_frame.orientation,
+        )?;
+        let qn = nalgebra::Vector4::from(self.object_frame.orientation).norm();
+        if (qn - 1.0).abs() > 1e-6 {
+            return Err(Error::invalid_found(
+                src,
+                "object_frame.orientation",
+                "a unit quaternion [x, y, z, w]",
+                format!("norm {qn}"),
+            ));
+        }
+        for (i, f) in self.fingers.iter().enumerate() {
+            let p = |s: &str| format!("fingers[{i}].{s}");
+            if f.name != self.hand.fingers[i] {
+                return Err(Error::invalid_found(
+                    src,
+                    p("name"),
+                    format!("`{}` (hand.fingers[{i}])", self.hand.fingers[i]),
+                    &f.name,
+                ));
+            }
+            check_finite(src, &p("contact_object"), &f.contact_object)?;
+            check_finite(src, &p("contact_palm"), &f.contact_palm)?;
+            unit_check(
+                src,
+                &p("initial_force_direction"),
+                &f.initial_force_direction,
+            )?;
+            unit_check(src, &p("normal"), &f.normal)?;
+            unit_check(src, &p("normal_object"), &f.normal_object)?;
+            if let Some(s) = &f.slip_vector {
+                check_finite(src, &p("slip_vector"), s)?;
+            }
+            for (k, s) in f.search.iter().enumerate() {
+                check_finite(src, &p(&format!("search[{k}].angle")), &[s.angle])?;
+                if !(0.0..=std::f64::consts::PI).contains(&s.angle) {
+                    return Err(Error::invalid_found(
+                        src,
+                        p(&format!("search[{k}].angle")),
+                        "an angle in [0, pi] rad",
+                        s.angle,
+                    ));
+                }
+            }
+            if let Some(a) = f.alpha_mu {
+                check_finite(src, &p("alpha_mu"), &[a])?;
+                if !(0.0..std::f64::consts::FRAC_PI_2).contains(&a) {
+                    return Err(Error::invalid_found(
+                        src,
+                        p("alpha_mu"),
+                        "an angle in [0, pi/2) rad",
+                        a,
+                    ));
+                }
+            }
+            if let Some(m) = f.mu {
+                check_mu(src, &p("mu"), m)?;
+            }
+        }
+        if let Some(m) = self.mu {
+            check_mu(src, "mu", m)?;
+        }
+        check_finite(src, "params.slip_threshold", &[self.params.slip_threshold])?;
+        if self.params.slip_threshold <= 0.0 {
+            return Err(Error::invalid_found(
+                src,
+                "params.slip_threshold",
+                "a positive distance (m)",
+                self.params.slip_threshold,
+            ));
+        }
+        check_finite(src, "params.settle_s", &[self.params.settle_s])?;
+        if self.params.mode != "sequential" && self.params.mode != "parallel" {
+            return Err(Error::invalid_found(
+                src,
+                "params.mode",
+                "`sequential` or `parallel`",
+                &self.params.mode,
+            ));
+        }
+        let d = &self.duration;
+        check_finite(src, "duration", &[d.total_s, d.stage1_s, d.stage2_s])?;
+        let o = &self.object_displacement;
+        check_finite(
+            src,
+            "object_displacement",
+            &[o.max_m, o.final_m, o.max_rotation_rad],
+        )?;
+        if let Some(gt) = &self.ground_truth {
+            gt.validate(src, n)?;
+        }
+        if let Some(e) = &self.errors {
+            check_finite(src, "errors.normal_deg", &e.normal_deg)?;
+            if e.normal_deg.len() != n || e.finger_mu_abs.len() != n {
+                return Err(Error::invalid_found(
+                    src,
+                    "errors",
+                    format!("one entry per finger ({n})"),
+                    e.normal_deg.len(),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+fn check_mu(src: &str, field: &str, m: f64) -> Result<()> {
+    check_finite(src, field, &[m])?;
+    if m < 0.0 {
+        return Err(Error::invalid_found(src, field, "mu >= 0", m));
+    }
+    Ok(())
+}

@@ -1,0 +1,664 @@
+//! The exploration procedure (Alg. 1-2) driving any [`Hand`].
+
+use super::balance::balance;
+use super::math;
+use super::model::{ContactModel, GroundTruth};
+use super::trace::*;
+use crate::error::{Error, Result};
+use crate::hand::{Command, Hand, Observation};
+use nalgebra::{Point3, Vector3};
+use serde_json::json;
+
+/// How stage 2 visits the fingers that slipped in stage 1.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SearchMode {
+    /// One finger at a time, as the paper (every trial searches one finger; the others press along their
+    /// normals).
+    Sequential,
+    /// Every slipping finger in the same trials.
+    ///
+    /// This gives the same decisions as [`SearchMode::Sequential`] because (1) Coulomb's cone is
+    /// scale-invariant: whether finger i slips depends only on the angle between its force and its normal,
+    /// not on the magnitudes that balancing (eq. 6) gives it, nor on the other fingers' forces; (2) slips
+    /// are judged per finger relative to the thumb (eq. 5), so a rigid translation of the object caused by
+    /// another finger's trial is not taken for a slip; (3) balancing keeps the net wrench minimal, so the
+    /// object stays still, and a finger that slips is at once switched to its normal (inside the cone) and
+    /// the forces rebalanced, so one finger's slip does not drag the object under the others. What can
+    /// still differ: object rotation (not cancelled by the thumb reference) and a thumb slip; both are
+    /// bounded by the safety checks and show up as the object displacement in the model.
+    Parallel,
+}
+
+impl SearchMode {
+    /// `"sequential"` or `"parallel"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            SearchMode::Sequential => "sequential",
+            SearchMode::Parallel => "parallel",
+        }
+    }
+
+    /// Parses `sequential` / `parallel`.
+    pub fn parse(s: &str) -> Result<SearchMode> {
+        match s {
+            "sequential" => Ok(SearchMode::Sequential),
+            "parallel" => Ok(SearchMode::Parallel),
+            _ => Err(Error::invalid_found(
+                "exploration parameters",
+                "mode",
+                "`sequential` or `parallel`",
+                s,
+            )),
+        }
+    }
+}
+
+/// Exploration parameters (SI).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExploreParams {
+    /// Slip threshold a_slip of eq. 5 (m); the paper's 1.3 mm.
+    pub slip_threshold: f64,
+    /// Longest hold of the stage-1 centre-bound grasp (s); the paper's 3 s.
+    pub stage1_hold_s: f64,
+    /// Longest hold of one stage-2 trial (s).
+    pub trial_hold_s: f64,
+    /// Time after a force change before the slip reference is taken (s).
+    pub settle_s: f64,
+    /// Binary-search steps per finger (eq. 4); the paper's 5.
+    pub search_steps: usize,
+    /// Lower bound of the force magnitudes of eq. 6 (N, > 0).
+    pub force_min: f64,
+    /// Upper bound of the force magnitudes of eq. 6 (N).
+    pub force_max: f64,
+    /// A regrasp ends when every contact is this close to its initial point (m).
+    pub regrasp_tolerance: f64,
+    /// Longest regrasp (s).
+    pub regrasp_timeout_s: f64,
+    /// The exploration stops if the object moves more than this from its start pose (m).
+    pub max_object_displacement: f64,
+    /// The exploration stops if a finger has lost touch for longer than this (s).
+    pub touch_grace_s: f64,
+    /// Stage-2 search mode.
+    pub mode: SearchMode,
+}
+
+impl Default for ExploreParams {
+    fn default() -> Self {
+        ExploreParams {
+            slip_threshold: 1.3e-3,
+            stage1_hold_s: 3.0,
+            trial_hold_s: 0.75,
+            settle_s: 0.05,
+            search_steps: 5,
+            force_min: 1.0,
+            force_max: 4.0,
+            regrasp_tolerance: 0.3e-3,
+            regrasp_timeout_s: 1.0,
+            max_object_displacement: 10e-3,
+            touch_grace_s: 0.05,
+            mode: SearchMode::Parallel,
+        }
+    }
+}
+
+impl ExploreParams {
+    /// The parameters that decide the model from the observations.
+    pub fn judge(&self) -> JudgeParams {
+        JudgeParams {
+            slip_threshold: self.slip_threshold,
+            settle_s: self.settle_s,
+        }
+    }
+
+    /// Checks every parameter.
+    pub fn validate(&self) -> Result<()> {
+        let src = "exploration parameters";
+        let pos = [
+            ("slip_threshold", self.slip_threshold),
+            ("stage1_hold_s", self.stage1_hold_s),
+            ("trial_hold_s", self.trial_hold_s),
+            ("force_min", self.force_min),
+            ("force_max", self.force_max),
+            ("regrasp_tolerance", self.regrasp_tolerance),
+            ("regrasp_timeout_s", self.regrasp_timeout_s),
+            ("max_object_displacement", self.max_object_displacement),
+        ];
+        for (f, v) in pos {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(Error::invalid_found(src, f, "a positive finite number", v));
+            }
+        }
+        for (f, v) in [
+            ("settle_s", self.settle_s),
+            ("touch_grace_s", self.touch_grace_s),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(Error::invalid_found(src, f, "a finite number >= 0", v));
+            }
+        }
+        if self.force_max < self.force_min {
+            return Err(Error::invalid_found(
+                src,
+                "force_max",
+                "force_max >= force_min",
+                self.force_max,
+            ));
+        }
+        if self.search_steps == 0 || self.search_steps > 30 {
+            return Err(Error::invalid_found(
+                src,
+                "search_steps",
+                "1..=30",
+                self.search_steps,
+            ));
+        }
+        if self.settle_s >= self.trial_hold_s {
+            return Err(Error::invalid_found(
+                src,
+                "settle_s",
+                "less than trial_hold_s",
+                self.settle_s,
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// A progress report: one per stage (and per stage-2 trial).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Progress {
+    /// `"stage1"`, `"stage2"` or `"explore"`.
+    pub stage: String,
+    /// What happened, for a human.
+    pub message: String,
+}
+
+/// The result of an exploration.
+#[derive(Debug, Clone)]
+pub struct Exploration {
+    /// The contact model (built from `trace` by [`estimate`]).
+    pub model: ContactModel,
+    /// Everything observed, commanded and decided (what the log holds).
+    pub trace: Trace,
+}
+
+struct Explorer<'a, H: Hand + ?Sized> {
+    hand: &'a mut H,
+    p: &'a ExploreParams,
+    trace: &'a mut Trace,
+    progress: &'a mut dyn FnMut(&Progress),
+    n: usize,
+    thumb: usize,
+    obs: Observation,
+    sample: TipSample,
+    init: Vec<Point3<f64>>,
+    marker0: Option<nalgebra::Isometry3<f64>>,
+    thumb0: Point3<f64>,
+    lost_since: Vec<Option<f64>>,
+}
+
+fn sample_of(o: &Observation) -> TipSample {
+    TipSample {
+        t: o.t,
+        position: o.tips.iter().map(|p| arr(&p.coords)).collect(),
+        force: o.forces.iter().map(arr).collect(),
+        touch: o.touch.clone(),
+    }
+}
+
+/// Runs the whole exploration (stage 1 then stage 2) on `hand`, which must already hold the object with
+/// every finger in touch. `object` names the object in the model; `truth`, if known (a simulator), is
+/// recorded and the model's errors computed against it. `trace` receives every observation, command and
+/// event, also when the exploration fails (so the log of a failed run can be written); the model is
+/// returned only on success.
+pub fn explore_into<H: Hand + ?Sized>(
+    hand: &mut H,
+    params: &ExploreParams,
+    object: &str,
+    truth: Option<&GroundTruth>,
+    trace: &mut Trace,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<ContactModel> {
+    params.validate()?;
+    let layout = hand.layout().clone();
+    let n = layout.fingers.len();
+    let thumb = layout.thumb;
+    if n < 2 || thumb >= n {
+        return Err(Error::invalid_found(
+            "hand layout",
+            "fingers",
+            "at least 2 fingers and a thumb among them",
+            format!("{n} fingers, thumb {thumb}"),
+        ));
+    }
+    if let Some(g) = truth {
+        g.validate("ground truth", n)?;
+    }
+    let obs = hand.observe();
+    if obs.tips.len() != n || obs.touch.len() != n || obs.forces.len() != n {
+        return Err(Error::invalid_found(
+            "hand observation",
+            "tips",
+            format!("{n} fingertips"),
+            obs.tips.len(),
+        ));
+    }
+    if let Some(i) = obs.touch.iter().position(|t| !t) {
+        return Err(Error::failed(format!(
+            "exploration needs every finger in touch at the start; {} is not",
+            layout.fingers[i]
+        )));
+    }
+    let sample = sample_of(&obs);
+    let mut ex = Explorer {
+        n,
+        thumb,
+        init: obs.tips.clone(),
+        marker0: obs.marker,
+        thumb0: obs.tips[thumb],
+        lost_since: vec![None; n],
+        sample,
+        obs,
+        hand,
+        p: params,
+        trace,
+        progress,
+    };
+    ex.record_obs();
+    ex.event(
+        "explore",
+        "start",
+        None,
+        serde_json::to_value(StartData {
+            object: object.to_string(),
+            fingers: layout.fingers.clone(),
+            thumb,
+            mode: params.mode.name().into(),
+            search_steps: params.search_steps,
+        })
+        .map_err(|e| Error::failed(format!("start event: {e}")))?,
+    );
+    if let Some(g) = truth {
+        ex.event(
+            "explore",
+            "ground_truth",
+            None,
+            serde_json::to_value(g).map_err(|e| Error::failed(format!("truth event: {e}")))?,
+        );
+    }
+    let r = ex.run();
+    if let Err(e) = &r {
+        let reason = e.to_string();
+        ex.event("explore", "abort", None, json!({ "reason": reason }));
+        return Err(Error::failed(format!("exploration stopped: {reason}")));
+    }
+    ex.event("explore", "end", None, json!({}));
+    let model = estimate(ex.trace, &params.judge(), "exploration")?;
+    let online = r?;
+    // The online decisions and the model come from the same function: a mismatch is a bug.
+    for (i, f) in model.fingers.iter().enumerate() {
+        let got: Vec<bool> = f.search.iter().map(|s| s.slipped).collect();
+        if f.slipped_stage1 != online[i].0 || got != online[i].1 {
+            return Err(Error::failed(format!(
+                "internal: online slip decisions of {} differ from the estimate",
+                f.name
+            )));
+        }
+    }
+    (ex.progress)(&Progress {
+        stage: "explore".into(),
+        message: format!(
+            "done in {:.2} s sim time (stage 1 {:.2} s, stage 2 {:.2} s, {} trials), mu = {}",
+            model.duration.total_s,
+            model.duration.stage1_s,
+            model.duration.stage2_s,
+            model.trials,
+            model
+                .mu
+                .map(|m| format!("{m:.3}"))
+                .unwrap_or_else(|| "unknown (no slip)".into())
+        ),
+    });
+    Ok(model)
+}
+
+/// [`explore_into`] with a fresh trace, returned with the model.
+pub fn explore<H: Hand + ?Sized>(
+    hand: &mut H,
+    params: &ExploreParams,
+    object: &str,
+    truth: Option<&GroundTruth>,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<Exploration> {
+    let mut trace = Trace::default();
+    let model = explore_into(hand, params, object, truth, &mut trace, progress)?;
+    Ok(Exploration { model, trace })
+}
+
+/// Per finger: (slipped in stage 1, stage-2 slip outcomes).
+type Online = Vec<(bool, Vec<bool>)>;
+
+impl<H: Hand + ?Sized> Explorer<'_, H> {
+    fn event(&mut self, stage: &str, kind: &str, finger: Option<usize>, data: serde_json::Value) {
+        self.trace.events.push(EventRecord {
+            t: self.obs.t,
+            stage: stage.into(),
+            kind: kind.into(),
+            finger,
+            data,
+        });
+    }
+
+    fn say(&mut self, stage: &str, message: String) {
+        (self.progress)(&Progress {
+            stage: stage.into(),
+            message,
+        });
+    }
+
+    fn record_obs(&mut self) {
+        self.trace.tips.push(self.sample.clone());
+        if let Some(m) = &self.obs.marker {
+            let q = m.rotation.quaternion();
+            self.trace.markers.push(MarkerSample {
+                t: self.obs.t,
+                position: arr(&m.translation.vector),
+                orientation: [q.i, q.j, q.k, q.w],
+            });
+        }
+    }
+
+    /// Commands, advances one period, observes, records and checks safety.
+    fn step(&mut self, cmd: &Command, status: &str) -> Result<()> {
+        let forces = cmd
+            .tip_forces
+            .clone()
+            .unwrap_or_else(|| vec![Vector3::zeros(); self.n]);
+        self.trace.commands.push(CommandSample {
+            t: self.obs.t,
+            force: forces.iter().map(arr).collect(),
+            status: status.into(),
+        });
+        self.hand.command(cmd)?;
+        if !self.hand.advance()? {
+            return Err(Error::failed("the hand stopped (no more data)"));
+        }
+        let obs = self.hand.observe();
+        if obs.tips.len() != self.n || obs.touch.len() != self.n || obs.forces.len() != self.n {
+            return Err(Error::failed(format!(
+                "the hand reported {} fingertips, expected {}",
+                obs.tips.len(),
+                self.n
+            )));
+        }
+        if obs
+            .tips
+            .iter()
+            .any(|p| !p.coords.iter().all(|v| v.is_finite()))
+        {
+            return Err(Error::failed(
+                "the hand reported a non-finite fingertip position",
+            ));
+        }
+        self.obs = obs;
+        self.sample = sample_of(&self.obs);
+        self.record_obs();
+        self.safety()
+    }
+
+    fn safety(&mut self) -> Result<()> {
+        let t = self.obs.t;
+        for i in 0..self.n {
+            if self.obs.touch[i] {
+                self.lost_since[i] = None;
+            } else {
+                let since = *self.lost_since[i].get_or_insert(t);
+                if t - since >= self.p.touch_grace_s {
+                    return Err(Error::failed(format!(
+                        "finger {} lost touch at t = {since:.3} s",
+                        self.hand.layout().fingers[i]
+                    )));
+                }
+            }
+        }
+        let moved = match (&self.marker0, &self.obs.marker) {
+            (Some(m0), Some(m)) => (m.translation.vector - m0.translation.vector).norm(),
+            _ => (self.obs.tips[self.thumb] - self.thumb0).norm(),
+        };
+        if moved > self.p.max_object_displacement {
+            return Err(Error::failed(format!(
+                "the object moved {:.1} mm (limit {:.1} mm) at t = {t:.3} s",
+                moved * 1e3,
+                self.p.max_object_displacement * 1e3
+            )));
+        }
+        Ok(())
+    }
+
+    fn balanced(&self, dirs: &[Vector3<f64>]) -> Result<Vec<Vector3<f64>>> {
+        let c = math::mid_range(&self.obs.tips);
+        let k = balance(&self.obs.tips, dirs, &c, self.p.force_min, self.p.force_max)?;
+        Ok(dirs.iter().zip(k).map(|(d, k)| d * k).collect())
+    }
+
+    /// Position control back to the initial contacts (relative to the thumb, which holds still), pressing
+    /// along `dirs` with balanced forces.
+    fn regrasp(&mut self, stage: &str, dirs: &[Vector3<f64>]) -> Result<()> {
+        self.event(stage, "regrasp_start", None, json!({}));
+        let t0 = self.obs.t;
+        let forces = self.balanced(dirs)?;
+        loop {
+            let th = self.obs.tips[self.thumb];
+            let targets: Vec<Point3<f64>> = (0..self.n)
+                .map(|i| {
+                    if i == self.thumb {
+                        th
+                    } else {
+                        th + (self.init[i] - self.init[self.thumb])
+                    }
+                })
+                .collect();
+            let err = (0..self.n)
+                .map(|i| (self.obs.tips[i] - targets[i]).norm())
+                .fold(0.0, f64::max);
+            let done = err <= self.p.regrasp_tolerance;
+            if done || self.obs.t - t0 >= self.p.regrasp_timeout_s {
+                self.event(
+                    stage,
+                    "regrasp_end",
+                    None,
+                    json!({ "converged": done, "max_error_m": err }),
+                );
+                return Ok(());
+            }
+            let cmd = Command {
+                tip_forces: Some(forces.clone()),
+                tip_targets: Some(targets),
+                gravity_compensation: true,
+                ..Default::default()
+            };
+            self.step(&cmd, "regrasp")?;
+        }
+    }
+
+    /// One force trial: `dirs` for every finger, balanced; the `searched` fingers are judged for slip and
+    /// a slipping one is switched to `safe(i, slip)`. Ends when every searched finger slipped or after
+    /// `hold` s. Returns the slip vector of each finger (None: no slip).
+    fn trial(
+        &mut self,
+        stage: &str,
+        index: usize,
+        mut dirs: Vec<Vector3<f64>>,
+        searched: &[usize],
+        hold: f64,
+        safe: &dyn Fn(usize, &Vector3<f64>) -> Vector3<f64>,
+    ) -> Result<Vec<Option<Vector3<f64>>>> {
+        let t_start = self.obs.t;
+        self.event(
+            stage,
+            "trial_start",
+            None,
+            json!({
+                "trial": index,
+                "searched": searched,
+                "directions": dirs.iter().map(arr).collect::<Vec<_>>(),
+            }),
+        );
+        let mut reference: Option<TipSample> = None;
+        let mut slips: Vec<Option<Vector3<f64>>> = vec![None; self.n];
+        let mut forces = self.balanced(&dirs)?;
+        loop {
+            match &reference {
+                None => {
+                    if is_reference_time(self.obs.t, t_start, self.p.settle_s) {
+                        reference = Some(self.sample.clone());
+                    }
+                }
+                Some(r) => {
+                    let mut changed = false;
+                    for &i in searched {
+                        if slips[i].is_some() {
+                            continue;
+                        }
+                        if let Some(d) =
+                            slip_at(r, &self.sample, i, self.thumb, self.p.slip_threshold)
+                        {
+                            slips[i] = Some(d);
+                            dirs[i] = safe(i, &d);
+                            changed = true;
+                            self.event(
+                                stage,
+                                "slip",
+                                Some(i),
+                                json!({ "trial": index, "displacement": arr(&d), "distance_m": d.norm() }),
+                            );
+                        }
+                    }
+                    if changed {
+                        forces = self.balanced(&dirs)?;
+                    }
+                }
+            }
+            let all = searched.iter().all(|&i| slips[i].is_some());
+            if (all && !searched.is_empty()) || self.obs.t - t_start >= hold {
+                self.event(stage, "trial_end", None, json!({ "trial": index }));
+                return Ok(slips);
+            }
+            let cmd = Command {
+                tip_forces: Some(forces.clone()),
+                gravity_compensation: true,
+                ..Default::default()
+            };
+            self.step(&cmd, "force")?;
+        }
+    }
+
+    fn run(&mut self) -> Result<Online> {
+        let n = self.n;
+        let thumb = self.thumb;
+        let names = self.hand.layout().fingers.clone();
+        // Stage 1 (Alg. 1): centre-bound forces toward the virtual frame origin.
+        let centre = math::mid_range(&self.init);
+        let mut f_c = Vec::with_capacity(n);
+        for (i, p) in self.init.iter().enumerate() {
+            let d = (centre - p).try_normalize(1e-9).ok_or_else(|| {
+                Error::failed(format!("contact {} is at the grasp centre", names[i]))
+            })?;
+            f_c.push(d);
+        }
+        let judged: Vec<usize> = (0..n).filter(|&i| i != thumb).collect();
+        let fc = f_c.clone();
+        let safe1 = move |i: usize, d: &Vector3<f64>| {
+            stage1_outcome(&fc[i], Some(*d))
+                .map(|o| o.1)
+                .unwrap_or(fc[i])
+        };
+        self.say(
+            "stage1",
+            format!("centre-bound grasp, up to {:.1} s", self.p.stage1_hold_s),
+        );
+        let s1 = self.trial(
+            "stage1",
+            0,
+            f_c.clone(),
+            &judged,
+            self.p.stage1_hold_s,
+            &safe1,
+        )?;
+        let outcome: Vec<Option<(Vector3<f64>, Vector3<f64>)>> =
+            (0..n).map(|i| stage1_outcome(&f_c[i], s1[i])).collect();
+        let normals: Vec<Vector3<f64>> = (0..n)
+            .map(|i| outcome[i].map(|o| o.1).unwrap_or(f_c[i]))
+            .collect();
+        let slipping: Vec<usize> = (0..n).filter(|&i| outcome[i].is_some()).collect();
+        self.regrasp("stage1", &normals)?;
+        let list = |v: &[usize]| {
+            v.iter()
+                .map(|&i| names[i].as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        self.say(
+            "stage1",
+            format!(
+                "{} slipped: {}; normals estimated, regrasped along them",
+                slipping.len(),
+                if slipping.is_empty() {
+                    "none".into()
+                } else {
+                    list(&slipping)
+                }
+            ),
+        );
+        // Stage 2 (Alg. 2): binary search of the cone edge for each slipping finger.
+        let mut online: Online = (0..n).map(|i| (outcome[i].is_some(), vec![])).collect();
+        let groups: Vec<Vec<usize>> = match self.p.mode {
+            SearchMode::Parallel if !slipping.is_empty() => vec![slipping.clone()],
+            SearchMode::Parallel => vec![],
+            SearchMode::Sequential => slipping.iter().map(|&i| vec![i]).collect(),
+        };
+        let theta0: Vec<f64> = (0..n)
+            .map(|i| math::angle_between(&f_c[i], &normals[i]))
+            .collect();
+        let nn = normals.clone();
+        let safe2 = move |i: usize, _: &Vector3<f64>| nn[i];
+        let mut index = 0;
+        for group in &groups {
+            for step in 0..self.p.search_steps {
+                let mut dirs = normals.clone();
+                for &i in group {
+                    let a = *math::search_angles(theta0[i], &online[i].1, self.p.search_steps)
+                        .last()
+                        .ok_or_else(|| Error::failed("internal: empty search"))?;
+                    dirs[i] = math::search_direction(&normals[i], &f_c[i], a);
+                }
+                index += 1;
+                let s = self.trial("stage2", index, dirs, group, self.p.trial_hold_s, &safe2)?;
+                for &i in group {
+                    online[i].1.push(s[i].is_some());
+                }
+                self.regrasp("stage2", &normals)?;
+                self.say(
+                    "stage2",
+                    format!(
+                        "trial {index} ({}, step {}/{}): slipped: {}",
+                        list(group),
+                        step + 1,
+                        self.p.search_steps,
+                        list(
+                            &group
+                                .iter()
+                                .copied()
+                                .filter(|&i| s[i].is_some())
+                                .collect::<Vec<_>>()
+                        )
+                    ),
+                );
+            }
+        }
+        if groups.is_empty() {
+            self.say("stage2", "nothing to search (no finger slipped)".into());
+        }
+        Ok(online)
+    }
+}

@@ -1,0 +1,532 @@
+//! The observation stream of an exploration (what the log's channels hold) and the one pure function that
+//! turns it into a contact model: [`estimate`]. The online procedure makes its slip decisions with the same
+//! per-sample test ([`slip_at`]) and builds its model with [`estimate`], so re-estimating from the log at the
+//! same threshold reproduces the online model exactly.
+
+use super::math;
+use super::model::*;
+use crate::error::{Error, Result};
+use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// One reading of the fingertips (`/hand/tips`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TipSample {
+    /// Time (s).
+    pub t: f64,
+    /// Contact points, palm frame (m).
+    pub position: Vec<[f64; 3]>,
+    /// Measured forces (N).
+    pub force: Vec<[f64; 3]>,
+    /// Touch flags.
+    pub touch: Vec<bool>,
+}
+
+/// One fingertip force command (`/hand/command`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CommandSample {
+    /// Time (s).
+    pub t: f64,
+    /// Commanded forces (N), palm frame.
+    pub force: Vec<[f64; 3]>,
+    /// `"force"` or `"regrasp"` (position control to the initial contacts plus these forces).
+    pub status: String,
+}
+
+/// One object pose from the marker tracker (`/object/marker`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MarkerSample {
+    /// Time (s).
+    pub t: f64,
+    /// Position (m).
+    pub position: [f64; 3],
+    /// Quaternion `[x, y, z, w]`.
+    pub orientation: [f64; 4],
+}
+
+/// One exploration event (`/events`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EventRecord {
+    /// Time (s).
+    pub t: f64,
+    /// `"explore"`, `"stage1"` or `"stage2"`.
+    pub stage: String,
+    /// `start`, `end`, `abort`, `ground_truth`, `trial_start`, `trial_end`, `slip`, `regrasp_start`,
+    /// `regrasp_end`.
+    pub kind: String,
+    /// The finger concerned (slip events).
+    pub finger: Option<usize>,
+    /// Kind-specific data (see docs/explore.md).
+    pub data: serde_json::Value,
+}
+
+/// The whole observation stream of an exploration.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Trace {
+    /// `/hand/tips`.
+    pub tips: Vec<TipSample>,
+    /// `/hand/command`.
+    pub commands: Vec<CommandSample>,
+    /// `/object/marker`.
+    pub markers: Vec<MarkerSample>,
+    /// `/events`.
+    pub events: Vec<EventRecord>,
+}
+
+/// The parameters that decide a model from a trace.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JudgeParams {
+    /// Slip threshold a_slip (m).
+    pub slip_threshold: f64,
+    /// Settling time after a trial starts before the slip reference is taken (s).
+    pub settle_s: f64,
+}
+
+pub(crate) fn pt(a: &[f64; 3]) -> Point3<f64> {
+    Point3::new(a[0], a[1], a[2])
+}
+pub(crate) fn v3(a: &[f64; 3]) -> Vector3<f64> {
+    Vector3::new(a[0], a[1], a[2])
+}
+pub(crate) fn arr(v: &Vector3<f64>) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+/// The per-sample slip test (eq. 5, thumb-relative): `Some(displacement)` if `finger` has moved more than
+/// `a_slip` from `reference`, relative to the thumb.
+pub fn slip_at(
+    reference: &TipSample,
+    sample: &TipSample,
+    finger: usize,
+    thumb: usize,
+    a_slip: f64,
+) -> Option<Vector3<f64>> {
+    let d = (pt(&sample.position[finger]) - pt(&sample.position[thumb]))
+        - (pt(&reference.position[finger]) - pt(&reference.position[thumb]));
+    math::is_slip(&d, a_slip).then_some(d)
+}
+
+/// True when a sample at time `t` is the slip reference of a trial started at `t_start`.
+pub fn is_reference_time(t: f64, t_start: f64, settle_s: f64) -> bool {
+    t >= t_start + settle_s
+}
+
+/// A force trial as the events describe it.
+#[derive(Debug, Clone)]
+struct Trial {
+    stage: String,
+    t_start: f64,
+    t_end: f64,
+    searched: Vec<usize>,
+    directions: Vec<Vector3<f64>>,
+    /// Time of the online slip event of each finger in this trial (its force was changed then).
+    stops: Vec<Option<f64>>,
+}
+
+fn field_err(src: &str, field: &str, expected: &str) -> Error {
+    Error::invalid(src, field, expected)
+}
+
+fn parse_dirs(
+    src: &str,
+    v: &serde_json::Value,
+    n: usize,
+    field: &str,
+) -> Result<Vec<Vector3<f64>>> {
+    let a: Vec<[f64; 3]> = serde_json::from_value(v.clone())
+        .map_err(|_| field_err(src, field, "an array of [x, y, z] unit directions"))?;
+    if a.len() != n {
+        return Err(Error::invalid_found(
+            src,
+            field,
+            format!("{n} directions"),
+            a.len(),
+        ));
+    }
+    a.iter()
+        .map(|d| {
+            crate::error::check_finite(src, field, d)?;
+            v3(d)
+                .try_normalize(1e-12)
+                .ok_or_else(|| field_err(src, field, "non-zero directions"))
+        })
+        .collect()
+}
+
+/// Stage-1 outcome of one finger: `Some((slip vector, normal of eq. 2))` if it slipped and the slip tells
+/// a normal apart (a slip parallel to the force does not: the finger is then treated as not slipping).
+pub fn stage1_outcome(
+    f_c: &Vector3<f64>,
+    slip: Option<Vector3<f64>>,
+) -> Option<(Vector3<f64>, Vector3<f64>)> {
+    let s = slip?;
+    math::normal_from_slip(f_c, &s).map(|n| (s, n))
+}
+
+/// What the start event carries.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub(crate) struct StartData {
+    pub object: String,
+    pub fingers: Vec<String>,
+    pub thumb: usize,
+    pub mode: String,
+    pub search_steps: usize,
+}
+
+/// Builds the contact model from an observation stream: the pure function behind both the online model
+/// and offline re-estimation. `src` names the stream (the log file) in errors.
+///
+/// Stage 1: each judged finger's first thumb-relative displacement beyond a_slip within its trial window
+/// (from the reference sample to the trial end, or to its online slip event, after which its force was
+/// changed) gives its slip vector and its normal (eq. 2); a finger that did not slip keeps its centre-bound
+/// direction as normal. Stage 2: every trial that searched a stage-1-slipping finger adds
+/// `(angle(commanded direction, normal), slipped)` to its history; `alpha_mu` = the smallest slipping
+/// angle, the stage-1 angle included; `mu_i = tan(alpha_mu)`; overall mu = [`overall_mu`].
+pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactModel> {
+    if !(p.slip_threshold > 0.0 && p.slip_threshold.is_finite()) {
+        return Err(Error::invalid_found(
+            src,
+            "slip threshold",
+            "a positive distance (m)",
+            p.slip_threshold,
+        ));
+    }
+    let start = trace
+        .events
+        .iter()
+        .find(|e| e.stage == "explore" && e.kind == "start")
+        .ok_or_else(|| field_err(src, "/events", "an `explore` `start` event"))?;
+    let sd: StartData = serde_json::from_value(start.data.clone()).map_err(|e| {
+        Error::invalid_found(
+            src,
+            "/events explore start data",
+            "fingers, thumb, object, mode, search_steps",
+            e,
+        )
+    })?;
+    let n = sd.fingers.len();
+    if n < 2 || sd.thumb >= n {
+        return Err(Error::invalid_found(
+            src,
+            "/events explore start data",
+            "at least 2 fingers and a thumb index among them",
+            format!("{n} fingers, thumb {}", sd.thumb),
+        ));
+    }
+    if let Some(a) = trace.events.iter().find(|e| e.kind == "abort") {
+        return Err(Error::failed(format!(
+            "{src}: the exploration was aborted at t = {:.3} s: {}",
+            a.t,
+            a.data
+                .get("reason")
+                .and_then(|r| r.as_str())
+                .unwrap_or("unknown reason")
+        )));
+    }
+    let end = trace
+        .events
+        .iter()
+        .find(|e| e.stage == "explore" && e.kind == "end")
+        .ok_or_else(|| {
+            field_err(
+                src,
+                "/events",
+                "an `explore` `end` event (the log ends early)",
+            )
+        })?;
+    if trace.tips.is_empty() {
+        return Err(field_err(src, "/hand/tips", "fingertip readings"));
+    }
+    for (k, s) in trace.tips.iter().enumerate() {
+        if s.position.len() != n || s.touch.len() != n || s.force.len() != n {
+            return Err(Error::invalid_found(
+                src,
+                format!("/hand/tips[{k}]"),
+                format!("{n} fingers (as the start event)"),
+                s.position.len(),
+            ));
+        }
+        for a in s.position.iter() {
+            crate::error::check_finite(src, &format!("/hand/tips[{k}].position"), a)?;
+        }
+    }
+    // trials
+    let mut trials: Vec<Trial> = vec![];
+    for (k, e) in trace.events.iter().enumerate() {
+        if e.kind != "trial_start" {
+            continue;
+        }
+        let field = format!("/events[{k}] trial_start data");
+        let searched: Vec<usize> = e
+            .data
+            .get("searched")
+            .and_then(|v| serde_json::from_value(v.clone()).ok())
+            .ok_or_else(|| field_err(src, &field, "`searched`: finger indices"))?;
+        if searched.iter().any(|&i| i >= n || i == sd.thumb) {
+            return Err(field_err(
+                src,
+                &field,
+                "searched fingers: indices below the finger count, not the thumb",
+            ));
+        }
+        let directions = parse_dirs(
+            src,
+            e.data.get("directions").unwrap_or(&serde_json::Value::Null),
+            n,
+            &format!("{field}.directions"),
+        )?;
+        let t_end = trace.events[k + 1..]
+            .iter()
+            .find(|x| x.kind == "trial_end")
+            .map(|x| x.t)
+            .ok_or_else(|| field_err(src, &field, "a matching `trial_end` event"))?;
+        let mut stops = vec![None; n];
+        for x in trace.events[k + 1..]
+            .iter()
+            .take_while(|x| x.kind != "trial_end")
+        {
+            if x.kind == "slip" {
+                if let Some(i) = x.finger.filter(|&i| i < n) {
+                    stops[i].get_or_insert(x.t);
+                }
+            }
+        }
+        trials.push(Trial {
+            stage: e.stage.clone(),
+            t_start: e.t,
+            t_end,
+            searched,
+            directions,
+            stops,
+        });
+    }
+    let stage1: Vec<&Trial> = trials.iter().filter(|t| t.stage == "stage1").collect();
+    if stage1.len() != 1 {
+        return Err(Error::invalid_found(
+            src,
+            "/events",
+            "exactly one `stage1` trial",
+            stage1.len(),
+        ));
+    }
+    let s1 = stage1[0];
+    let judge = |tr: &Trial, i: usize| -> Option<Vector3<f64>> {
+        let stop = tr.stops[i].unwrap_or(f64::INFINITY).min(tr.t_end);
+        let mut win = trace
+            .tips
+            .iter()
+            .filter(|s| s.t >= tr.t_start && s.t <= stop);
+        let reference = win.find(|s| is_reference_time(s.t, tr.t_start, p.settle_s))?;
+        win.find_map(|s| slip_at(reference, s, i, sd.thumb, p.slip_threshold))
+    };
+    // initial contacts: the first reading at or after the start event
+    let first = trace
+        .tips
+        .iter()
+        .find(|s| s.t >= start.t)
+        .ok_or_else(|| field_err(src, "/hand/tips", "readings after the start event"))?;
+    let init: Vec<Point3<f64>> = first.position.iter().map(pt).collect();
+    let frame = virtual_frame(&init, sd.thumb);
+    let inv = frame.inverse();
+
+    let mut fingers = vec![];
+    let mut n_trials = 1;
+    #[allow(clippy::needless_range_loop)] // i indexes fingers in several parallel arrays
+    for i in 0..n {
+        let f_c = s1.directions[i];
+        let slip = if s1.searched.contains(&i) {
+            judge(s1, i)
+        } else {
+            None
+        };
+        let outcome = stage1_outcome(&f_c, slip);
+        let slipped = outcome.is_some();
+        let normal = outcome.map(|o| o.1).unwrap_or(f_c);
+        let mut search = vec![];
+        let mut alpha_mu = None;
+        if slipped {
+            for tr in trials
+                .iter()
+                .filter(|t| t.stage == "stage2" && t.searched.contains(&i))
+            {
+                let angle = math::angle_between(&tr.directions[i], &normal);
+                search.push(SearchStep {
+                    angle,
+                    slipped: judge(tr, i).is_some(),
+                });
+            }
+            let h: Vec<(f64, bool)> = search.iter().map(|s| (s.angle, s.slipped)).collect();
+            alpha_mu = Some(math::min_slip_angle(math::angle_between(&f_c, &normal), &h));
+        }
+        fingers.push(FingerModel {
+            name: sd.fingers[i].clone(),
+            contact_object: arr(&(inv * init[i]).coords),
+            contact_palm: arr(&init[i].coords),
+            initial_force_direction: arr(&f_c),
+            slipped_stage1: slipped,
+            slip_vector: outcome.map(|o| arr(&o.0)),
+            normal: arr(&normal),
+            normal_object: arr(&(inv.rotation * normal)),
+            search,
+            alpha_mu,
+            mu: alpha_mu.map(math::mu_of_angle),
+        });
+    }
+    n_trials += trials.iter().filter(|t| t.stage == "stage2").count();
+    let mu = overall_mu(&fingers);
+
+    let stage_span = |stage: &str| {
+        let ts: Vec<f64> = trace
+            .events
+            .iter()
+            .filter(|e| e.stage == stage)
+            .map(|e| e.t)
+            .collect();
+        match (ts.first(), ts.last()) {
+            (Some(a), Some(b)) => b - a,
+            _ => 0.0,
+        }
+    };
+    let object_displacement = displacement(trace, sd.thumb, start.t, end.t);
+    let truth: Option<GroundTruth> = match trace
+        .events
+        .iter()
+        .find(|e| e.stage == "explore" && e.kind == "ground_truth")
+    {
+        Some(e) => {
+            let g: GroundTruth = serde_json::from_value(e.data.clone()).map_err(|x| {
+                Error::invalid_found(src, "/events ground_truth data", "normals and mu", x)
+            })?;
+            g.validate(src, n)?;
+            Some(g)
+        }
+        None => None,
+    };
+    let errors = truth.as_ref().map(|g| g.errors(&fingers, mu));
+    let q = frame.rotation.quaternion();
+    let model = ContactModel {
+        version: CONTACT_MODEL_VERSION,
+        object: sd.object,
+        hand: HandInfo {
+            fingers: sd.fingers,
+            thumb: sd.thumb,
+        },
+        object_frame: FramePose {
+            position: arr(&frame.translation.vector),
+            orientation: [q.i, q.j, q.k, q.w],
+        },
+        fingers,
+        mu,
+        mu_rule: "min".into(),
+        params: ModelParams {
+            slip_threshold: p.slip_threshold,
+            settle_s: p.settle_s,
+            mode: sd.mode,
+            search_steps: sd.search_steps,
+        },
+        duration: Durations {
+            total_s: end.t - start.t,
+            stage1_s: stage_span("stage1"),
+            stage2_s: stage_span("stage2"),
+        },
+        trials: n_trials,
+        object_displacement,
+        ground_truth: truth,
+        errors,
+    };
+    model.validate(src)?;
+    Ok(model)
+}
+
+/// The overall friction coefficient of a uniform surface from the per-finger estimates: their minimum.
+///
+/// Each finger's `tan(alpha_mu)` is an upper bound of the true mu up to the search resolution (alpha_mu is
+/// the smallest angle seen to slip), so the minimum is the tightest of these bounds, and it is the
+/// conservative choice for the grasp optimisation (a smaller mu never admits a force outside the true
+/// cone). `None` if no finger was searched.
+pub fn overall_mu(fingers: &[FingerModel]) -> Option<f64> {
+    fingers.iter().filter_map(|f| f.mu).reduce(f64::min)
+}
+
+/// The virtual object frame of eq. 1 (mid-range origin; for four contacts the orientation of eq. 1b with
+/// the zero cross product of the paper read as `r_z = (p1 - p3) x (p2 - p4)`; otherwise identity).
+pub fn virtual_frame(points: &[Point3<f64>], _thumb: usize) -> Isometry3<f64> {
+    let o = math::mid_range(points);
+    let rot = if points.len() == 4 {
+        let a = points[0] - points[2];
+        let b = points[1] - points[3];
+        let rx = a
+            .try_normalize(1e-12)
+            .zip(b.try_normalize(1e-12))
+            .map(|(a, b)| a + b);
+        let rz = a.cross(&b);
+        match (
+            rx.and_then(|x| x.try_normalize(1e-12)),
+            rz.try_normalize(1e-12),
+        ) {
+            (Some(x), Some(z)) => {
+                let y = z.cross(&x);
+                let m = nalgebra::Matrix3::from_columns(&[x, y, z]);
+                UnitQuaternion::from_matrix(&m)
+            }
+            _ => UnitQuaternion::identity(),
+        }
+    } else {
+        UnitQuaternion::identity()
+    };
+    Isometry3::from_parts(Translation3::from(o.coords), rot)
+}
+
+fn marker_iso(m: &MarkerSample) -> Isometry3<f64> {
+    let q = m.orientation;
+    Isometry3::from_parts(
+        Translation3::new(m.position[0], m.position[1], m.position[2]),
+        UnitQuaternion::from_quaternion(Quaternion::new(q[3], q[0], q[1], q[2])),
+    )
+}
+
+/// Object displacement relative to its pose at `t0`, from the marker if there is one, else the thumb tip.
+fn displacement(trace: &Trace, thumb: usize, t0: f64, t1: f64) -> Displacement {
+    let ms: Vec<&MarkerSample> = trace
+        .markers
+        .iter()
+        .filter(|m| m.t >= t0 && m.t <= t1)
+        .collect();
+    if let Some(first) = ms.first() {
+        let x0 = marker_iso(first);
+        let mut max_m: f64 = 0.0;
+        let mut max_r: f64 = 0.0;
+        let mut last = 0.0;
+        for m in &ms {
+            let x = marker_iso(m);
+            last = (x.translation.vector - x0.translation.vector).norm();
+            max_m = max_m.max(last);
+            max_r = max_r.max(x0.rotation.angle_to(&x.rotation));
+        }
+        return Displacement {
+            max_m,
+            final_m: last,
+            max_rotation_rad: max_r,
+            source: "marker".into(),
+        };
+    }
+    let ts: Vec<&TipSample> = trace
+        .tips
+        .iter()
+        .filter(|s| s.t >= t0 && s.t <= t1)
+        .collect();
+    let p0 = ts
+        .first()
+        .map(|s| pt(&s.position[thumb]))
+        .unwrap_or_else(Point3::origin);
+    let d: Vec<f64> = ts
+        .iter()
+        .map(|s| (pt(&s.position[thumb]) - p0).norm())
+        .collect();
+    Displacement {
+        max_m: d.iter().copied().fold(0.0, f64::max),
+        final_m: d.last().copied().unwrap_or(0.0),
+        max_rotation_rad: 0.0,
+        source: "thumb".into(),
+    }
+}

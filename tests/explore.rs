@@ -1,0 +1,227 @@
+//! Exploration on the synthetic plane hand: accuracy, modes, safety, model file, offline re-estimation.
+
+use hx::explore::synthetic::PlaneHand;
+use hx::explore::*;
+use nalgebra::Vector3;
+
+fn truth_of(h: &PlaneHand) -> GroundTruth {
+    GroundTruth {
+        normals: h.true_normals().iter().map(|n| [n.x, n.y, n.z]).collect(),
+        mu: h.mu,
+    }
+}
+
+fn run(h: &mut PlaneHand, p: &ExploreParams) -> hx::Result<Exploration> {
+    let truth = truth_of(h);
+    let mut lines = vec![];
+    let r = explore(h, p, "box", Some(&truth), &mut |pr| lines.push(pr.clone()));
+    if r.is_ok() {
+        assert!(lines.iter().any(|l| l.stage == "stage1"));
+        assert!(lines.iter().any(|l| l.stage == "stage2"));
+    }
+    r
+}
+
+fn params(mode: SearchMode) -> ExploreParams {
+    ExploreParams {
+        mode,
+        ..Default::default()
+    }
+}
+
+#[test]
+fn finds_normals_and_mu_on_a_box() {
+    for mode in [SearchMode::Parallel, SearchMode::Sequential] {
+        let mut h = PlaneHand::tilted([0.0, 10.0, 0.0], 0.5);
+        let ex = run(&mut h, &params(mode)).unwrap();
+        let m = &ex.model;
+        let e = m.errors.as_ref().unwrap();
+        eprintln!(
+            "{:?}: normal err deg {:?}, mu {:?} (err {:?}), {} trials, {:.2} s (s1 {:.2}, s2 {:.2}), disp {:.2} mm",
+            mode, e.normal_deg, m.mu, e.mu_abs, m.trials, m.duration.total_s, m.duration.stage1_s,
+            m.duration.stage2_s, m.object_displacement.max_m * 1e3
+        );
+        // index and ring slip (about 40 deg off their normals), middle (10 deg) and thumb do not
+        let slipped: Vec<bool> = m.fingers.iter().map(|f| f.slipped_stage1).collect();
+        assert_eq!(slipped, vec![true, false, true, false]);
+        assert!(
+            e.normal_deg[0] < 1.0 && e.normal_deg[2] < 1.0,
+            "{:?}",
+            e.normal_deg
+        );
+        assert!(
+            (e.normal_deg[1] - 10.0).abs() < 0.5,
+            "non-slipping finger keeps its centre-bound normal"
+        );
+        assert!(e.normal_deg[3] < 1e-6);
+        assert!(e.mu_abs.unwrap() <= 0.05, "mu {:?}", m.mu);
+        for f in m.fingers.iter().filter(|f| f.slipped_stage1) {
+            assert_eq!(f.search.len(), 5);
+            let alpha = f.alpha_mu.unwrap();
+            assert!(alpha > 0.5f64.atan() - 0.01, "alpha_mu is a slipping angle");
+            assert!((f.mu.unwrap() - alpha.tan()).abs() < 1e-15);
+        }
+        assert_eq!(m.trials, if mode == SearchMode::Parallel { 6 } else { 11 });
+        assert!(m.object_displacement.max_m < 1e-12, "fixed object");
+    }
+}
+
+#[test]
+fn parallel_is_faster_with_the_same_decisions() {
+    let mut a = PlaneHand::tilted([-15.0, 5.0, 20.0], 0.4);
+    let mut b = a.clone();
+    let pa = run(&mut a, &params(SearchMode::Parallel)).unwrap().model;
+    let sb = run(&mut b, &params(SearchMode::Sequential)).unwrap().model;
+    eprintln!(
+        "parallel {:.2} s ({} trials), sequential {:.2} s ({} trials)",
+        pa.duration.total_s, pa.trials, sb.duration.total_s, sb.trials
+    );
+    assert!(pa.duration.stage2_s < sb.duration.stage2_s);
+    assert!(pa.trials < sb.trials);
+    for (x, y) in pa.fingers.iter().zip(&sb.fingers) {
+        let sx: Vec<bool> = x.search.iter().map(|s| s.slipped).collect();
+        let sy: Vec<bool> = y.search.iter().map(|s| s.slipped).collect();
+        assert_eq!(sx, sy, "{}", x.name);
+        assert_eq!(x.alpha_mu, y.alpha_mu);
+    }
+    assert!(pa.errors.unwrap().mu_abs.unwrap() <= 0.05);
+}
+
+#[test]
+fn mobile_object_and_skewed_slips_stay_accurate() {
+    let mut h = PlaneHand::tilted([0.0, 10.0, 5.0], 0.6);
+    h.rotate(0.1, -0.2, 0.3);
+    h.mobility = 0.001;
+    h.table_friction = 0.3;
+    h.slip_skew = 2f64.to_radians();
+    let m = run(&mut h, &params(SearchMode::Parallel)).unwrap().model;
+    let e = m.errors.unwrap();
+    eprintln!(
+        "mobile: normal err {:?}, mu err {:?}, disp {:.3} mm",
+        e.normal_deg,
+        e.mu_abs,
+        m.object_displacement.max_m * 1e3
+    );
+    assert!(e.normal_deg[0] < 5.0 && e.normal_deg[2] < 5.0);
+    assert!(m.object_displacement.max_m > 1e-4, "the object did move");
+    assert!(e.mu_abs.unwrap() <= 0.06);
+    assert!(m.object_displacement.max_m < 5e-3);
+}
+
+#[test]
+fn no_slip_means_no_search_and_unknown_mu() {
+    let mut h = PlaneHand::tilted([40.0, 0.0, -40.0], 0.5);
+    let m = run(&mut h, &params(SearchMode::Parallel)).unwrap().model;
+    assert!(m
+        .fingers
+        .iter()
+        .all(|f| !f.slipped_stage1 && f.search.is_empty()));
+    assert_eq!(m.mu, None);
+    assert_eq!(m.trials, 1);
+    assert!(
+        (m.duration.stage1_s - 3.0).abs() < 0.05,
+        "held the full 3 s: {}",
+        m.duration.stage1_s
+    );
+}
+
+#[test]
+fn object_moving_too_far_stops_without_a_model() {
+    let mut h = PlaneHand::tilted([0.0, 10.0, 0.0], 0.5);
+    h.mobility = 0.2;
+    h.table_friction = 0.0;
+    let p = ExploreParams {
+        max_object_displacement: 0.5e-3,
+        force_min: 1.0,
+        force_max: 1.0, // equal magnitudes: the three fingers outpush the thumb
+        ..Default::default()
+    };
+    let mut trace = Trace::default();
+    let e = explore_into(&mut h, &p, "box", None, &mut trace, &mut |_| {}).unwrap_err();
+    assert_eq!(e.exit_code(), 1);
+    assert!(e.to_string().contains("object moved"), "{e}");
+    assert!(trace.events.iter().any(|e| e.kind == "abort"));
+    let r = estimate(&trace, &p.judge(), "x.mcap").unwrap_err();
+    assert!(r.to_string().contains("aborted"), "{r}");
+}
+
+#[test]
+fn finger_sliding_off_its_facet_stops() {
+    let mut h = PlaneHand::tilted([0.0, 10.0, 0.0], 0.5);
+    h.facets[0].half_size = 0.0015; // slides off before the slip threshold is far behind
+    let p = ExploreParams {
+        slip_threshold: 3e-3,
+        ..Default::default()
+    };
+    let e = run(&mut h, &p).unwrap_err();
+    assert!(e.to_string().contains("lost touch"), "{e}");
+}
+
+#[test]
+fn trace_roundtrip_reproduces_the_model_exactly() {
+    let mut h = PlaneHand::tilted([-15.0, 5.0, 20.0], 0.4);
+    let p = params(SearchMode::Parallel);
+    let ex = run(&mut h, &p).unwrap();
+    let text = serde_json::to_string(&ex.trace).unwrap();
+    let back: Trace = serde_json::from_str(&text).unwrap();
+    let m = estimate(&back, &p.judge(), "trace").unwrap();
+    assert_eq!(m, ex.model);
+    // a larger threshold can only see fewer slips
+    let mut q = p.judge();
+    q.slip_threshold = 1.0;
+    let m2 = estimate(&back, &q, "trace").unwrap();
+    assert!(m2.fingers.iter().all(|f| !f.slipped_stage1));
+}
+
+#[test]
+fn model_file_roundtrip_and_validation() {
+    let mut h = PlaneHand::tilted([0.0, 10.0, 0.0], 0.5);
+    let m = run(&mut h, &params(SearchMode::Parallel)).unwrap().model;
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("contact.json");
+    m.save(&path).unwrap();
+    assert_eq!(ContactModel::load(&path).unwrap(), m);
+
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let bad = |v: &serde_json::Value, field: &str| {
+        let p = dir.path().join("bad.json");
+        std::fs::write(&p, serde_json::to_string(v).unwrap()).unwrap();
+        let e = ContactModel::load(&p).unwrap_err();
+        let s = e.to_string();
+        assert!(s.contains("bad.json") && s.contains(field), "{s}");
+        assert_eq!(e.exit_code(), 2);
+    };
+    let mut w = v.clone();
+    w["fingers"][1]["normal"] = serde_json::json!([0.0, 2.0, 0.0]);
+    bad(&w, "fingers[1].normal");
+    let mut w = v.clone();
+    w["fingers"].as_array_mut().unwrap().pop();
+    bad(&w, "fingers");
+    let mut w = v.clone();
+    w["version"] = serde_json::json!(7);
+    bad(&w, "version");
+    // NaN cannot be written in JSON; a string or null where a number belongs is a parse error naming the file
+    v["mu"] = serde_json::json!("NaN");
+    let p = dir.path().join("nan.json");
+    std::fs::write(&p, serde_json::to_string(&v).unwrap()).unwrap();
+    let e = ContactModel::load(&p).unwrap_err();
+    assert!(e.to_string().contains("nan.json"), "{e}");
+    let mut m2 = m.clone();
+    m2.fingers[0].contact_palm[1] = f64::NAN;
+    let e = m2.save(&dir.path().join("x.json")).unwrap_err();
+    assert!(e.to_string().contains("fingers[0].contact_palm"), "{e}");
+    assert!(!dir.path().join("x.json").exists());
+}
+
+#[test]
+fn centre_bound_first_force_points_to_the_mid_range() {
+    let mut h = PlaneHand::tilted([0.0, 10.0, 0.0], 0.5);
+    let m = run(&mut h, &params(SearchMode::Parallel)).unwrap().model;
+    let pts: Vec<nalgebra::Point3<f64>> = m.fingers.iter().map(|f| f.contact_palm.into()).collect();
+    let c = math::mid_range(&pts);
+    for (f, p) in m.fingers.iter().zip(&pts) {
+        let d = Vector3::from(f.initial_force_direction);
+        assert!((d - (c - p).normalize()).norm() < 1e-12);
+    }
+}
