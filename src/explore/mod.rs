@@ -20,8 +20,10 @@ mod trace;
 
 pub use balance::balance;
 pub use model::*;
-pub use run::{explore, explore_into, Exploration, ExploreParams, Progress, SearchMode};
+pub use run::{
+    explore, explore_into, Exploration, ExploreParams, Progress, SearchMode, DEFAULT_SLIP_THRESHOLD,
+};
 pub use trace::{
-    estimate, overall_mu, slip_at, stage1_outcome, virtual_frame, CommandSample, EventRecord,
-    JudgeParams, MarkerSample, TipSample, Trace,
+    estimate, overall_mu, reestimate_trace, slip_at, stage1_outcome, virtual_frame, CommandSample,
+    EventRecord, JudgeParams, MarkerSample, ReestimateParams, TipSample, Trace,
 };

@@ -53,6 +53,9 @@ impl SearchMode {
     }
 }
 
+/// The paper's slip threshold a_slip (m).
+pub const DEFAULT_SLIP_THRESHOLD: f64 = 1.3e-3;
+
 /// Exploration parameters (SI).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ExploreParams {
@@ -85,7 +88,7 @@ pub struct ExploreParams {
 impl Default for ExploreParams {
     fn default() -> Self {
         ExploreParams {
-            slip_threshold: 1.3e-3,
+            slip_threshold: DEFAULT_SLIP_THRESHOLD,
             stage1_hold_s: 3.0,
             trial_hold_s: 0.75,
             settle_s: 0.05,
@@ -161,6 +164,30 @@ impl ExploreParams {
             ));
         }
         Ok(())
+    }
+}
+
+/// Parses a distance: a number in metres (`0.0015`) or a number with a unit `m`, `cm` or `mm`
+/// (`1.5mm`, `1.5 mm`). `what` names the argument in errors.
+pub fn parse_distance(what: &str, s: &str) -> Result<f64> {
+    let t = s.trim();
+    let (num, scale) = if let Some(x) = t.strip_suffix("mm") {
+        (x, 1e-3)
+    } else if let Some(x) = t.strip_suffix("cm") {
+        (x, 1e-2)
+    } else if let Some(x) = t.strip_suffix('m') {
+        (x, 1.0)
+    } else {
+        (t, 1.0)
+    };
+    match num.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v * scale),
+        _ => Err(Error::invalid_found(
+            what,
+            "value",
+            "a positive distance in metres or with a unit (e.g. 0.0015 or 1.5mm)",
+            format!("`{s}`"),
+        )),
     }
 }
 
@@ -275,6 +302,8 @@ pub fn explore_into<H: Hand + ?Sized>(
             thumb,
             mode: params.mode.name().into(),
             search_steps: params.search_steps,
+            slip_threshold: Some(params.slip_threshold),
+            settle_s: Some(params.settle_s),
         })
         .map_err(|e| Error::failed(format!("start event: {e}")))?,
     );
@@ -660,5 +689,39 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
             self.say("stage2", "nothing to search (no finger slipped)".into());
         }
         Ok(online)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn distances_parse_with_units() {
+        assert_eq!(parse_distance("a", "0.0015").unwrap(), 0.0015);
+        assert!((parse_distance("a", "1.5mm").unwrap() - 0.0015).abs() < 1e-18);
+        assert!((parse_distance("a", " 1.5 mm ").unwrap() - 0.0015).abs() < 1e-18);
+        assert!((parse_distance("a", "0.2cm").unwrap() - 0.002).abs() < 1e-18);
+        assert_eq!(parse_distance("a", "0.01m").unwrap(), 0.01);
+        for bad in ["", "mm", "-1mm", "nan", "1.5 in", "0"] {
+            let e = parse_distance("--slip-threshold", bad).unwrap_err();
+            assert!(e.to_string().contains("--slip-threshold"), "{e}");
+        }
+    }
+
+    #[test]
+    fn defaults_are_the_papers_and_valid() {
+        let p = ExploreParams::default();
+        assert_eq!(p.slip_threshold, 1.3e-3);
+        assert_eq!(p.stage1_hold_s, 3.0);
+        assert_eq!(p.search_steps, 5);
+        p.validate().unwrap();
+        let bad = ExploreParams {
+            force_min: 0.0,
+            ..p.clone()
+        };
+        assert!(bad.validate().is_err());
+        let bad = ExploreParams { settle_s: 1.0, ..p };
+        assert!(bad.validate().is_err());
     }
 }

@@ -171,6 +171,52 @@ pub(crate) struct StartData {
     pub thumb: usize,
     pub mode: String,
     pub search_steps: usize,
+    /// The online slip threshold (m), the default of re-estimation.
+    #[serde(default)]
+    pub slip_threshold: Option<f64>,
+    /// The online settling time (s), used by re-estimation (0 when absent).
+    #[serde(default)]
+    pub settle_s: Option<f64>,
+}
+
+/// Overrides of a re-estimation; `None` keeps what the recorded exploration used.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ReestimateParams {
+    /// Slip threshold a_slip (m).
+    pub slip_threshold: Option<f64>,
+}
+
+/// Re-estimates the contact model from a recorded trace, with the recorded parameters unless overridden:
+/// at the recorded threshold this reproduces the online model exactly.
+///
+/// A threshold larger than the online one can only see what was recorded: a finger whose force was
+/// switched to its normal at an online slip stopped sliding there, so it may no longer count as slipping.
+pub fn reestimate_trace(
+    trace: &Trace,
+    params: &ReestimateParams,
+    src: &str,
+) -> Result<ContactModel> {
+    let start = trace
+        .events
+        .iter()
+        .find(|e| e.stage == "explore" && e.kind == "start")
+        .ok_or_else(|| field_err(src, "/events", "an `explore` `start` event"))?;
+    let sd: StartData = serde_json::from_value(start.data.clone()).map_err(|e| {
+        Error::invalid_found(
+            src,
+            "/events explore start data",
+            "fingers, thumb, object, mode, search_steps",
+            e,
+        )
+    })?;
+    let jp = JudgeParams {
+        slip_threshold: params
+            .slip_threshold
+            .or(sd.slip_threshold)
+            .unwrap_or(super::run::DEFAULT_SLIP_THRESHOLD),
+        settle_s: sd.settle_s.unwrap_or(0.0),
+    };
+    estimate(trace, &jp, src)
 }
 
 /// Builds the contact model from an observation stream: the pure function behind both the online model
