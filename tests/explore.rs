@@ -215,13 +215,111 @@ fn model_file_roundtrip_and_validation() {
 }
 
 #[test]
-fn centre_bound_first_force_points_to_the_mid_range() {
+fn centre_bound_first_force_points_to_the_virtual_frame_origin() {
     let mut h = PlaneHand::tilted([0.0, 10.0, 0.0], 0.5);
     let m = run(&mut h, &params(SearchMode::Parallel)).unwrap().model;
     let pts: Vec<nalgebra::Point3<f64>> = m.fingers.iter().map(|f| f.contact_palm.into()).collect();
-    let c = math::mid_range(&pts);
+    let c: nalgebra::Point3<f64> = hx::frame::virtual_frame(&pts, hx::frame::Centre::MidRange)
+        .unwrap()
+        .translation
+        .vector
+        .into();
     for (f, p) in m.fingers.iter().zip(&pts) {
         let d = Vector3::from(f.initial_force_direction);
         assert!((d - (c - p).normalize()).norm() < 1e-12);
     }
+}
+
+fn logged(dir: &std::path::Path) -> (std::path::PathBuf, Exploration) {
+    let mut h = PlaneHand::tilted([-15.0, 5.0, 20.0], 0.4);
+    h.rotate(0.05, -0.1, 0.15);
+    h.mobility = 0.001;
+    let ex = run(&mut h, &params(SearchMode::Parallel)).unwrap();
+    let path = dir.join("explore.mcap");
+    write_log(&path, &ex.trace, &hx::log::RunInfo::new("test")).unwrap();
+    (path, ex)
+}
+
+#[test]
+fn log_reestimation_reproduces_the_online_model_exactly() {
+    let dir = tempfile::tempdir().unwrap();
+    let (path, ex) = logged(dir.path());
+    let back = read_log(&path).unwrap();
+    assert_eq!(back, ex.trace);
+    let m = reestimate(&path, &ReestimateParams::default()).unwrap();
+    assert_eq!(m, ex.model);
+    let same = reestimate(
+        &path,
+        &ReestimateParams {
+            slip_threshold: Some(1.3e-3),
+        },
+    )
+    .unwrap();
+    assert_eq!(same, ex.model);
+    // a lower threshold sees the slips earlier: same decisions here, other slip vectors
+    let low = reestimate(
+        &path,
+        &ReestimateParams {
+            slip_threshold: Some(0.8e-3),
+        },
+    )
+    .unwrap();
+    assert_eq!(low.params.slip_threshold, 0.8e-3);
+    let sv = |m: &ContactModel| m.fingers.iter().map(|f| f.slip_vector).collect::<Vec<_>>();
+    assert_ne!(sv(&low), sv(&ex.model));
+    for f in low.fingers.iter().filter_map(|f| f.slip_vector) {
+        let d = Vector3::from(f).norm();
+        assert!(d > 0.8e-3 && d < 1.0e-3, "{d}");
+    }
+}
+
+#[test]
+fn bad_and_foreign_logs_are_clear_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let (_, ex) = logged(dir.path());
+    // no /events channel
+    let p = dir.path().join("foreign.mcap");
+    let mut w = hx::log::LogWriter::create(&p, &hx::log::RunInfo::new("other")).unwrap();
+    let ch = w.channel::<hx::log::msg::Pose>("/object/marker").unwrap();
+    w.write(
+        ch,
+        0.0,
+        &hx::log::msg::Pose::from_isometry(0.0, &nalgebra::Isometry3::identity()),
+    )
+    .unwrap();
+    w.finish().unwrap();
+    let e = reestimate(&p, &ReestimateParams::default()).unwrap_err();
+    assert_eq!(e.exit_code(), 2);
+    assert!(
+        e.to_string().contains("foreign.mcap") && e.to_string().contains("/hand/tips"),
+        "{e}"
+    );
+    // wrong finger count
+    let mut t = ex.trace.clone();
+    for s in t.tips.iter_mut().skip(10) {
+        s.position.pop();
+        s.force.pop();
+        s.touch.pop();
+    }
+    let p = dir.path().join("three.mcap");
+    write_log(&p, &t, &hx::log::RunInfo::new("test")).unwrap();
+    let e = reestimate(&p, &ReestimateParams::default()).unwrap_err();
+    assert_eq!(e.exit_code(), 2);
+    assert!(
+        e.to_string().contains("three.mcap") && e.to_string().contains("4 fingers"),
+        "{e}"
+    );
+    // cut before the end
+    let mut t = ex.trace.clone();
+    t.events.retain(|e| e.kind != "end");
+    let p = dir.path().join("cut.mcap");
+    write_log(&p, &t, &hx::log::RunInfo::new("test")).unwrap();
+    let e = reestimate(&p, &ReestimateParams::default()).unwrap_err();
+    assert_eq!(e.exit_code(), 2);
+    assert!(e.to_string().contains("end"), "{e}");
+    // not an MCAP file
+    let p = dir.path().join("junk.mcap");
+    std::fs::write(&p, b"not mcap").unwrap();
+    let e = reestimate(&p, &ReestimateParams::default()).unwrap_err();
+    assert_eq!(e.exit_code(), 2);
 }

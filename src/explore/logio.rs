@@ -7,14 +7,10 @@ use crate::error::{Error, Result};
 use crate::log::{msg, LogReader, LogWriter, RunInfo};
 use std::path::Path;
 
-/// Topics of the exploration log.
-pub const TOPIC_TIPS: &str = "/hand/tips";
-/// Commanded fingertip forces.
-pub const TOPIC_COMMAND: &str = "/hand/command";
-/// Object marker poses.
-pub const TOPIC_MARKER: &str = "/object/marker";
-/// Stage and trial events.
-pub const TOPIC_EVENTS: &str = "/events";
+const TOPIC_TIPS: &str = msg::TIPS;
+const TOPIC_COMMAND: &str = msg::COMMAND;
+const TOPIC_MARKER: &str = msg::OBJECT_MARKER;
+const TOPIC_EVENTS: &str = msg::EVENTS;
 
 enum Item<'a> {
     Tips(&'a TipSample),

@@ -104,17 +104,6 @@ pub fn mu_of_angle(alpha_mu: f64) -> f64 {
     alpha_mu.tan()
 }
 
-/// Mid-range centre of the contact points (Sec. IV-A): per axis, `(max + min) / 2`.
-pub fn mid_range(points: &[Point3<f64>]) -> Point3<f64> {
-    let mut lo = Vector3::repeat(f64::INFINITY);
-    let mut hi = Vector3::repeat(f64::NEG_INFINITY);
-    for p in points {
-        lo = lo.inf(&p.coords);
-        hi = hi.sup(&p.coords);
-    }
-    Point3::from((lo + hi) / 2.0)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -199,17 +188,5 @@ mod tests {
         let alpha = 0.5f64.atan();
         assert!((mu_of_angle(alpha) - 0.5).abs() < 1e-15);
         assert!((mu_of_angle(alpha) - alpha.atan()).abs() > 0.05);
-    }
-
-    #[test]
-    fn mid_range_ignores_finger_density() {
-        let p = [
-            Point3::new(0.0, 0.03, 0.0),
-            Point3::new(0.01, 0.03, 0.0),
-            Point3::new(0.02, 0.03, 0.0),
-            Point3::new(0.01, -0.03, 0.02),
-        ];
-        let c = mid_range(&p);
-        assert!((c - Point3::new(0.01, 0.0, 0.01)).norm() < 1e-15);
     }
 }

@@ -12,6 +12,7 @@
 //! See `docs/explore.md` for the procedure, the parameters, the log channels and the file format.
 
 mod balance;
+mod logio;
 pub mod math;
 mod model;
 mod run;
@@ -19,11 +20,13 @@ pub mod synthetic;
 mod trace;
 
 pub use balance::balance;
+pub use logio::{read_log, reestimate, write_log};
 pub use model::*;
 pub use run::{
-    explore, explore_into, Exploration, ExploreParams, Progress, SearchMode, DEFAULT_SLIP_THRESHOLD,
+    explore, explore_into, parse_distance, Exploration, ExploreParams, Progress, SearchMode,
+    DEFAULT_SLIP_THRESHOLD,
 };
 pub use trace::{
-    estimate, overall_mu, reestimate_trace, slip_at, stage1_outcome, virtual_frame, CommandSample,
-    EventRecord, JudgeParams, MarkerSample, ReestimateParams, TipSample, Trace,
+    estimate, overall_mu, reestimate_trace, slip_at, stage1_outcome, CommandSample, EventRecord,
+    JudgeParams, MarkerSample, ReestimateParams, TipSample, Trace,
 };

@@ -364,6 +364,13 @@ pub fn explore<H: Hand + ?Sized>(
     Ok(Exploration { model, trace })
 }
 
+/// The virtual frame origin (eq. 1, mid-range) of the contacts: the target of the centre-bound forces and
+/// the reference point of the balanced wrench.
+fn centre_of(tips: &[Point3<f64>]) -> Result<Point3<f64>> {
+    let f = crate::frame::virtual_frame(tips, crate::frame::Centre::MidRange)?;
+    Ok(Point3::from(f.translation.vector))
+}
+
 /// Per finger: (slipped in stage 1, stage-2 slip outcomes).
 type Online = Vec<(bool, Vec<bool>)>;
 
@@ -465,7 +472,7 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
     }
 
     fn balanced(&self, dirs: &[Vector3<f64>]) -> Result<Vec<Vector3<f64>>> {
-        let c = math::mid_range(&self.obs.tips);
+        let c = centre_of(&self.obs.tips)?;
         let k = balance(&self.obs.tips, dirs, &c, self.p.force_min, self.p.force_max)?;
         Ok(dirs.iter().zip(k).map(|(d, k)| d * k).collect())
     }
@@ -587,7 +594,7 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
         let thumb = self.thumb;
         let names = self.hand.layout().fingers.clone();
         // Stage 1 (Alg. 1): centre-bound forces toward the virtual frame origin.
-        let centre = math::mid_range(&self.init);
+        let centre = centre_of(&self.init)?;
         let mut f_c = Vec::with_capacity(n);
         for (i, p) in self.init.iter().enumerate() {
             let d = (centre - p).try_normalize(1e-9).ok_or_else(|| {

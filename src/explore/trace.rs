@@ -372,7 +372,7 @@ pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactMode
         .find(|s| s.t >= start.t)
         .ok_or_else(|| field_err(src, "/hand/tips", "readings after the start event"))?;
     let init: Vec<Point3<f64>> = first.position.iter().map(pt).collect();
-    let frame = virtual_frame(&init, sd.thumb);
+    let frame = crate::frame::virtual_frame(&init, crate::frame::Centre::MidRange)?;
     let inv = frame.inverse();
 
     let mut fingers = vec![];
@@ -492,35 +492,6 @@ pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactMode
 /// cone). `None` if no finger was searched.
 pub fn overall_mu(fingers: &[FingerModel]) -> Option<f64> {
     fingers.iter().filter_map(|f| f.mu).reduce(f64::min)
-}
-
-/// The virtual object frame of eq. 1 (mid-range origin; for four contacts the orientation of eq. 1b with
-/// the zero cross product of the paper read as `r_z = (p1 - p3) x (p2 - p4)`; otherwise identity).
-pub fn virtual_frame(points: &[Point3<f64>], _thumb: usize) -> Isometry3<f64> {
-    let o = math::mid_range(points);
-    let rot = if points.len() == 4 {
-        let a = points[0] - points[2];
-        let b = points[1] - points[3];
-        let rx = a
-            .try_normalize(1e-12)
-            .zip(b.try_normalize(1e-12))
-            .map(|(a, b)| a + b);
-        let rz = a.cross(&b);
-        match (
-            rx.and_then(|x| x.try_normalize(1e-12)),
-            rz.try_normalize(1e-12),
-        ) {
-            (Some(x), Some(z)) => {
-                let y = z.cross(&x);
-                let m = nalgebra::Matrix3::from_columns(&[x, y, z]);
-                UnitQuaternion::from_matrix(&m)
-            }
-            _ => UnitQuaternion::identity(),
-        }
-    } else {
-        UnitQuaternion::identity()
-    };
-    Isometry3::from_parts(Translation3::from(o.coords), rot)
 }
 
 fn marker_iso(m: &MarkerSample) -> Isometry3<f64> {
