@@ -323,3 +323,61 @@ fn bad_and_foreign_logs_are_clear_errors() {
     let e = reestimate(&p, &ReestimateParams::default()).unwrap_err();
     assert_eq!(e.exit_code(), 2);
 }
+
+#[test]
+fn cli_reestimates_from_a_log() {
+    let dir = tempfile::tempdir().unwrap();
+    let (path, ex) = logged(dir.path());
+    let out = dir.path().join("contact.json");
+    let r = assert_cmd::Command::cargo_bin("hx")
+        .unwrap()
+        .args(["explore", "--log"])
+        .arg(&path)
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let text = String::from_utf8_lossy(&r.stdout);
+    assert!(text.contains("mu = ") && text.contains("deg"), "{text}");
+    assert_eq!(ContactModel::load(&out).unwrap(), ex.model);
+    // another threshold, in mm and in metres: the same
+    let o1 = dir.path().join("a.json");
+    let o2 = dir.path().join("b.json");
+    for (v, o) in [("1.0mm", &o1), ("0.001", &o2)] {
+        let r = assert_cmd::Command::cargo_bin("hx")
+            .unwrap()
+            .args(["explore", "--slip-threshold", v, "--log"])
+            .arg(&path)
+            .arg("-o")
+            .arg(o)
+            .output()
+            .unwrap();
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    }
+    let a = ContactModel::load(&o1).unwrap();
+    assert_eq!(a, ContactModel::load(&o2).unwrap());
+    assert!((a.params.slip_threshold - 1e-3).abs() < 1e-15);
+    // bad threshold, missing log: exit 2, nothing written
+    let o3 = dir.path().join("c.json");
+    let r = assert_cmd::Command::cargo_bin("hx")
+        .unwrap()
+        .args(["explore", "--slip-threshold", "fast", "--log"])
+        .arg(&path)
+        .arg("-o")
+        .arg(&o3)
+        .output()
+        .unwrap();
+    assert_eq!(r.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("--slip-threshold"));
+    let r = assert_cmd::Command::cargo_bin("hx")
+        .unwrap()
+        .args(["explore", "--log"])
+        .arg(dir.path().join("missing.mcap"))
+        .arg("-o")
+        .arg(&o3)
+        .output()
+        .unwrap();
+    assert_eq!(r.status.code(), Some(2));
+    assert!(!o3.exists());
+}

@@ -2,6 +2,8 @@
 //!
 //! Subcommand modules live in `src/bin/hx/` and are included with `#[path = "hx/CMD.rs"] mod CMD;`.
 
+#[path = "hx/explore.rs"]
+mod explore;
 #[path = "hx/inspect.rs"]
 mod inspect;
 
@@ -23,6 +25,8 @@ struct Cli {
 enum Cmd {
     /// Profile of MCAP files: channels, counts, times, metadata (any MCAP, ROS 2 bags included).
     Inspect(inspect::Args),
+    /// Haptic exploration: re-estimate the contact model (normals, friction) from a recorded exploration log.
+    Explore(explore::Args),
 }
 
 fn main() -> ExitCode {
@@ -45,6 +49,7 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Cmd::Inspect(a) => inspect::run(a),
+        Cmd::Explore(a) => explore::run(a),
     }
 }
 

@@ -244,6 +244,66 @@ impl GroundTruth {
 }
 
 impl ContactModel {
+    /// A human-readable summary (angles in degrees, lengths in mm, labelled).
+    pub fn summary(&self) -> String {
+        use std::fmt::Write;
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "contact model of `{}`: {} fingers, slip threshold {:.2} mm, {} search",
+            self.object,
+            self.fingers.len(),
+            self.params.slip_threshold * 1e3,
+            self.params.mode
+        );
+        for (i, f) in self.fingers.iter().enumerate() {
+            let err = self
+                .errors
+                .as_ref()
+                .map(|e| format!(", normal error {:.2} deg", e.normal_deg[i]))
+                .unwrap_or_default();
+            let n = f.normal;
+            let _ = writeln!(
+                s,
+                "  {:<8} slipped in stage 1: {:<3}  normal [{:+.3}, {:+.3}, {:+.3}]  alpha_mu {}  mu {}{}",
+                f.name,
+                if f.slipped_stage1 { "yes" } else { "no" },
+                n[0],
+                n[1],
+                n[2],
+                f.alpha_mu
+                    .map(|a| format!("{:.2} deg", a.to_degrees()))
+                    .unwrap_or_else(|| "-".into()),
+                f.mu.map(|m| format!("{m:.3}")).unwrap_or_else(|| "-".into()),
+                err
+            );
+        }
+        let _ = writeln!(
+            s,
+            "  mu = {} ({}){}",
+            self.mu
+                .map(|m| format!("{m:.3}"))
+                .unwrap_or_else(|| "unknown (no slip)".into()),
+            self.mu_rule,
+            self.errors
+                .as_ref()
+                .and_then(|e| e.mu_abs)
+                .map(|e| format!(", error {e:.3}"))
+                .unwrap_or_default()
+        );
+        let _ = writeln!(
+            s,
+            "  time {:.2} s (stage 1 {:.2} s, stage 2 {:.2} s), {} trials; object moved up to {:.2} mm ({})",
+            self.duration.total_s,
+            self.duration.stage1_s,
+            self.duration.stage2_s,
+            self.trials,
+            self.object_displacement.max_m * 1e3,
+            self.object_displacement.source
+        );
+        s
+    }
+
     /// Reads and validates a contact model file; errors name the file and the field.
     pub fn load(path: &Path) -> Result<ContactModel> {
         let m: ContactModel = crate::output::read_json(path)?;
