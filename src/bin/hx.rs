@@ -10,6 +10,9 @@ mod inspect;
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+#[path = "hx/gfo.rs"]
+mod gfo;
+
 #[derive(Parser)]
 #[command(
     name = "hx",
@@ -27,6 +30,8 @@ enum Cmd {
     Inspect(inspect::Args),
     /// Haptic exploration: re-estimate the contact model (normals, friction) from a recorded exploration log.
     Explore(explore::Args),
+    /// Solve a grasping force optimisation problem (paper eq. 7) from a JSON file.
+    Gfo(gfo::Args),
 }
 
 fn main() -> ExitCode {
@@ -50,6 +55,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Cmd::Inspect(a) => inspect::run(a),
         Cmd::Explore(a) => explore::run(a),
+        Cmd::Gfo(a) => gfo::run(a),
     }
 }
 

@@ -11,7 +11,6 @@
 //!
 //! See `docs/explore.md` for the procedure, the parameters, the log channels and the file format.
 
-mod balance;
 mod logio;
 pub mod math;
 mod model;
@@ -19,7 +18,6 @@ mod run;
 pub mod synthetic;
 mod trace;
 
-pub use balance::balance;
 pub use logio::{read_log, reestimate, write_log};
 pub use model::*;
 pub use run::{

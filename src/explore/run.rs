@@ -1,6 +1,5 @@
 //! The exploration procedure (Alg. 1-2) driving any [`Hand`].
 
-use super::balance::balance;
 use super::math;
 use super::model::{ContactModel, GroundTruth};
 use super::trace::*;
@@ -473,8 +472,9 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
 
     fn balanced(&self, dirs: &[Vector3<f64>]) -> Result<Vec<Vector3<f64>>> {
         let c = centre_of(&self.obs.tips)?;
-        let k = balance(&self.obs.tips, dirs, &c, self.p.force_min, self.p.force_max)?;
-        Ok(dirs.iter().zip(k).map(|(d, k)| d * k).collect())
+        let rel: Vec<Vector3<f64>> = self.obs.tips.iter().map(|p| p - c).collect();
+        let b = crate::grasp::balance(dirs, &rel, self.p.force_min, self.p.force_max)?;
+        Ok(b.forces)
     }
 
     /// Position control back to the initial contacts (relative to the thumb, which holds still), pressing
