@@ -4,6 +4,8 @@
 
 #[path = "hx/evaluate.rs"]
 mod evaluate;
+#[path = "hx/explore.rs"]
+mod explore;
 #[path = "hx/inspect.rs"]
 mod inspect;
 #[path = "hx/learn.rs"]
@@ -34,6 +36,8 @@ struct Cli {
 enum Cmd {
     /// Profile of MCAP files: channels, counts, times, metadata (any MCAP, ROS 2 bags included).
     Inspect(inspect::Args),
+    /// Haptic exploration: re-estimate the contact model (normals, friction) from a recorded exploration log.
+    Explore(explore::Args),
     /// Solve a grasping force optimisation problem (paper eq. 7) from a JSON file.
     Gfo(gfo::Args),
     /// Hand description and kinematics: joints, fingertips, forward kinematics and Jacobians.
@@ -66,6 +70,7 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Cmd::Inspect(a) => inspect::run(a),
+        Cmd::Explore(a) => explore::run(a),
         Cmd::Gfo(a) => gfo::run(a),
         Cmd::Hand(a) => hand::run(a),
         Cmd::Evaluate(a) => evaluate::run(a),
