@@ -32,7 +32,10 @@ pub enum Error {
     },
 
     /// An input value is wrong: names the source, the field and what was expected.
-    #[error("{source_name}: field `{field}`: expected {expected}{}", found_suffix(found))]
+    #[error(
+        "{source_name}: field `{field}`: expected {expected}{}",
+        found_suffix(found)
+    )]
     Invalid {
         /// The file, or another description of where the value came from (e.g. `contacts`).
         source_name: String,

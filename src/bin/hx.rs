@@ -4,7 +4,11 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "hx", version, about = "Haptic exploration and robust in-hand manipulation of unknown objects")]
+#[command(
+    name = "hx",
+    version,
+    about = "Haptic exploration and robust in-hand manipulation of unknown objects"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Cmd,

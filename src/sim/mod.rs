@@ -1,1 +1,12 @@
-//! The simulated world (rapier3d): table, object, articulated hand, sensors.
+//! The simulated world (rapier3d): table, object, hand, sensors. See `docs/sim.md`.
+//!
+//! - [`object`]: objects as data (convex parts, mass, friction, placement, grasp points, true normals).
+//! - [`noise`]: the deterministic seeded noise generator.
+//! - [`conv`]: the one conversion layer between nalgebra (`f64`) and rapier's glam types (`f32`).
+
+pub mod conv;
+pub mod noise;
+pub mod object;
+
+pub use noise::Noise;
+pub use object::{ObjectSpec, Part, Placement};
