@@ -10,3 +10,8 @@ pub mod object;
 
 pub use noise::Noise;
 pub use object::{ObjectSpec, Part, Placement};
+pub mod hand;
+pub mod world;
+
+pub use hand::{Fidelity, SimConfig, SimHand};
+pub use world::{PhysicsSettings, World};

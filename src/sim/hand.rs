@@ -1,0 +1,655 @@
+//! The simulated hand: [`SimHand`] implements [`Hand`] on the rapier world (`docs/sim.md`).
+//!
+//! Fidelity `fingertips`: each fingertip is a rotation-locked dynamic sphere (the hand's tip radius) driven by
+//! Cartesian forces; the palm is carried by a virtual arm. The kinematics still come from the URDF model: the
+//! pre-grasp and the encoder readings use its IK (joint values follow the tips at 100 Hz), joint targets are
+//! mapped to tip targets by its FK and joint torques to tip forces by `f = (J J^T)^-1 J tau`.
+
+use super::conv::{point_from_rapier, vec_from_rapier, vec_to_rapier};
+use super::noise::Noise;
+use super::object::{mid_range, ObjectSpec};
+use super::world::{PhysicsSettings, World};
+use crate::error::{Error, Result};
+use crate::hand::{Command, Hand, HandLayout, HandModel, HandSensors, Observation};
+use nalgebra::{
+    DVector, Isometry3, Matrix3, Matrix3xX, Point3, Rotation3, Translation3, UnitQuaternion,
+    Vector3,
+};
+use rapier3d::prelude::*;
+
+/// How the hand is simulated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Fidelity {
+    /// The hand as a rapier multibody from the URDF (not available yet: see `docs/sim.md`).
+    Articulated,
+    /// Rotation-locked fingertip spheres driven by Cartesian forces.
+    Fingertips,
+}
+
+impl std::str::FromStr for Fidelity {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "articulated" => Ok(Fidelity::Articulated),
+            "fingertips" => Ok(Fidelity::Fingertips),
+            _ => Err(Error::invalid_found(
+                "--fidelity",
+                "fidelity",
+                "articulated or fingertips",
+                s,
+            )),
+        }
+    }
+}
+
+impl Fidelity {
+    /// Its name on the command line.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Fidelity::Articulated => "articulated",
+            Fidelity::Fingertips => "fingertips",
+        }
+    }
+}
+
+/// Sensor and controller settings of the simulated hand.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimConfig {
+    /// Physics settings (dt is the control period too).
+    pub physics: PhysicsSettings,
+    /// Force sensor noise, standard deviation per axis (N).
+    pub force_noise: f64,
+    /// Touch threshold on the measured force magnitude (N).
+    pub touch_threshold: f64,
+    /// Encoder noise, standard deviation (rad).
+    pub encoder_noise: f64,
+    /// Fingertip position noise, standard deviation per axis (m) (the encoders' effect through FK).
+    pub tip_noise: f64,
+    /// Marker tracker rate (Hz).
+    pub marker_rate: f64,
+    /// Marker position noise, standard deviation per axis (m).
+    pub marker_position_noise: f64,
+    /// Marker rotation noise, standard deviation per axis (rad).
+    pub marker_rotation_noise: f64,
+    /// Cartesian stiffness of the tip position controller (N/m).
+    pub tip_stiffness: f64,
+    /// Cartesian damping of the tip position controller (N s/m).
+    pub tip_damping: f64,
+    /// Damping of a free tip (joint friction seen at the tip, N s/m).
+    pub tip_free_damping: f64,
+    /// Effective mass of a finger at its tip (kg).
+    pub tip_mass: f64,
+    /// Largest arm speed (m/s).
+    pub arm_speed: f64,
+    /// Grasp force toward the centre held after the pre-grasp (N per finger).
+    pub hold_force: f64,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        SimConfig {
+            physics: PhysicsSettings::default(),
+            force_noise: 0.01,
+            touch_threshold: 0.1,
+            encoder_noise: 2e-4,
+            tip_noise: 5e-5,
+            marker_rate: 30.0,
+            marker_position_noise: 5e-4,
+            marker_rotation_noise: 0.5f64.to_radians(),
+            tip_stiffness: 1000.0,
+            tip_damping: 8.0,
+            tip_free_damping: 0.2,
+            tip_mass: 0.03,
+            arm_speed: 0.05,
+            hold_force: 1.0,
+        }
+    }
+}
+
+struct Tip {
+    body: RigidBodyHandle,
+    collider: ColliderHandle,
+}
+
+/// The simulated hand + table + object. Implements [`Hand`]; ground truth is on this type only.
+pub struct SimHand {
+    model: HandModel,
+    object: ObjectSpec,
+    fidelity: Fidelity,
+    cfg: SimConfig,
+    world: World,
+    layout: HandLayout,
+    tips: Vec<Tip>,
+    /// Palm pose in the world at arm height 0.
+    palm0: Isometry3<f64>,
+    arm: f64,
+    arm_target: f64,
+    step: u64,
+    noise: Noise,
+    cmd: Command,
+    /// Tip targets (palm frame) resolved from the command.
+    targets: Option<Vec<Point3<f64>>>,
+    /// Tip forces (palm frame) resolved from the command.
+    forces: Vec<Vector3<f64>>,
+    q: DVector<f64>,
+    qd: DVector<f64>,
+    true_forces: Vec<Vector3<f64>>,
+    normals: Vec<Option<Vector3<f64>>>,
+    obs: Observation,
+    q_pre: DVector<f64>,
+}
+
+/// Palm axes in the object frame for the pre-grasp: palm z (fingers) along object x (toward the finger side),
+/// palm y along object y, palm x (the palm's normal) down.
+fn palm_rotation_in_object() -> UnitQuaternion<f64> {
+    let m = Matrix3::new(0.0, 0.0, 1.0, 0.0, 1.0, 0.0, -1.0, 0.0, 0.0);
+    UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(m))
+}
+
+/// Finds where the palm must be (object frame) so that IK reaches every pre-grasp point, and the joint values.
+fn plan_pregrasp(
+    model: &HandModel,
+    object: &ObjectSpec,
+    gap: f64,
+) -> Result<(Isometry3<f64>, DVector<f64>)> {
+    if model.fingers.len() != 4 {
+        return Err(Error::invalid_found(
+            &model.tree.source,
+            "fingers",
+            "a hand with 4 fingers (index, middle, ring, thumb) to grasp an object's 4 grasp points",
+            model.fingers.len(),
+        ));
+    }
+    let rot = palm_rotation_in_object();
+    let c = object.grasp_centre();
+    let r = model.tip_radius;
+    let mut best: Option<(f64, Isometry3<f64>, DVector<f64>)> = None;
+    let opts = crate::hand::IkOptions {
+        restarts: false,
+        max_iterations: 60,
+        ..Default::default()
+    };
+    for ix in 0..10 {
+        for iz in 0..12 {
+            let p = Vector3::new(0.03 + 0.01 * ix as f64, 0.0, 0.02 + 0.01 * iz as f64);
+            let palm = Isometry3::from_parts(Translation3::from(c.coords - rot * p), rot);
+            let mut q = model.mid_range_q();
+            let mut err = 0.0;
+            for k in 0..4 {
+                let u = (object.grasp_points[k] - c).normalize();
+                let target =
+                    palm.inverse_transform_point(&(object.grasp_points[k] + u * (r + gap)));
+                let res = model.ik_finger_with(k, &target, &q, &opts)?;
+                err += res.error;
+                q = res.q;
+            }
+            if best.as_ref().is_none_or(|b| err < b.0) {
+                best = Some((err, palm, q));
+            }
+        }
+    }
+    let (err, palm, mut q) =
+        best.ok_or_else(|| Error::failed("pre-grasp: no palm placement tried"))?;
+    // polish with restarts
+    let mut total = 0.0;
+    for k in 0..4 {
+        let u = (object.grasp_points[k] - c).normalize();
+        let target = palm.inverse_transform_point(&(object.grasp_points[k] + u * (r + gap)));
+        let res = model.ik_finger(k, &target, &q)?;
+        total += res.error;
+        q = res.q;
+    }
+    if total.min(err) > 0.004 {
+        return Err(Error::failed(format!(
+            "pre-grasp: the hand cannot reach the grasp points of {} (IK error {:.1} mm)",
+            object.name,
+            total * 1e3
+        )));
+    }
+    Ok((palm, q))
+}
+
+impl SimHand {
+    /// The Allegro hand (embedded model) with `object` on the table, default settings.
+    pub fn new(object: ObjectSpec, fidelity: Fidelity, seed: u64) -> Result<SimHand> {
+        SimHand::with_model(
+            HandModel::allegro()?,
+            object,
+            fidelity,
+            seed,
+            SimConfig::default(),
+        )
+    }
+
+    /// Any hand model, any settings. The hand starts open above the object at the pre-grasp pose.
+    pub fn with_model(
+        model: HandModel,
+        object: ObjectSpec,
+        fidelity: Fidelity,
+        seed: u64,
+        cfg: SimConfig,
+    ) -> Result<SimHand> {
+        if fidelity == Fidelity::Articulated {
+            return Err(Error::failed(
+                "the articulated fidelity is not implemented in this build; use --fidelity fingertips",
+            ));
+        }
+        let mut world = World::new(&object, cfg.physics)?;
+        let (palm_obj, q_pre) = plan_pregrasp(&model, &object, 0.008)?;
+        let palm0 = object.world_pose() * palm_obj;
+        let tip_pos = model.tip_positions(&q_pre);
+        let mut tips = Vec::new();
+        for p in &tip_pos {
+            let w = palm0 * p;
+            let (body, collider) = world.add_tip(&w, model.tip_radius, cfg.tip_mass);
+            tips.push(Tip { body, collider });
+        }
+        let layout = model.layout(cfg.physics.dt);
+        let n = model.dof();
+        let nf = model.fingers.len();
+        let obs = Observation {
+            t: 0.0,
+            q: q_pre.clone(),
+            qd: DVector::zeros(n),
+            tips: tip_pos.clone(),
+            forces: vec![Vector3::zeros(); nf],
+            touch: vec![false; nf],
+            marker: None,
+        };
+        let mut hand = SimHand {
+            model,
+            object,
+            fidelity,
+            cfg,
+            world,
+            layout,
+            tips,
+            palm0,
+            arm: 0.0,
+            arm_target: 0.0,
+            step: 0,
+            noise: Noise::new(seed),
+            cmd: Command::default(),
+            targets: Some(tip_pos),
+            forces: vec![Vector3::zeros(); nf],
+            q: q_pre.clone(),
+            qd: DVector::zeros(n),
+            true_forces: vec![Vector3::zeros(); nf],
+            normals: vec![None; nf],
+            obs,
+            q_pre,
+        };
+        hand.cmd.gravity_compensation = true;
+        hand.cmd.tip_targets = hand.targets.clone();
+        hand.sense();
+        Ok(hand)
+    }
+
+    /// Pre-grasp: from the open pose (tips 8 mm outside the grasp points, along the direction from the
+    /// grasp-point centre) closes each finger toward that centre until it touches, then holds every finger
+    /// with [`SimConfig::hold_force`] toward the centre of the tips (position targets at the contacts).
+    /// Fails if a finger has not touched after 1.5 s.
+    pub fn pregrasp(&mut self) -> Result<()> {
+        let nf = self.tips.len();
+        let start: Vec<Point3<f64>> = self.model.tip_positions(&self.q_pre);
+        let centre = mid_range(&start);
+        let dirs: Vec<Vector3<f64>> = start.iter().map(|p| (centre - p).normalize()).collect();
+        let mut touched: Vec<Option<Point3<f64>>> = vec![None; nf];
+        let speed = 0.03;
+        let close_force = 0.3;
+        let t0 = self.obs.t;
+        loop {
+            let t = self.obs.t - t0;
+            if touched.iter().all(|x| x.is_some()) {
+                break;
+            }
+            if t > 1.5 {
+                let missing: Vec<&str> = (0..nf)
+                    .filter(|k| touched[*k].is_none())
+                    .map(|k| self.layout.fingers[k].as_str())
+                    .collect();
+                return Err(Error::failed(format!(
+                    "pre-grasp of {}: no touch after 1.5 s for {}",
+                    self.object.name,
+                    missing.join(", ")
+                )));
+            }
+            let mut targets = Vec::with_capacity(nf);
+            let mut forces = Vec::with_capacity(nf);
+            for k in 0..nf {
+                if touched[k].is_none() && self.obs.touch[k] {
+                    touched[k] = Some(self.true_tip_centres()[k]);
+                }
+                match touched[k] {
+                    Some(p) => {
+                        targets.push(p);
+                        forces.push(dirs[k] * close_force);
+                    }
+                    None => {
+                        targets.push(start[k] + dirs[k] * (speed * t).min(0.03));
+                        forces.push(Vector3::zeros());
+                    }
+                }
+            }
+            self.command(&Command {
+                tip_targets: Some(targets),
+                tip_forces: Some(forces),
+                gravity_compensation: true,
+                ..Default::default()
+            })?;
+            self.advance()?;
+        }
+        // settle and ramp the grasp force up
+        let ramp = 100;
+        for i in 0..=ramp {
+            let tips = self.true_tip_centres();
+            let c = mid_range(&tips);
+            let f = self.cfg.hold_force * i as f64 / ramp as f64;
+            let forces = tips
+                .iter()
+                .map(|p| (c - p).normalize() * f.max(close_force))
+                .collect();
+            let targets = touched
+                .iter()
+                .map(|p| p.unwrap_or(Point3::origin()))
+                .collect();
+            self.command(&Command {
+                tip_targets: Some(targets),
+                tip_forces: Some(forces),
+                gravity_compensation: true,
+                ..Default::default()
+            })?;
+            self.advance()?;
+        }
+        Ok(())
+    }
+
+    /// The hand model in use.
+    pub fn model(&self) -> &HandModel {
+        &self.model
+    }
+
+    /// The object on the table.
+    pub fn object(&self) -> &ObjectSpec {
+        &self.object
+    }
+
+    /// The fidelity.
+    pub fn fidelity(&self) -> Fidelity {
+        self.fidelity
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &SimConfig {
+        &self.cfg
+    }
+
+    /// Palm pose in the world now.
+    pub fn palm_pose(&self) -> Isometry3<f64> {
+        Translation3::new(0.0, 0.0, self.arm) * self.palm0
+    }
+
+    /// Ground truth: object pose in the world.
+    pub fn true_object_pose_world(&self) -> Isometry3<f64> {
+        self.world.object_pose()
+    }
+
+    /// Ground truth: object pose in the palm frame.
+    pub fn true_object_pose(&self) -> Isometry3<f64> {
+        self.palm_pose().inverse() * self.world.object_pose()
+    }
+
+    /// Ground truth: outward object normals at the current contacts (palm frame), `None` where not in contact.
+    pub fn true_normals(&self) -> Vec<Option<Vector3<f64>>> {
+        let r = self.palm_pose().rotation;
+        self.normals
+            .iter()
+            .map(|n| n.map(|n| r.inverse() * n))
+            .collect()
+    }
+
+    /// Ground truth: the object's friction coefficient.
+    pub fn true_mu(&self) -> f64 {
+        self.object.mu
+    }
+
+    /// Ground truth: noise-free contact forces the fingers apply to the object (palm frame, N).
+    pub fn true_forces(&self) -> Vec<Vector3<f64>> {
+        let r = self.palm_pose().rotation;
+        self.true_forces.iter().map(|f| r.inverse() * f).collect()
+    }
+
+    /// Ground truth: fingertip sphere centres (palm frame).
+    pub fn true_tip_centres(&self) -> Vec<Point3<f64>> {
+        let inv = self.palm_pose().inverse();
+        self.tips
+            .iter()
+            .map(|t| inv * point_from_rapier(self.world.pw.bodies[t.body].translation()))
+            .collect()
+    }
+
+    /// Simulated time (s).
+    pub fn time(&self) -> f64 {
+        self.obs.t
+    }
+
+    /// The rapier world (read only), e.g. for tests.
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    fn resolve_command(&mut self) -> Result<()> {
+        let nf = self.tips.len();
+        let n = self.model.dof();
+        let c = &self.cmd;
+        let mut forces = vec![Vector3::zeros(); nf];
+        if let Some(f) = &c.tip_forces {
+            check_len("command", "tip_forces", f.len(), nf)?;
+            for (k, v) in f.iter().enumerate() {
+                crate::error::check_finite("command", &format!("tip_forces[{k}]"), v.as_slice())?;
+                forces[k] += v;
+            }
+        }
+        if let Some(tau) = &c.joint_torques {
+            check_len("command", "joint_torques", tau.len(), n)?;
+            crate::error::check_finite("command", "joint_torques", tau.as_slice())?;
+            // f = (J J^T)^-1 J tau: the tip force whose J^T image is closest to tau.
+            let poses = self.model.fk(&self.q);
+            let mut j = Matrix3xX::zeros(n);
+            for (k, f) in forces.iter_mut().enumerate() {
+                self.model.tip_jacobian_into(&poses, k, &mut j);
+                let jjt = &j * j.transpose() + Matrix3::identity() * 1e-9;
+                if let Some(inv) = jjt.try_inverse() {
+                    *f += inv * (&j * tau);
+                }
+            }
+        }
+        let mut targets = None;
+        if let Some(qt) = &c.joint_targets {
+            check_len("command", "joint_targets", qt.len(), n)?;
+            crate::error::check_finite("command", "joint_targets", qt.as_slice())?;
+            targets = Some(self.model.tip_positions(qt));
+        }
+        if let Some(t) = &c.tip_targets {
+            check_len("command", "tip_targets", t.len(), nf)?;
+            for (k, p) in t.iter().enumerate() {
+                crate::error::check_finite(
+                    "command",
+                    &format!("tip_targets[{k}]"),
+                    p.coords.as_slice(),
+                )?;
+            }
+            targets = Some(t.clone());
+        }
+        if let Some(h) = c.arm_height {
+            crate::error::check_finite("command", "arm_height", &[h])?;
+            self.arm_target = h;
+        }
+        self.forces = forces;
+        self.targets = targets;
+        Ok(())
+    }
+
+    fn apply_actuation(&mut self) {
+        let dt = self.cfg.physics.dt;
+        // the arm: rate-limited toward its target
+        let da =
+            (self.arm_target - self.arm).clamp(-self.cfg.arm_speed * dt, self.cfg.arm_speed * dt);
+        let arm_v = da / dt;
+        self.arm += da;
+        let palm = self.palm_pose();
+        let rot = palm.rotation;
+        let g = Vector3::new(0.0, 0.0, -9.81);
+        for (k, tip) in self.tips.iter().enumerate() {
+            let body = &self.world.pw.bodies[tip.body];
+            let p = point_from_rapier(body.translation());
+            let v = vec_from_rapier(body.linvel());
+            let v_rel = v - Vector3::new(0.0, 0.0, arm_v);
+            let mut f = rot * self.forces[k];
+            match &self.targets {
+                Some(t) => {
+                    f += (palm * t[k] - p) * self.cfg.tip_stiffness - v_rel * self.cfg.tip_damping;
+                }
+                None => f -= v_rel * self.cfg.tip_free_damping,
+            }
+            if !self.cmd.gravity_compensation {
+                f += g * self.cfg.tip_mass;
+            }
+            let body = &mut self.world.pw.bodies[tip.body];
+            body.reset_forces(false);
+            body.add_force(vec_to_rapier(&f), false);
+        }
+    }
+
+    fn sense(&mut self) {
+        let dt = self.cfg.physics.dt;
+        let palm = self.palm_pose();
+        let inv = palm.inverse();
+        let nf = self.tips.len();
+        let r = self.model.tip_radius;
+        let centres_world: Vec<Point3<f64>> = self
+            .tips
+            .iter()
+            .map(|t| point_from_rapier(self.world.pw.bodies[t.body].translation()))
+            .collect();
+        let mut tips = Vec::with_capacity(nf);
+        let mut forces = Vec::with_capacity(nf);
+        let mut touch = Vec::with_capacity(nf);
+        for k in 0..nf {
+            let c = self.world.contact(self.tips[k].collider);
+            self.true_forces[k] = c.force;
+            self.normals[k] = c.normal;
+            let f_palm = inv.rotation * c.force
+                + Vector3::new(
+                    self.noise.normal(self.cfg.force_noise),
+                    self.noise.normal(self.cfg.force_noise),
+                    self.noise.normal(self.cfg.force_noise),
+                );
+            let touching = f_palm.norm() > self.cfg.touch_threshold;
+            let mut p = centres_world[k];
+            if let (true, Some(n)) = (touching, c.normal) {
+                p -= n * r;
+            }
+            let noise = Vector3::new(
+                self.noise.normal(self.cfg.tip_noise),
+                self.noise.normal(self.cfg.tip_noise),
+                self.noise.normal(self.cfg.tip_noise),
+            );
+            tips.push(inv * p + noise);
+            forces.push(f_palm);
+            touch.push(touching);
+        }
+        // encoders: the joints follow the tips by IK at 100 Hz
+        let every = ((0.01 / dt).round() as u64).max(1);
+        if self.step % every == 0 && self.step > 0 {
+            let opts = crate::hand::IkOptions {
+                restarts: false,
+                max_iterations: 20,
+                tolerance: 1e-5,
+                ..Default::default()
+            };
+            let mut q = self.q.clone();
+            for (k, cw) in centres_world.iter().enumerate() {
+                if let Ok(res) = self.model.ik_finger_with(k, &(inv * cw), &q, &opts) {
+                    q = res.q;
+                }
+            }
+            self.qd = (&q - &self.q) / (every as f64 * dt);
+            self.q = q;
+        }
+        let q_meas = self
+            .q
+            .map(|x| x + self.noise.normal(self.cfg.encoder_noise));
+        // marker tracker
+        let marker_every = ((1.0 / self.cfg.marker_rate / dt).round() as u64).max(1);
+        let mut marker = self.obs.marker;
+        if self.step % marker_every == 0 {
+            let truth = inv * self.world.object_pose();
+            let dp = Vector3::new(
+                self.noise.normal(self.cfg.marker_position_noise),
+                self.noise.normal(self.cfg.marker_position_noise),
+                self.noise.normal(self.cfg.marker_position_noise),
+            );
+            let dr = Vector3::new(
+                self.noise.normal(self.cfg.marker_rotation_noise),
+                self.noise.normal(self.cfg.marker_rotation_noise),
+                self.noise.normal(self.cfg.marker_rotation_noise),
+            );
+            marker = Some(Isometry3::from_parts(
+                Translation3::from(truth.translation.vector + dp),
+                UnitQuaternion::new(dr) * truth.rotation,
+            ));
+        }
+        self.obs = Observation {
+            t: self.step as f64 * dt,
+            q: q_meas,
+            qd: self.qd.clone(),
+            tips,
+            forces,
+            touch,
+            marker,
+        };
+    }
+}
+
+fn check_len(source: &str, field: &str, found: usize, expected: usize) -> Result<()> {
+    if found != expected {
+        return Err(Error::invalid_found(
+            source,
+            field,
+            format!("{expected} entries"),
+            found,
+        ));
+    }
+    Ok(())
+}
+
+impl HandSensors for SimHand {
+    fn layout(&self) -> &HandLayout {
+        &self.layout
+    }
+
+    fn observe(&self) -> Observation {
+        self.obs.clone()
+    }
+
+    fn advance(&mut self) -> Result<bool> {
+        self.apply_actuation();
+        self.world.step();
+        self.step += 1;
+        self.sense();
+        Ok(true)
+    }
+}
+
+impl Hand for SimHand {
+    fn command(&mut self, command: &Command) -> Result<()> {
+        let old = std::mem::replace(&mut self.cmd, command.clone());
+        if let Err(e) = self.resolve_command() {
+            self.cmd = old;
+            self.resolve_command()?;
+            return Err(e);
+        }
+        Ok(())
+    }
+}

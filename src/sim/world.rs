@@ -1,0 +1,279 @@
+//! The rapier world: a fixed table, the dynamic object and the measured settings without which rapier reports
+//! false slips (`docs/sim.md`, design note `rapier-findings.md`), and fingertip force sensing from the contact
+//! impulses.
+
+use super::conv::{
+    point_from_rapier, pose_from_rapier, pose_to_rapier, vec_from_rapier, vec_to_rapier,
+};
+use super::object::{ObjectSpec, Part};
+use crate::error::{Error, Result};
+use nalgebra::{Isometry3, Point3, Vector3};
+use rapier3d::prelude::*;
+
+/// Collision group of the table.
+pub const GROUP_TABLE: Group = Group::GROUP_1;
+/// Collision group of the object.
+pub const GROUP_OBJECT: Group = Group::GROUP_2;
+/// Collision group of the hand (its links never collide with each other).
+pub const GROUP_HAND: Group = Group::GROUP_3;
+
+/// Friction given to the table and the hand: with the `Min` combine rule a contact takes the object's mu.
+const HIGH_FRICTION: f32 = 10.0;
+
+/// Physics settings (the measured ones by default).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PhysicsSettings {
+    /// Time step (s).
+    pub dt: f64,
+    /// Contact natural frequency between dynamic bodies (Hz).
+    pub contact_hz: f64,
+    /// Contact natural frequency against fixed bodies (Hz).
+    pub static_contact_hz: f64,
+    /// Contact damping ratio.
+    pub damping_ratio: f64,
+    /// Solver iterations.
+    pub solver_iterations: usize,
+}
+
+impl Default for PhysicsSettings {
+    fn default() -> Self {
+        PhysicsSettings {
+            dt: 1e-3,
+            contact_hz: 300.0,
+            static_contact_hz: 600.0,
+            damping_ratio: 10.0,
+            solver_iterations: 4,
+        }
+    }
+}
+
+/// The contact between one finger collider and the object, as the solver saw it in the last step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactReading {
+    /// Force the finger applies to the object (world, N).
+    pub force: Vector3<f64>,
+    /// Outward object normal at the contact (world, unit), `None` without contact.
+    pub normal: Option<Vector3<f64>>,
+    /// Deepest contact point on the finger collider (world), `None` without contact.
+    pub point: Option<Point3<f64>>,
+}
+
+/// Table + object in a rapier world with the measured settings; the hand adds its bodies to [`World::pw`].
+pub struct World {
+    /// The rapier world (bodies, colliders, joints, pipelines).
+    pub pw: PhysicsWorld,
+    /// The table collider (fixed, top at z = 0).
+    pub table: ColliderHandle,
+    /// The object body.
+    pub object: RigidBodyHandle,
+    /// The object collider (a compound of its convex parts).
+    pub object_collider: ColliderHandle,
+    /// Settings in use.
+    pub settings: PhysicsSettings,
+}
+
+/// Collision groups of a hand collider: touches table and object, never other hand links.
+pub fn hand_groups() -> InteractionGroups {
+    InteractionGroups::new(
+        GROUP_HAND,
+        GROUP_TABLE | GROUP_OBJECT,
+        InteractionTestMode::And,
+    )
+}
+
+/// The rapier shape of an object: a compound of its convex parts (object frame).
+pub fn object_shape(object: &ObjectSpec) -> Result<SharedShape> {
+    let mut shapes = Vec::new();
+    for (i, part) in object.parts.iter().enumerate() {
+        let s = match part {
+            Part::Box { half_extents, pose } => (
+                pose_to_rapier(pose),
+                SharedShape::cuboid(
+                    half_extents.x as f32,
+                    half_extents.y as f32,
+                    half_extents.z as f32,
+                ),
+            ),
+            Part::Cylinder {
+                radius,
+                half_height,
+                pose,
+            } => {
+                // parry's cylinder axis is y; ours is z.
+                let to_z = Isometry3::rotation(Vector3::x() * std::f64::consts::FRAC_PI_2);
+                (
+                    pose_to_rapier(&(pose * to_z)),
+                    SharedShape::cylinder(*half_height as f32, *radius as f32),
+                )
+            }
+            Part::Hull { points, .. } => {
+                let pts: Vec<Vector> = points.iter().map(|p| vec_to_rapier(&p.coords)).collect();
+                let hull = SharedShape::convex_hull(&pts).ok_or_else(|| {
+                    Error::invalid(
+                        &object.source,
+                        format!("parts[{i}].points"),
+                        "points spanning a convex volume",
+                    )
+                })?;
+                (Pose::IDENTITY, hull)
+            }
+        };
+        shapes.push(s);
+    }
+    Ok(SharedShape::compound(shapes))
+}
+
+impl World {
+    /// A world with the table and the object placed on it (at rest, its lowest point on the table top).
+    pub fn new(object: &ObjectSpec, settings: PhysicsSettings) -> Result<World> {
+        let mut pw = PhysicsWorld::new();
+        pw.gravity = Vector::new(0.0, 0.0, -9.81);
+        let ip = &mut pw.integration_parameters;
+        ip.dt = settings.dt as f32;
+        ip.friction_model = FrictionModel::Coulomb;
+        ip.contact_softness = SpringCoefficients {
+            natural_frequency: settings.contact_hz as f32,
+            damping_ratio: settings.damping_ratio as f32,
+        };
+        ip.static_contact_softness = SpringCoefficients {
+            natural_frequency: settings.static_contact_hz as f32,
+            damping_ratio: settings.damping_ratio as f32,
+        };
+        ip.contact_recycling = false;
+        ip.length_unit = 1.0;
+        ip.num_solver_iterations = settings.solver_iterations;
+
+        let table_body =
+            pw.insert_body(RigidBodyBuilder::fixed().translation(Vector::new(0.0, 0.0, -0.02)));
+        let table = pw.insert_collider(
+            ColliderBuilder::cuboid(0.5, 0.5, 0.02)
+                .friction(HIGH_FRICTION)
+                .friction_combine_rule(CoefficientCombineRule::Min)
+                .collision_groups(InteractionGroups::new(
+                    GROUP_TABLE,
+                    GROUP_OBJECT | GROUP_HAND,
+                    InteractionTestMode::And,
+                )),
+            Some(table_body),
+        );
+        let pose = object.world_pose();
+        let shape = object_shape(object)?;
+        let body = pw.insert_body(
+            RigidBodyBuilder::dynamic()
+                .pose(pose_to_rapier(&pose))
+                .can_sleep(false)
+                .ccd_enabled(false),
+        );
+        let object_collider = pw.insert_collider(
+            ColliderBuilder::new(shape)
+                .mass(object.mass as f32)
+                .friction(object.mu as f32)
+                .friction_combine_rule(CoefficientCombineRule::Min)
+                .restitution(0.0)
+                .collision_groups(InteractionGroups::new(
+                    GROUP_OBJECT,
+                    GROUP_TABLE | GROUP_HAND,
+                    InteractionTestMode::And,
+                )),
+            Some(body),
+        );
+        Ok(World {
+            pw,
+            table,
+            object: body,
+            object_collider,
+            settings,
+        })
+    }
+
+    /// True pose of the object (world).
+    pub fn object_pose(&self) -> Isometry3<f64> {
+        pose_from_rapier(self.pw.bodies[self.object].position())
+    }
+
+    /// Adds a fingertip: a rotation-locked dynamic sphere without gravity (gravity compensated), centre
+    /// `centre` (world), in the hand's collision group, taking the object's friction.
+    pub fn add_tip(
+        &mut self,
+        centre: &Point3<f64>,
+        radius: f64,
+        mass: f64,
+    ) -> (RigidBodyHandle, ColliderHandle) {
+        let body = self.pw.insert_body(
+            RigidBodyBuilder::dynamic()
+                .translation(vec_to_rapier(&centre.coords))
+                .lock_rotations()
+                .gravity_scale(0.0)
+                .can_sleep(false),
+        );
+        let collider = self.pw.insert_collider(
+            ColliderBuilder::ball(radius as f32)
+                .mass(mass as f32)
+                .friction(HIGH_FRICTION)
+                .friction_combine_rule(CoefficientCombineRule::Min)
+                .collision_groups(hand_groups()),
+            Some(body),
+        );
+        (body, collider)
+    }
+
+    /// Advances one time step.
+    pub fn step(&mut self) {
+        self.pw.step();
+    }
+
+    /// The contact between a hand collider and the object in the last step: force the hand collider applies to
+    /// the object (from the solver impulses / dt), outward object normal, deepest point on the hand collider.
+    pub fn contact(&self, hand_collider: ColliderHandle) -> ContactReading {
+        let mut out = ContactReading {
+            force: Vector3::zeros(),
+            normal: None,
+            point: None,
+        };
+        let Some(pair) = self
+            .pw
+            .narrow_phase
+            .contact_pair(hand_collider, self.object_collider)
+        else {
+            return out;
+        };
+        let hand_is_1 = pair.collider1 == hand_collider;
+        let inv_dt = 1.0 / self.settings.dt;
+        let mut deepest = f32::INFINITY;
+        let mut n_sum = Vector3::zeros();
+        for m in pair.solver_manifolds() {
+            let n = m.data.normal; // world, out of collider1
+                                   // The solver's basis: force direction on body 1 d = -n, t1 = d.orthonormal_vector(), t2 = d x t1.
+            let d = -n;
+            let t1 = orthonormal_vector(d);
+            let t2 = d.cross(t1);
+            for c in &m.points {
+                let j = d * c.data.impulse
+                    + t1 * c.data.tangent_impulse.x
+                    + t2 * c.data.tangent_impulse.y;
+                // j is the impulse on collider1's body; the object gets -j if the hand is collider1.
+                let on_object = if hand_is_1 { -j } else { j };
+                out.force += vec_from_rapier(on_object) * inv_dt;
+                if c.dist < deepest && c.data.impulse > 0.0 {
+                    deepest = c.dist;
+                    let local = if hand_is_1 { c.local_p1 } else { c.local_p2 };
+                    let coll = &self.pw.colliders[hand_collider];
+                    out.point = Some(point_from_rapier(coll.position().transform_point(local)));
+                }
+            }
+            if m.points.iter().any(|c| c.data.impulse > 0.0) {
+                n_sum += vec_from_rapier(if hand_is_1 { -n } else { n });
+            }
+        }
+        out.normal = n_sum.try_normalize(1e-9);
+        out
+    }
+}
+
+/// rapier's deterministic tangent (Pixar's orthonormal basis), reproduced to read the tangent impulses.
+fn orthonormal_vector(v: Vector) -> Vector {
+    let sign = 1.0f32.copysign(v.z);
+    let a = -1.0 / (sign + v.z);
+    let b = v.x * v.y * a;
+    Vector::new(b, sign + v.y * v.y * a, -v.y)
+}

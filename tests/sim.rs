@@ -1,0 +1,178 @@
+//! Physics and simulated-hand tests (short sim durations).
+
+use hx::hand::{Command, Hand, HandSensors};
+use hx::sim::conv::{point_from_rapier, vec_to_rapier};
+use hx::sim::object::ObjectSpec;
+use hx::sim::{Fidelity, PhysicsSettings, SimHand, World};
+use nalgebra::{Point3, Vector3};
+
+fn slab(mu: f64) -> ObjectSpec {
+    let text = serde_json::json!({
+        "version": 1, "name": "slab", "mass": 0.5, "mu": mu,
+        "parts": [{"type": "box", "half_extents": [0.1, 0.1, 0.02]}],
+        "placement": {"x": 0.0, "y": 0.0},
+        "grasp_points": {"index": [0.0, 0.0, 0.02], "middle": [0.05, 0.0, 0.02],
+                         "ring": [-0.05, 0.0, 0.02], "thumb": [0.0, 0.05, 0.02]}
+    })
+    .to_string();
+    ObjectSpec::from_json_str("slab", &text).unwrap()
+}
+
+/// Presses a tip (r = 12 mm) on the slab's top face with 5 N at `alpha` from the normal for `seconds`;
+/// returns (tangential displacement of the tip relative to the slab (m), mean measured force on the slab).
+fn press(mu: f64, alpha: f64, seconds: f64) -> (f64, Vector3<f64>) {
+    let r = 0.012;
+    let mut w = World::new(&slab(mu), PhysicsSettings::default()).unwrap();
+    let top = 0.04;
+    let (tip, col) = w.add_tip(&Point3::new(0.0, 0.0, top + r - 1e-5), r, 0.03);
+    let f = Vector3::new(alpha.sin(), 0.0, -alpha.cos()) * 5.0;
+    // settle with a pure normal press, then tilt the force
+    let mut start = None;
+    let steps = (seconds / 1e-3) as usize;
+    let mut sum = Vector3::zeros();
+    let mut n = 0;
+    for i in 0..(200 + steps) {
+        let fi = if i < 200 {
+            Vector3::new(0.0, 0.0, -5.0)
+        } else {
+            f
+        };
+        let b = &mut w.pw.bodies[tip];
+        b.reset_forces(false);
+        b.add_force(vec_to_rapier(&fi), false);
+        w.step();
+        if i == 199 {
+            start = Some(
+                point_from_rapier(w.pw.bodies[tip].translation())
+                    - w.object_pose().translation.vector,
+            );
+        }
+        if i >= 300 {
+            sum += w.contact(col).force;
+            n += 1;
+        }
+    }
+    let end =
+        point_from_rapier(w.pw.bodies[tip].translation()) - w.object_pose().translation.vector;
+    let d = end - start.unwrap();
+    ((d.x * d.x + d.y * d.y).sqrt(), sum / n.max(1) as f64)
+}
+
+#[test]
+fn tip_starts_to_slide_at_the_friction_cone() {
+    for mu in [0.3f64, 0.5, 0.8] {
+        let cone = mu.atan();
+        let (inside, _) = press(mu, cone - 0.5f64.to_radians(), 0.5);
+        let (outside, _) = press(mu, cone + 0.5f64.to_radians(), 0.5);
+        assert!(inside < 1e-4, "mu {mu}: slid {inside} m inside the cone");
+        assert!(
+            outside > 2e-3,
+            "mu {mu}: slid only {outside} m outside the cone"
+        );
+    }
+}
+
+#[test]
+fn press_reads_back_within_two_percent() {
+    // straight 5 N press
+    let (_, f) = press(0.5, 0.0, 0.3);
+    assert!((f - Vector3::new(0.0, 0.0, -5.0)).norm() < 0.1, "{f:?}");
+    // tilted inside the cone: tangential part read back too (checks the tangent basis and signs)
+    let alpha = 20f64.to_radians();
+    let (_, f) = press(0.5, alpha, 0.3);
+    let want = Vector3::new(alpha.sin(), 0.0, -alpha.cos()) * 5.0;
+    assert!((f - want).norm() < 0.1, "{f:?} vs {want:?}");
+}
+
+fn run_hold(seed: u64, seconds: f64) -> Vec<f64> {
+    let obj = ObjectSpec::load("obj2").unwrap();
+    let mut h = SimHand::new(obj, Fidelity::Fingertips, seed).unwrap();
+    h.pregrasp().unwrap();
+    let mut out = Vec::new();
+    for _ in 0..(seconds / 1e-3) as usize {
+        h.advance().unwrap();
+        let o = h.observe();
+        out.extend(o.forces.iter().flat_map(|f| f.iter().copied()));
+        out.extend(o.tips.iter().flat_map(|p| p.iter().copied()));
+    }
+    out
+}
+
+#[test]
+fn same_seed_same_results() {
+    let a = run_hold(3, 0.2);
+    let b = run_hold(3, 0.2);
+    let c = run_hold(4, 0.2);
+    assert_eq!(a, b);
+    assert_ne!(a, c);
+}
+
+/// Forces along the true inward normals (inside every cone) with position targets at the contacts.
+fn inside_cone_command(h: &SimHand, f: f64) -> Command {
+    let normals = h.true_normals();
+    let forces = normals
+        .iter()
+        .map(|n| -n.expect("in contact") * f)
+        .collect();
+    Command {
+        tip_forces: Some(forces),
+        tip_targets: Some(h.true_tip_centres()),
+        gravity_compensation: true,
+        ..Default::default()
+    }
+}
+
+#[test]
+fn pregrasp_touches_all_fingers() {
+    for name in ["obj1", "obj2", "obj3"] {
+        let mut h = SimHand::new(ObjectSpec::load(name).unwrap(), Fidelity::Fingertips, 1).unwrap();
+        h.pregrasp().unwrap();
+        let o = h.observe();
+        assert!(o.touch.iter().all(|t| *t), "{name}: {:?}", o.touch);
+        assert!(h.true_normals().iter().all(|n| n.is_some()));
+        assert!(o.marker.is_some());
+        assert_eq!(o.q.len(), 16);
+    }
+}
+
+#[test]
+fn no_slip_inside_the_cone_and_held_object_lifts() {
+    let mut h = SimHand::new(ObjectSpec::load("obj1").unwrap(), Fidelity::Fingertips, 2).unwrap();
+    h.pregrasp().unwrap();
+    let cmd = inside_cone_command(&h, 2.0);
+    h.command(&cmd).unwrap();
+    for _ in 0..300 {
+        h.advance().unwrap();
+    }
+    let obj0 = h.true_object_pose();
+    let tips0: Vec<_> = h
+        .observe()
+        .tips
+        .iter()
+        .map(|p| obj0.inverse() * p)
+        .collect();
+    let mut lift = cmd.clone();
+    lift.arm_height = Some(0.05);
+    h.command(&lift).unwrap();
+    for _ in 0..5000 {
+        h.advance().unwrap();
+    }
+    let obj1 = h.true_object_pose();
+    let moved = (obj1.translation.vector - obj0.translation.vector).norm();
+    assert!(
+        h.true_object_pose_world().translation.z > h.object().world_pose().translation.z + 0.045
+    );
+    assert!(moved < 1e-3, "object moved {moved} m relative to the hand");
+    for (k, p) in h.observe().tips.iter().enumerate() {
+        let slip = (obj1.inverse() * p - tips0[k]).norm();
+        assert!(slip < 1.3e-3, "finger {k} slipped {slip} m inside the cone");
+    }
+}
+
+#[test]
+fn articulated_is_reported_unavailable_or_works() {
+    match SimHand::new(ObjectSpec::load("obj2").unwrap(), Fidelity::Articulated, 1) {
+        Ok(mut h) => h.pregrasp().unwrap(),
+        Err(e) => assert!(e.to_string().contains("articulated")),
+    }
+}
