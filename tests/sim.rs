@@ -176,3 +176,48 @@ fn articulated_is_reported_unavailable_or_works() {
         Err(e) => assert!(e.to_string().contains("articulated")),
     }
 }
+
+#[test]
+fn cli_logs_are_byte_identical_and_bad_objects_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |name: &str, seed: &str| {
+        let p = dir.path().join(name);
+        assert_cmd::Command::cargo_bin("hx")
+            .unwrap()
+            .args([
+                "sim",
+                "--object",
+                "obj3",
+                "--seconds",
+                "0.1",
+                "--fidelity",
+                "fingertips",
+                "--seed",
+                seed,
+            ])
+            .arg("--log")
+            .arg(&p)
+            .assert()
+            .success();
+        std::fs::read(p).unwrap()
+    };
+    // the log path is part of the logged command line: write both runs to the same path
+    let a = run("a.mcap", "5");
+    let b = run("a.mcap", "5");
+    assert!(a == b, "same seed, different logs");
+    let r = hx::log::LogReader::open(&dir.path().join("a.mcap")).unwrap();
+    let tips = r.read::<hx::log::msg::Fingertips>("/hand/tips").unwrap();
+    assert!(tips.len() > 100 && tips.last().unwrap().1.touch.iter().all(|t| *t));
+    assert!(r.has_topic("/tf") && r.has_topic("/object/marker") && r.has_topic("/frame/virtual"));
+
+    let bad = dir.path().join("bad.json");
+    std::fs::write(&bad, r#"{"version": 1, "name": "x", "mass": -1, "mu": 0.5, "parts": [], "placement": {"x": 0, "y": 0}, "grasp_points": {"index": [0,0,0], "middle": [0,0,0], "ring": [0,0,0], "thumb": [0,0,0]}}"#).unwrap();
+    let out = assert_cmd::Command::cargo_bin("hx")
+        .unwrap()
+        .args(["sim", "--object"])
+        .arg(&bad)
+        .assert()
+        .code(2);
+    let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+    assert!(err.contains("mass") && err.contains("bad.json"), "{err}");
+}

@@ -8,6 +8,11 @@ mod inspect;
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+#[path = "hx/hand.rs"]
+mod hand;
+#[path = "hx/sim.rs"]
+mod sim;
+
 #[derive(Parser)]
 #[command(
     name = "hx",
@@ -23,6 +28,10 @@ struct Cli {
 enum Cmd {
     /// Profile of MCAP files: channels, counts, times, metadata (any MCAP, ROS 2 bags included).
     Inspect(inspect::Args),
+    /// Hand description and kinematics: joints, fingertips, forward kinematics and Jacobians.
+    Hand(hand::Args),
+    /// Simulate a grasp: place an object, pre-grasp, hold with forces toward the centre, log everything.
+    Sim(sim::Args),
 }
 
 fn main() -> ExitCode {
@@ -45,6 +54,8 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Cmd::Inspect(a) => inspect::run(a),
+        Cmd::Hand(a) => hand::run(a),
+        Cmd::Sim(a) => sim::run(a),
     }
 }
 

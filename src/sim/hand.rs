@@ -290,6 +290,14 @@ impl SimHand {
     /// with [`SimConfig::hold_force`] toward the centre of the tips (position targets at the contacts).
     /// Fails if a finger has not touched after 1.5 s.
     pub fn pregrasp(&mut self) -> Result<()> {
+        self.pregrasp_with(|_| Ok(()))
+    }
+
+    /// [`SimHand::pregrasp`], calling `each_step` after every simulated step (e.g. to log it).
+    pub fn pregrasp_with<F>(&mut self, mut each_step: F) -> Result<()>
+    where
+        F: FnMut(&SimHand) -> Result<()>,
+    {
         let nf = self.tips.len();
         let start: Vec<Point3<f64>> = self.model.tip_positions(&self.q_pre);
         let centre = mid_range(&start);
@@ -338,6 +346,7 @@ impl SimHand {
                 ..Default::default()
             })?;
             self.advance()?;
+            each_step(self)?;
         }
         // settle and ramp the grasp force up
         let ramp = 100;
@@ -360,6 +369,7 @@ impl SimHand {
                 ..Default::default()
             })?;
             self.advance()?;
+            each_step(self)?;
         }
         Ok(())
     }
@@ -535,6 +545,7 @@ impl SimHand {
         let mut tips = Vec::with_capacity(nf);
         let mut forces = Vec::with_capacity(nf);
         let mut touch = Vec::with_capacity(nf);
+        #[allow(clippy::needless_range_loop)]
         for k in 0..nf {
             let c = self.world.contact(self.tips[k].collider);
             self.true_forces[k] = c.force;
@@ -561,7 +572,7 @@ impl SimHand {
         }
         // encoders: the joints follow the tips by IK at 100 Hz
         let every = ((0.01 / dt).round() as u64).max(1);
-        if self.step % every == 0 && self.step > 0 {
+        if self.step.is_multiple_of(every) && self.step > 0 {
             let opts = crate::hand::IkOptions {
                 restarts: false,
                 max_iterations: 20,
@@ -583,7 +594,7 @@ impl SimHand {
         // marker tracker
         let marker_every = ((1.0 / self.cfg.marker_rate / dt).round() as u64).max(1);
         let mut marker = self.obs.marker;
-        if self.step % marker_every == 0 {
+        if self.step.is_multiple_of(marker_every) {
             let truth = inv * self.world.object_pose();
             let dp = Vector3::new(
                 self.noise.normal(self.cfg.marker_position_noise),

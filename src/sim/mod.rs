@@ -15,3 +15,6 @@ pub mod world;
 
 pub use hand::{Fidelity, SimConfig, SimHand};
 pub use world::{PhysicsSettings, World};
+pub mod run;
+
+pub use run::{run_sim, SimRunOptions, SimSummary};
