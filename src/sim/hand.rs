@@ -5,6 +5,7 @@
 //! pre-grasp and the encoder readings use its IK (joint values follow the tips at 100 Hz), joint targets are
 //! mapped to tip targets by its FK and joint torques to tip forces by `f = (J J^T)^-1 J tau`.
 
+use super::articulated::ArticulatedRig;
 use super::conv::{point_from_rapier, vec_from_rapier, vec_to_rapier};
 use super::noise::Noise;
 use super::object::{mid_range, ObjectSpec};
@@ -83,6 +84,12 @@ pub struct SimConfig {
     pub arm_speed: f64,
     /// Grasp force toward the centre held after the pre-grasp (N per finger).
     pub hold_force: f64,
+    /// Joint position controller stiffness, articulated fidelity (N m/rad).
+    pub joint_stiffness: f64,
+    /// Joint position controller damping, articulated fidelity (N m s/rad).
+    pub joint_damping: f64,
+    /// Joint damping without a position target, articulated fidelity (N m s/rad).
+    pub joint_free_damping: f64,
 }
 
 impl Default for SimConfig {
@@ -102,9 +109,15 @@ impl Default for SimConfig {
             tip_mass: 0.03,
             arm_speed: 0.05,
             hold_force: 1.0,
+            joint_stiffness: 5.0,
+            joint_damping: 0.05,
+            joint_free_damping: 0.005,
         }
     }
 }
+
+/// How far above the pre-grasp pose the articulated hand starts (m): it preshapes there, then descends.
+const PRESHAPE_RAISE: f64 = 0.05;
 
 struct Tip {
     body: RigidBodyHandle,
@@ -120,6 +133,11 @@ pub struct SimHand {
     world: World,
     layout: HandLayout,
     tips: Vec<Tip>,
+    rig: Option<ArticulatedRig>,
+    /// Joint position targets resolved from the command (articulated).
+    q_targets: Option<DVector<f64>>,
+    /// Extra joint torques from the command.
+    extra_tau: DVector<f64>,
     /// Palm pose in the world at arm height 0.
     palm0: Isometry3<f64>,
     arm: f64,
@@ -229,17 +247,17 @@ impl SimHand {
         seed: u64,
         cfg: SimConfig,
     ) -> Result<SimHand> {
-        if fidelity == Fidelity::Articulated {
-            return Err(Error::failed(
-                "the articulated fidelity is not implemented in this build; use --fidelity fingertips",
-            ));
-        }
         let mut world = World::new(&object, cfg.physics)?;
         let (palm_obj, q_pre) = plan_pregrasp(&model, &object, 0.008)?;
         let palm0 = object.world_pose() * palm_obj;
         let tip_pos = model.tip_positions(&q_pre);
         let mut tips = Vec::new();
-        for p in &tip_pos {
+        let mut rig = None;
+        if fidelity == Fidelity::Articulated {
+            let raised = Translation3::new(0.0, 0.0, PRESHAPE_RAISE) * palm0;
+            rig = Some(ArticulatedRig::build(&mut world, &model, &raised)?);
+        }
+        for p in tip_pos.iter().filter(|_| rig.is_none()) {
             let w = palm0 * p;
             let (body, collider) = world.add_tip(&w, model.tip_radius, cfg.tip_mass);
             tips.push(Tip { body, collider });
@@ -264,6 +282,9 @@ impl SimHand {
             world,
             layout,
             tips,
+            rig,
+            q_targets: None,
+            extra_tau: DVector::zeros(n),
             palm0,
             arm: 0.0,
             arm_target: 0.0,
@@ -280,7 +301,14 @@ impl SimHand {
             q_pre,
         };
         hand.cmd.gravity_compensation = true;
-        hand.cmd.tip_targets = hand.targets.clone();
+        if hand.rig.is_some() {
+            hand.arm = PRESHAPE_RAISE;
+            hand.arm_target = PRESHAPE_RAISE;
+            hand.targets = None;
+            hand.q = DVector::zeros(n);
+        } else {
+            hand.cmd.tip_targets = hand.targets.clone();
+        }
         hand.sense();
         Ok(hand)
     }
@@ -298,7 +326,22 @@ impl SimHand {
     where
         F: FnMut(&SimHand) -> Result<()>,
     {
-        let nf = self.tips.len();
+        let nf = self.model.fingers.len();
+        if self.rig.is_some() {
+            // preshape above the object, then descend to the pre-grasp pose
+            for (height, steps) in [(PRESHAPE_RAISE, 400), (0.0, 1300)] {
+                self.command(&Command {
+                    joint_targets: Some(self.q_pre.clone()),
+                    arm_height: Some(height),
+                    gravity_compensation: true,
+                    ..Default::default()
+                })?;
+                for _ in 0..steps {
+                    self.advance()?;
+                    each_step(self)?;
+                }
+            }
+        }
         let start: Vec<Point3<f64>> = self.model.tip_positions(&self.q_pre);
         let centre = mid_range(&start);
         let dirs: Vec<Vector3<f64>> = start.iter().map(|p| (centre - p).normalize()).collect();
@@ -396,7 +439,28 @@ impl SimHand {
 
     /// Palm pose in the world now.
     pub fn palm_pose(&self) -> Isometry3<f64> {
-        Translation3::new(0.0, 0.0, self.arm) * self.palm0
+        match &self.rig {
+            Some(r) => r.palm_pose(&self.world),
+            None => Translation3::new(0.0, 0.0, self.arm) * self.palm0,
+        }
+    }
+
+    fn tip_centres_world(&self) -> Vec<Point3<f64>> {
+        match &self.rig {
+            Some(r) => r.tip_centres(&self.world, &self.model),
+            None => self
+                .tips
+                .iter()
+                .map(|t| point_from_rapier(self.world.pw.bodies[t.body].translation()))
+                .collect(),
+        }
+    }
+
+    fn tip_collider(&self, k: usize) -> ColliderHandle {
+        match &self.rig {
+            Some(r) => r.tip_colliders[k],
+            None => self.tips[k].collider,
+        }
     }
 
     /// Ground truth: object pose in the world.
@@ -432,10 +496,7 @@ impl SimHand {
     /// Ground truth: fingertip sphere centres (palm frame).
     pub fn true_tip_centres(&self) -> Vec<Point3<f64>> {
         let inv = self.palm_pose().inverse();
-        self.tips
-            .iter()
-            .map(|t| inv * point_from_rapier(self.world.pw.bodies[t.body].translation()))
-            .collect()
+        self.tip_centres_world().iter().map(|p| inv * p).collect()
     }
 
     /// Simulated time (s).
@@ -449,7 +510,7 @@ impl SimHand {
     }
 
     fn resolve_command(&mut self) -> Result<()> {
-        let nf = self.tips.len();
+        let nf = self.model.fingers.len();
         let n = self.model.dof();
         let c = &self.cmd;
         let mut forces = vec![Vector3::zeros(); nf];
@@ -460,7 +521,12 @@ impl SimHand {
                 forces[k] += v;
             }
         }
-        if let Some(tau) = &c.joint_torques {
+        let mut extra_tau = DVector::zeros(n);
+        if let (Some(tau), true) = (&c.joint_torques, self.rig.is_some()) {
+            check_len("command", "joint_torques", tau.len(), n)?;
+            crate::error::check_finite("command", "joint_torques", tau.as_slice())?;
+            extra_tau = tau.clone();
+        } else if let Some(tau) = &c.joint_torques {
             check_len("command", "joint_torques", tau.len(), n)?;
             crate::error::check_finite("command", "joint_torques", tau.as_slice())?;
             // f = (J J^T)^-1 J tau: the tip force whose J^T image is closest to tau.
@@ -475,10 +541,12 @@ impl SimHand {
             }
         }
         let mut targets = None;
+        let mut q_targets = None;
         if let Some(qt) = &c.joint_targets {
             check_len("command", "joint_targets", qt.len(), n)?;
             crate::error::check_finite("command", "joint_targets", qt.as_slice())?;
             targets = Some(self.model.tip_positions(qt));
+            q_targets = Some(qt.clone());
         }
         if let Some(t) = &c.tip_targets {
             check_len("command", "tip_targets", t.len(), nf)?;
@@ -490,6 +558,19 @@ impl SimHand {
                 )?;
             }
             targets = Some(t.clone());
+            if self.rig.is_some() {
+                // per-finger IK, warm-started from the current joint values
+                let opts = crate::hand::IkOptions {
+                    restarts: false,
+                    max_iterations: 30,
+                    ..Default::default()
+                };
+                let mut q = q_targets.unwrap_or_else(|| self.q.clone());
+                for (k, p) in t.iter().enumerate() {
+                    q = self.model.ik_finger_with(k, p, &q, &opts)?.q;
+                }
+                q_targets = Some(q);
+            }
         }
         if let Some(h) = c.arm_height {
             crate::error::check_finite("command", "arm_height", &[h])?;
@@ -497,6 +578,8 @@ impl SimHand {
         }
         self.forces = forces;
         self.targets = targets;
+        self.q_targets = q_targets;
+        self.extra_tau = extra_tau;
         Ok(())
     }
 
@@ -507,6 +590,10 @@ impl SimHand {
             (self.arm_target - self.arm).clamp(-self.cfg.arm_speed * dt, self.cfg.arm_speed * dt);
         let arm_v = da / dt;
         self.arm += da;
+        if self.rig.is_some() {
+            self.actuate_articulated();
+            return;
+        }
         let palm = self.palm_pose();
         let rot = palm.rotation;
         let g = Vector3::new(0.0, 0.0, -9.81);
@@ -531,23 +618,55 @@ impl SimHand {
         }
     }
 
+    fn actuate_articulated(&mut self) {
+        let Some(rig) = &self.rig else { return };
+        let n = self.model.dof();
+        rig.set_arm(&mut self.world, self.arm - PRESHAPE_RAISE);
+        rig.set_motors(
+            &mut self.world,
+            self.q_targets.as_ref(),
+            self.cfg.joint_stiffness,
+            self.cfg.joint_damping,
+            self.cfg.joint_free_damping,
+        );
+        let palm = self.palm_pose();
+        let mut tau = self.extra_tau.clone();
+        if self.cmd.gravity_compensation {
+            let g = palm.rotation.inverse() * Vector3::new(0.0, 0.0, -9.81);
+            tau += self.model.gravity_torques(&self.q, &g);
+        }
+        let poses = self.model.fk(&self.q);
+        let mut j = nalgebra::Matrix6xX::zeros(n);
+        for (k, f) in self.forces.iter().enumerate() {
+            if f.norm() == 0.0 {
+                continue;
+            }
+            // J^T f with the Jacobian at the contact point (the tip centre when not in contact)
+            let point = self.obs.tips[k];
+            self.model.jacobian_at_palm_point_into(
+                &poses,
+                self.model.fingers[k].tip_link,
+                &point,
+                &mut j,
+            );
+            tau += j.fixed_rows::<3>(0).transpose() * f;
+        }
+        rig.apply_torques(&mut self.world, &tau);
+    }
+
     fn sense(&mut self) {
         let dt = self.cfg.physics.dt;
         let palm = self.palm_pose();
         let inv = palm.inverse();
-        let nf = self.tips.len();
+        let nf = self.model.fingers.len();
         let r = self.model.tip_radius;
-        let centres_world: Vec<Point3<f64>> = self
-            .tips
-            .iter()
-            .map(|t| point_from_rapier(self.world.pw.bodies[t.body].translation()))
-            .collect();
+        let centres_world = self.tip_centres_world();
         let mut tips = Vec::with_capacity(nf);
         let mut forces = Vec::with_capacity(nf);
         let mut touch = Vec::with_capacity(nf);
         #[allow(clippy::needless_range_loop)]
         for k in 0..nf {
-            let c = self.world.contact(self.tips[k].collider);
+            let c = self.world.contact(self.tip_collider(k));
             self.true_forces[k] = c.force;
             self.normals[k] = c.normal;
             let f_palm = inv.rotation * c.force
@@ -572,7 +691,11 @@ impl SimHand {
         }
         // encoders: the joints follow the tips by IK at 100 Hz
         let every = ((0.01 / dt).round() as u64).max(1);
-        if self.step.is_multiple_of(every) && self.step > 0 {
+        if let Some(rig) = &self.rig {
+            let (q, qd) = rig.joint_state(&self.world);
+            self.q = q;
+            self.qd = qd;
+        } else if self.step.is_multiple_of(every) && self.step > 0 {
             let opts = crate::hand::IkOptions {
                 restarts: false,
                 max_iterations: 20,

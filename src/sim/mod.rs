@@ -10,6 +10,7 @@ pub mod object;
 
 pub use noise::Noise;
 pub use object::{ObjectSpec, Part, Placement};
+pub mod articulated;
 pub mod hand;
 pub mod world;
 

@@ -1,0 +1,339 @@
+//! The articulated hand: a rapier multibody built from the URDF model. A fixed anchor carries a motorised
+//! prismatic "arm" joint (vertical), which carries the dynamic palm, which carries the fingers (revolute joints
+//! with limits, the URDF's inertias and primitive collision shapes). Position control uses the joint motors
+//! (implicit PD); torques (J^T f, gravity compensation, extra torques) are applied as `+tau` on the child link
+//! and `-tau` on the parent.
+
+use super::conv::{pose_from_rapier, pose_to_rapier, vec_from_rapier, vec_to_rapier};
+use super::world::{hand_groups, World};
+use crate::error::{Error, Result};
+use crate::hand::model::{JointKind, Shape};
+use crate::hand::HandModel;
+use nalgebra::{DVector, Isometry3, Matrix3, Point3, UnitQuaternion, Vector3};
+use rapier3d::prelude::*;
+
+/// One actuated joint in the multibody.
+pub(crate) struct ActJoint {
+    pub handle: MultibodyJointHandle,
+    pub parent: RigidBodyHandle,
+    pub child: RigidBodyHandle,
+    /// Joint frame in the parent body (x = joint axis).
+    pub frame1: Isometry3<f64>,
+    /// Joint frame in the child body.
+    pub frame2: Isometry3<f64>,
+    pub prismatic: bool,
+}
+
+/// The multibody hand.
+pub(crate) struct ArticulatedRig {
+    pub palm: RigidBodyHandle,
+    pub arm: MultibodyJointHandle,
+    /// Actuated joints in `q` order.
+    pub joints: Vec<ActJoint>,
+    /// Body of each tree link (root = palm).
+    pub link_bodies: Vec<RigidBodyHandle>,
+    /// The fingertip collider of each finger.
+    pub tip_colliders: Vec<ColliderHandle>,
+}
+
+fn rotation_x_to(a: &Vector3<f64>) -> UnitQuaternion<f64> {
+    UnitQuaternion::rotation_between(&Vector3::x(), a).unwrap_or_else(|| {
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI)
+    })
+}
+
+fn shape_of(model: &HandModel, link: usize, s: &Shape) -> Result<SharedShape> {
+    Ok(match s {
+        Shape::Box { size } => SharedShape::cuboid(size.x as f32 / 2.0, size.y as f32 / 2.0, size.z as f32 / 2.0),
+        Shape::Cylinder { radius, length } => {
+            // parry's cylinder is along y: wrap it in a compound rotated onto z
+            let rot = Isometry3::rotation(Vector3::x() * std::f64::consts::FRAC_PI_2);
+            SharedShape::compound(vec![(
+                pose_to_rapier(&rot),
+                SharedShape::cylinder(*length as f32 / 2.0, *radius as f32),
+            )])
+        }
+        Shape::Capsule { radius, length } => SharedShape::capsule_z(*length as f32 / 2.0, *radius as f32),
+        Shape::Sphere { radius } => SharedShape::ball(*radius as f32),
+        Shape::Mesh { filename, .. } => {
+            return Err(Error::invalid_found(
+                &model.tree.source,
+                format!("link {} collision", model.tree.links[link].name),
+                "a primitive collision shape (box, cylinder, capsule, sphere): the simulator does not load meshes",
+                filename,
+            ))
+        }
+    })
+}
+
+impl ArticulatedRig {
+    /// Builds the hand with the palm at `palm` (world) and every joint at 0.
+    pub fn build(
+        world: &mut World,
+        model: &HandModel,
+        palm: &Isometry3<f64>,
+    ) -> Result<ArticulatedRig> {
+        let tree = &model.tree;
+        let q0 = DVector::zeros(model.dof());
+        let poses = model.fk(&q0);
+        let pw = &mut world.pw;
+        let anchor = pw.insert_body(RigidBodyBuilder::fixed().pose(pose_to_rapier(palm)));
+        let mut link_bodies = vec![RigidBodyHandle::invalid(); tree.links.len()];
+        for (i, link) in tree.links.iter().enumerate() {
+            let iner = &link.inertial;
+            let mass = if iner.mass > 0.0 { iner.mass } else { 1e-3 };
+            let mut inertia = iner.inertia;
+            // keep the smallest principal inertia sane for the solver
+            inertia += Matrix3::identity() * 1e-8;
+            let m = &inertia;
+            let mat = rapier3d::math::Matrix::from_cols_array(&[
+                m[(0, 0)] as f32,
+                m[(1, 0)] as f32,
+                m[(2, 0)] as f32,
+                m[(0, 1)] as f32,
+                m[(1, 1)] as f32,
+                m[(2, 1)] as f32,
+                m[(0, 2)] as f32,
+                m[(1, 2)] as f32,
+                m[(2, 2)] as f32,
+            ]);
+            let mprops = MassProperties::with_inertia_matrix(
+                vec_to_rapier(&iner.com.coords),
+                mass as f32,
+                mat,
+            );
+            let body = pw.insert_body(
+                RigidBodyBuilder::dynamic()
+                    .pose(pose_to_rapier(&(palm * poses[i])))
+                    .additional_mass_properties(mprops)
+                    .gravity_scale(1.0)
+                    .can_sleep(false),
+            );
+            for g in &link.collisions {
+                let shape = shape_of(model, i, &g.shape)?;
+                pw.insert_collider(
+                    ColliderBuilder::new(shape)
+                        .position(pose_to_rapier(&g.origin))
+                        .density(0.0)
+                        .friction(10.0)
+                        .friction_combine_rule(CoefficientCombineRule::Min)
+                        .collision_groups(hand_groups()),
+                    Some(body),
+                );
+            }
+            link_bodies[i] = body;
+        }
+        let palm_body = link_bodies[tree.root];
+        // the arm: a vertical prismatic joint from the anchor to the palm
+        let up = palm.rotation.inverse() * Vector3::z();
+        let ra = rotation_x_to(&up);
+        let frame = Isometry3::from_parts(Default::default(), ra);
+        let arm_joint = GenericJointBuilder::new(JointAxesMask::LOCKED_PRISMATIC_AXES)
+            .local_frame1(pose_to_rapier(&frame))
+            .local_frame2(pose_to_rapier(&frame))
+            .motor_model(JointAxis::LinX, MotorModel::ForceBased)
+            .motor_position(JointAxis::LinX, 0.0, 2e4, 600.0)
+            .build();
+        let arm = pw
+            .insert_multibody_joint(anchor, palm_body, arm_joint)
+            .ok_or_else(|| Error::failed("simulator: the arm joint could not be created"))?;
+        // the fingers, parents before children
+        let mut order = vec![tree.root];
+        let mut k = 0;
+        while k < order.len() {
+            for &j in &tree.links[order[k]].child_joints {
+                order.push(tree.joints[j].child);
+            }
+            k += 1;
+        }
+        let mut act: Vec<Option<ActJoint>> = (0..model.dof()).map(|_| None).collect();
+        for &l in order.iter().skip(1) {
+            let Some(ji) = tree.links[l].parent_joint else {
+                continue;
+            };
+            let j = &tree.joints[ji];
+            let ra = rotation_x_to(&j.axis);
+            let frame1 = j.origin * Isometry3::from_parts(Default::default(), ra);
+            let frame2 = Isometry3::from_parts(Default::default(), ra);
+            let mask = match j.kind {
+                JointKind::Revolute | JointKind::Continuous => JointAxesMask::LOCKED_REVOLUTE_AXES,
+                JointKind::Prismatic => JointAxesMask::LOCKED_PRISMATIC_AXES,
+                JointKind::Fixed => JointAxesMask::LOCKED_FIXED_AXES,
+            };
+            let mut b = GenericJointBuilder::new(mask)
+                .local_frame1(pose_to_rapier(&frame1))
+                .local_frame2(pose_to_rapier(&frame2));
+            let axis = if j.kind == JointKind::Prismatic {
+                JointAxis::LinX
+            } else {
+                JointAxis::AngX
+            };
+            if matches!(j.kind, JointKind::Revolute | JointKind::Prismatic)
+                && j.lower.is_finite()
+                && j.upper.is_finite()
+            {
+                b = b.limits(axis, [j.lower as f32, j.upper as f32]);
+            }
+            if j.kind != JointKind::Fixed {
+                b = b
+                    .motor_model(axis, MotorModel::ForceBased)
+                    .motor_position(axis, 0.0, 0.0, 0.0);
+            }
+            let handle = pw
+                .insert_multibody_joint(link_bodies[j.parent], link_bodies[l], b.build())
+                .ok_or_else(|| {
+                    Error::failed(format!("simulator: joint {} could not be created", j.name))
+                })?;
+            if let Some(a) = j.actuated {
+                act[a] = Some(ActJoint {
+                    handle,
+                    parent: link_bodies[j.parent],
+                    child: link_bodies[l],
+                    frame1,
+                    frame2,
+                    prismatic: j.kind == JointKind::Prismatic,
+                });
+            }
+        }
+        let joints = act
+            .into_iter()
+            .enumerate()
+            .map(|(i, a)| {
+                a.ok_or_else(|| {
+                    Error::failed(format!("simulator: actuated joint {i} not in the tree"))
+                })
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let mut tip_colliders = Vec::new();
+        for f in &model.fingers {
+            let body = &pw.bodies[link_bodies[f.tip_link]];
+            let c = *body.colliders().first().ok_or_else(|| {
+                Error::invalid(
+                    &tree.source,
+                    format!("link {} collision", tree.links[f.tip_link].name),
+                    "a collision shape on every fingertip link (the force sensor)",
+                )
+            })?;
+            tip_colliders.push(c);
+        }
+        Ok(ArticulatedRig {
+            palm: palm_body,
+            arm,
+            joints,
+            link_bodies,
+            tip_colliders,
+        })
+    }
+
+    /// Palm pose (world).
+    pub fn palm_pose(&self, world: &World) -> Isometry3<f64> {
+        pose_from_rapier(world.pw.bodies[self.palm].position())
+    }
+
+    /// Joint positions and velocities from the body poses.
+    pub fn joint_state(&self, world: &World) -> (DVector<f64>, DVector<f64>) {
+        let n = self.joints.len();
+        let mut q = DVector::zeros(n);
+        let mut qd = DVector::zeros(n);
+        for (i, j) in self.joints.iter().enumerate() {
+            let p = &world.pw.bodies[j.parent];
+            let c = &world.pw.bodies[j.child];
+            let f1 = pose_from_rapier(p.position()) * j.frame1;
+            let f2 = pose_from_rapier(c.position()) * j.frame2;
+            let rel = f1.inverse() * f2;
+            let axis_w = f1.rotation * Vector3::x();
+            if j.prismatic {
+                q[i] = rel.translation.vector.x;
+                qd[i] = (vec_from_rapier(c.linvel()) - vec_from_rapier(p.linvel())).dot(&axis_w);
+            } else {
+                let (ax, ang) = rel
+                    .rotation
+                    .axis_angle()
+                    .map(|(a, g)| (a.into_inner(), g))
+                    .unwrap_or((Vector3::x(), 0.0));
+                q[i] = ang * ax.x.signum();
+                qd[i] = (vec_from_rapier(c.angvel()) - vec_from_rapier(p.angvel())).dot(&axis_w);
+            }
+        }
+        (q, qd)
+    }
+
+    /// Sets each joint motor: position target with gains, or off (free) when `targets` is `None`.
+    pub fn set_motors(
+        &self,
+        world: &mut World,
+        targets: Option<&DVector<f64>>,
+        kp: f64,
+        kd: f64,
+        kd_free: f64,
+    ) {
+        for (i, j) in self.joints.iter().enumerate() {
+            if let Some((mb, link)) = world.pw.multibody_joints.get_mut(j.handle) {
+                if let Some(l) = mb.link_mut(link) {
+                    let axis = if j.prismatic {
+                        JointAxis::LinX
+                    } else {
+                        JointAxis::AngX
+                    };
+                    match targets {
+                        Some(t) => {
+                            l.joint
+                                .data
+                                .set_motor_position(axis, t[i] as f32, kp as f32, kd as f32)
+                        }
+                        None => l
+                            .joint
+                            .data
+                            .set_motor_position(axis, 0.0, 0.0, kd_free as f32),
+                    };
+                }
+            }
+        }
+    }
+
+    /// Sets the arm motor target (m).
+    pub fn set_arm(&self, world: &mut World, height: f64) {
+        if let Some((mb, link)) = world.pw.multibody_joints.get_mut(self.arm) {
+            if let Some(l) = mb.link_mut(link) {
+                l.joint
+                    .data
+                    .set_motor_position(JointAxis::LinX, height as f32, 2e4, 600.0);
+            }
+        }
+    }
+
+    /// Applies joint torques: `+tau` about the joint axis on the child, `-tau` on the parent (after resetting
+    /// every link's forces).
+    pub fn apply_torques(&self, world: &mut World, tau: &DVector<f64>) {
+        for b in &self.link_bodies {
+            world.pw.bodies[*b].reset_forces(false);
+        }
+        for (i, j) in self.joints.iter().enumerate() {
+            let p = pose_from_rapier(world.pw.bodies[j.parent].position());
+            let axis_w = (p * j.frame1).rotation * Vector3::x();
+            let v = vec_to_rapier(&(axis_w * tau[i]));
+            if j.prismatic {
+                world.pw.bodies[j.child].add_force(v, false);
+                world.pw.bodies[j.parent].add_force(-v, false);
+            } else {
+                world.pw.bodies[j.child].add_torque(v, false);
+                world.pw.bodies[j.parent].add_torque(-v, false);
+            }
+        }
+    }
+
+    /// Centre of each fingertip link (world).
+    pub fn tip_centres(&self, world: &World, model: &HandModel) -> Vec<Point3<f64>> {
+        model
+            .fingers
+            .iter()
+            .map(|f| {
+                Point3::from(
+                    pose_from_rapier(world.pw.bodies[self.link_bodies[f.tip_link]].position())
+                        .translation
+                        .vector,
+                )
+            })
+            .collect()
+    }
+}
