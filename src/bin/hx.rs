@@ -20,6 +20,8 @@ use std::process::ExitCode;
 mod gfo;
 #[path = "hx/hand.rs"]
 mod hand;
+#[path = "hx/sim.rs"]
+mod sim;
 
 #[derive(Parser)]
 #[command(
@@ -48,6 +50,8 @@ enum Cmd {
     Learn(learn::Args),
     /// Reproduce a learned motion with a new start, goal and duration.
     Reproduce(reproduce::Args),
+    /// Simulate a grasp: place an object, pre-grasp, hold with forces toward the centre, log everything.
+    Sim(sim::Args),
 }
 
 fn main() -> ExitCode {
@@ -76,6 +80,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Cmd::Evaluate(a) => evaluate::run(a),
         Cmd::Learn(a) => learn::run(a),
         Cmd::Reproduce(a) => reproduce::run(a),
+        Cmd::Sim(a) => sim::run(a),
     }
 }
 
