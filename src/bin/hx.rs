@@ -10,6 +10,8 @@ mod explore;
 mod inspect;
 #[path = "hx/learn.rs"]
 mod learn;
+#[path = "hx/manipulate.rs"]
+mod manipulate;
 #[path = "hx/reproduce.rs"]
 mod reproduce;
 
@@ -48,6 +50,8 @@ enum Cmd {
     Evaluate(evaluate::Args),
     /// Learn DMPs of the virtual object frame from a demonstration (hx/rosbag2 MCAP, DMPBBO text, task).
     Learn(learn::Args),
+    /// Lift the object and execute a learned task on the simulated hand (method or baseline); log the run.
+    Manipulate(manipulate::Args),
     /// Reproduce a learned motion with a new start, goal and duration.
     Reproduce(reproduce::Args),
     /// Simulate a grasp: place an object, pre-grasp, hold with forces toward the centre, log everything.
@@ -78,6 +82,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Cmd::Gfo(a) => gfo::run(a),
         Cmd::Hand(a) => hand::run(a),
         Cmd::Evaluate(a) => evaluate::run(a),
+        Cmd::Manipulate(a) => manipulate::run(a),
         Cmd::Learn(a) => learn::run(a),
         Cmd::Reproduce(a) => reproduce::run(a),
         Cmd::Sim(a) => sim::run(a),

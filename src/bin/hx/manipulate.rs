@@ -1,0 +1,128 @@
+//! `hx manipulate`: lift the object and execute a learned task on the simulated hand, with the method's
+//! GFO forces (`--contact`) or the virtual-spring baseline (`--baseline vsf`); writes the run log.
+
+use hx::control::run::{run_simulated, task_name, ManipulateParams, Method, SimulatedRun};
+use std::path::PathBuf;
+
+/// Arguments of `hx manipulate`.
+#[derive(clap::Args)]
+#[command(group(clap::ArgGroup::new("method").required(true).args(["contact", "baseline"])))]
+pub struct Args {
+    /// Learned task (DMP model from `hx learn`).
+    #[arg(long)]
+    dmp: PathBuf,
+    /// Object: a built-in name (obj1, obj2, obj3) or a JSON file.
+    #[arg(long)]
+    object: String,
+    /// The method: grasp forces from the GFO with this contact model (from `hx explore`).
+    #[arg(long)]
+    contact: Option<PathBuf>,
+    /// The baseline: virtual springs (`vsf`).
+    #[arg(long, value_parser = ["vsf"])]
+    baseline: Option<String>,
+    /// Seed of the simulator's noise.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Task duration (s); default: the demonstration's.
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Goal offset from the demonstrated goal: pose JSON (inline or file, see docs/dmp.md).
+    #[arg(long)]
+    goal_offset: Option<String>,
+    /// Task name in the log (default: the DMP file name).
+    #[arg(long)]
+    task: Option<String>,
+    /// Simulator fidelity.
+    #[arg(long, default_value = "fingertips")]
+    fidelity: String,
+    /// Lower bound of the GFO normal forces (N).
+    #[arg(long, default_value_t = 1.0)]
+    f_min: f64,
+    /// Upper bound of the GFO force magnitudes (N).
+    #[arg(long, default_value_t = 10.0)]
+    f_max: f64,
+    /// Lift height (m).
+    #[arg(long, default_value_t = 0.05)]
+    lift: f64,
+    /// Run log to write (default: runs/OBJECT-TASK-METHOD-SEED.mcap).
+    #[arg(short = 'o', long)]
+    output: Option<PathBuf>,
+}
+
+/// Runs `hx manipulate`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let method = match (&args.contact, &args.baseline) {
+        (Some(p), _) => Method::Exploration(p.clone()),
+        _ => Method::Baseline,
+    };
+    let (model, _, _) = hx::dmp::ModelFile::read(&args.dmp)?;
+    let mut params = ManipulateParams {
+        duration: args.duration.unwrap_or(model.duration),
+        lift_height: args.lift,
+        ..Default::default()
+    };
+    for (name, v) in [
+        ("--duration", params.duration),
+        ("--lift", params.lift_height),
+    ] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(hx::Error::invalid_found(
+                "command line",
+                name,
+                "a finite non-negative number",
+                v,
+            )
+            .into());
+        }
+    }
+    if let Some(g) = &args.goal_offset {
+        params.goal_offset = Some(hx::dmp::model::parse_pose_arg(g, "--goal-offset")?);
+    }
+    let task = args.task.clone().unwrap_or_else(|| task_name(&args.dmp));
+    let object_name = std::path::Path::new(&args.object)
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| args.object.clone());
+    let output = args.output.clone().unwrap_or_else(|| {
+        PathBuf::from(format!(
+            "runs/{object_name}-{task}-{}-{}.mcap",
+            method.name(),
+            args.seed
+        ))
+    });
+    let run = SimulatedRun {
+        dmp: args.dmp.clone(),
+        task: Some(task),
+        object: args.object.clone(),
+        method,
+        seed: args.seed,
+        fidelity: args.fidelity.parse()?,
+        bounds: hx::grasp::GfoBounds {
+            f_min: args.f_min,
+            f_max: args.f_max,
+        },
+        params,
+        output: output.clone(),
+        command: std::env::args().collect::<Vec<_>>().join(" "),
+    };
+    let o = run_simulated(&run)?;
+    let statuses: Vec<String> = o.statuses.iter().map(|(k, v)| format!("{k} {v}")).collect();
+    println!(
+        "{}: {} ticks, {:.2} s simulated; forces: {}; solver mean {:.1} us, max {:.1} us",
+        output.display(),
+        o.ticks,
+        o.end_time,
+        statuses.join(", "),
+        o.solve_time_mean_s * 1e6,
+        o.solve_time_max_s * 1e6
+    );
+    if o.failed {
+        return Err(hx::Error::failed(format!(
+            "run logged as a failure: {}",
+            o.reason.unwrap_or_default()
+        ))
+        .into());
+    }
+    println!("outcome: success");
+    Ok(())
+}
