@@ -1,0 +1,126 @@
+//! `hx manipulate` end to end on the simulated hand (short task durations keep this quick).
+
+use assert_cmd::Command;
+use std::path::Path;
+
+fn hx() -> Command {
+    Command::cargo_bin("hx").unwrap()
+}
+
+fn learn(dir: &Path) -> std::path::PathBuf {
+    let dmp = dir.join("task2.dmp.json");
+    let out = hx()
+        .args(["learn", "task:task2", "-o"])
+        .arg(&dmp)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    dmp
+}
+
+#[test]
+fn baseline_run_logs_the_run_contract_and_is_deterministic() {
+    let dir = tempfile::tempdir().unwrap();
+    let dmp = learn(dir.path());
+    // Two runs with the same seed and the same command line, in two folders.
+    let run = |sub: &str| {
+        let cwd = dir.path().join(sub);
+        std::fs::create_dir_all(&cwd).unwrap();
+        let out = hx()
+            .current_dir(&cwd)
+            .args([
+                "manipulate",
+                "--object",
+                "obj1",
+                "--baseline",
+                "vsf",
+                "--seed",
+                "3",
+                "--duration",
+                "1",
+                "-o",
+                "run.mcap",
+                "--dmp",
+            ])
+            .arg(&dmp)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        cwd.join("run.mcap")
+    };
+    let a = run("a");
+    let r = hx::log::LogReader::open(&a).unwrap();
+    let info = r.info().unwrap().unwrap();
+    assert_eq!(info.extra["method"], "baseline");
+    assert_eq!(info.extra["task"], "task2");
+    assert_eq!(info.extra["object"], "obj1");
+    assert_eq!(
+        r.metadata_record("hx.outcome").unwrap()["outcome"],
+        "success"
+    );
+    let cmds = r.read::<hx::log::msg::TipCommand>("/hand/command").unwrap();
+    assert!(cmds
+        .iter()
+        .all(|(_, c)| c.status == "vsf" && c.force.len() == 4));
+    let desired = r.read::<hx::log::msg::Pose>("/object/desired").unwrap();
+    assert!(
+        desired.len() >= 99,
+        "1 s of task at 100 Hz, got {}",
+        desired.len()
+    );
+    // the evaluation reads it
+    let data = hx::eval::read::read_run(&a).unwrap();
+    let m = data.metrics(0.5).unwrap();
+    assert!(m.e_pos.is_finite() && m.e_rot.is_finite());
+    let b = run("b");
+    assert_eq!(
+        std::fs::read(&a).unwrap(),
+        std::fs::read(&b).unwrap(),
+        "same seed, same bytes"
+    );
+}
+
+#[test]
+fn bad_inputs_exit_2_with_the_file_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let dmp = learn(dir.path());
+    let bad = dir.path().join("contact.json");
+    std::fs::write(&bad, "{\"version\": 1}").unwrap();
+    let out = hx()
+        .args(["manipulate", "--object", "obj1", "--duration", "1", "--dmp"])
+        .arg(&dmp)
+        .arg("--contact")
+        .arg(&bad)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("contact.json"));
+    // neither --contact nor --baseline: bad usage
+    let out = hx()
+        .args(["manipulate", "--object", "obj1", "--dmp"])
+        .arg(&dmp)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let out = hx()
+        .args([
+            "manipulate",
+            "--object",
+            "nope",
+            "--baseline",
+            "vsf",
+            "--dmp",
+        ])
+        .arg(&dmp)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+}
