@@ -116,6 +116,25 @@ fn quaternion_dmp_is_orthonormal_by_construction_axes_drift_is_reported() {
     // the raw axes of a 28 deg rotation drift (chord vs arc), but the output is orthonormal
     assert!(d.max_x_norm > 0.0 || d.max_z_norm > 0.0);
     assert!(d.max_dot < 0.05 && d.max_z_norm < 0.05);
+    let near = apply_offset(&dmp.goal, &pose([0.0, 0.0, 0.005], [0.35, 0.0, 0.0]));
+    let nd = dmp.rollout(&dmp.start, &near, 16.0, 1000.0).drift.unwrap();
+    println!("task2 axes drift, goal 20 deg further: {nd:?}");
+    // with the authors' 10 basis functions the fit is coarser and the drift larger
+    let demo = Task::embedded("task2").unwrap().sample(100.0);
+    let opt10 = LearnOptions {
+        encoding: Encoding::Axes,
+        basis: 10,
+        ..Default::default()
+    };
+    let d10 = PoseDmp::learn(&demo, &opt10).unwrap();
+    let r10 = d10.reproduce(&demo.t);
+    let e10 = pose_errors(&demo.poses, &r10.poses);
+    println!(
+        "task2 axes, 10 basis functions: drift {:?}, position RMSE {:.4} mm, orientation RMSE {:.4} deg",
+        r10.drift.unwrap(),
+        e10.position_rmse * 1e3,
+        e10.orientation_rmse.to_degrees()
+    );
     let goal = pose([0.0, 0.0, 0.0], [2.5, 0.4, -1.0]);
     let far = dmp.rollout(&dmp.start, &goal, 16.0, 100.0);
     let fd = far.drift.unwrap();
@@ -473,4 +492,169 @@ fn cli_bad_demos_exit_2() {
     assert_eq!(out.status.code(), Some(2));
     let out = hx().args(["learn", "task:task9"]).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
+}
+
+// ---- MCAP demos ----
+
+fn write_hx_demo(path: &std::path::Path, demo: &Demo) {
+    use hx::log::{msg, LogWriter, RunInfo};
+    let mut w = LogWriter::create(path, &RunInfo::new("test")).unwrap();
+    let ch = w.channel::<msg::Pose>("/frame/virtual").unwrap();
+    for (t, p) in demo.t.iter().zip(&demo.poses) {
+        w.write(ch, *t, &msg::Pose::from_isometry(*t, p)).unwrap();
+    }
+    w.finish().unwrap();
+}
+
+#[test]
+fn learns_from_hx_demo_log_at_1khz() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("task2.mcap");
+    let start = pose([0.02, 0.0, 0.1], [0.0, 0.2, 0.0]);
+    let demo = Task::embedded("task2").unwrap().sample_from(&start, 1000.0);
+    write_hx_demo(&path, &demo);
+    let l = hx::dmp::learn_from_spec(
+        path.to_str().unwrap(),
+        &LearnOptions::default(),
+        &hx::dmp::source::SourceOptions::default(),
+    )
+    .unwrap();
+    // thinned from 1 kHz to 100 Hz
+    assert_eq!(l.demo.t.len(), 1601);
+    assert!(l.errors.position_rmse <= 1e-3 && l.errors.orientation_rmse <= 1f64.to_radians());
+    assert!((l.dmp.start.translation.vector - start.translation.vector).norm() < 1e-12);
+    // a log without the topic, and a truncated log: exit 2, named
+    let other = dir.path().join("other.mcap");
+    {
+        use hx::log::{msg, LogWriter, RunInfo};
+        let mut w = LogWriter::create(&other, &RunInfo::new("test")).unwrap();
+        let ch = w.channel::<msg::Pose>("/object/true").unwrap();
+        w.write(ch, 0.0, &msg::Pose::from_isometry(0.0, &start))
+            .unwrap();
+        w.finish().unwrap();
+    }
+    let e = hx::dmp::source::load_demo(other.to_str().unwrap(), &Default::default()).unwrap_err();
+    assert_eq!(e.exit_code(), 2);
+    assert!(e.to_string().contains("/frame/virtual"), "{e}");
+    let bytes = std::fs::read(&path).unwrap();
+    let cut = dir.path().join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    let e = hx::dmp::source::load_demo(cut.to_str().unwrap(), &Default::default()).unwrap_err();
+    assert_eq!(e.exit_code(), 2, "{e}");
+    // a too-short log
+    let short = Demo {
+        t: demo.t[..1500].to_vec(),
+        poses: demo.poses[..1500].to_vec(),
+    };
+    let sp = dir.path().join("short.mcap");
+    write_hx_demo(&sp, &short);
+    let e = hx::dmp::source::load_demo(sp.to_str().unwrap(), &Default::default()).unwrap_err();
+    assert!(e.to_string().contains("at least 2 s"), "{e}");
+}
+
+const POSE_ARRAY_MSG: &str = "std_msgs/Header header\ngeometry_msgs/Pose[] poses\n";
+
+#[test]
+fn learns_from_rosbag2_fingertip_pose_arrays() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("bag.mcap");
+    let demo = Task::embedded("task1")
+        .unwrap()
+        .sample_from(&pose([0.0, 0.0, 0.1], [0.0; 3]), 30.0);
+    // four fingertips rigidly attached to the object
+    let tips = [
+        nalgebra::Point3::new(0.03, 0.01, 0.0),
+        nalgebra::Point3::new(0.0, 0.035, 0.01),
+        nalgebra::Point3::new(-0.03, 0.0, -0.01),
+        nalgebra::Point3::new(0.005, -0.04, 0.02),
+    ];
+    {
+        let f = std::io::BufWriter::new(std::fs::File::create(&path).unwrap());
+        let mut w = mcap::WriteOptions::new()
+            .profile("ros2")
+            .library("rosbag2 (test)")
+            .create(f)
+            .unwrap();
+        let schema = w
+            .add_schema(
+                "geometry_msgs/msg/PoseArray",
+                "ros2msg",
+                POSE_ARRAY_MSG.as_bytes(),
+            )
+            .unwrap();
+        let ch = w
+            .add_channel(
+                schema,
+                "/allegroHand_0/pose_array",
+                "cdr",
+                &std::collections::BTreeMap::new(),
+            )
+            .unwrap();
+        for (i, (t, p)) in demo.t.iter().zip(&demo.poses).enumerate() {
+            let ns = 1_700_000_000_000_000_000u64 + (t * 1e9).round() as u64;
+            let m = PoseArray {
+                header: ros::Header {
+                    stamp: ros::Time {
+                        sec: (ns / 1_000_000_000) as i32,
+                        nanosec: (ns % 1_000_000_000) as u32,
+                    },
+                    frame_id: RosString("palm_link".into()),
+                },
+                poses: tips
+                    .iter()
+                    .map(|c| {
+                        let w = p * c;
+                        ros::RosPose {
+                            position: ros::Point {
+                                x: w.x,
+                                y: w.y,
+                                z: w.z,
+                            },
+                            orientation: ros::RosQuaternion {
+                                w: 1.0,
+                                ..Default::default()
+                            },
+                        }
+                    })
+                    .collect(),
+            };
+            w.write_to_known_channel(
+                &mcap::records::MessageHeader {
+                    channel_id: ch,
+                    sequence: i as u32,
+                    log_time: ns,
+                    publish_time: ns,
+                },
+                &ros::encode(&m).unwrap(),
+            )
+            .unwrap();
+        }
+        w.finish().unwrap();
+    }
+    let d = hx::dmp::source::read_rosbag_fingertips(&path, "/allegroHand_0/pose_array").unwrap();
+    assert_eq!(d.t.len(), demo.t.len());
+    // the virtual frame moves rigidly with the object: its offset from the object pose is constant
+    let off0 = demo.poses[0].inverse() * d.poses[0];
+    for (a, b) in demo.poses.iter().zip(&d.poses) {
+        let off = a.inverse() * b;
+        assert!((off.translation.vector - off0.translation.vector).norm() < 1e-9);
+        assert!(off.rotation.angle_to(&off0.rotation) < 1e-6);
+    }
+    let l = hx::dmp::learn_from_spec(
+        path.to_str().unwrap(),
+        &LearnOptions::default(),
+        &Default::default(),
+    )
+    .unwrap();
+    println!(
+        "rosbag2 30 Hz demo: position RMSE {:.4} mm, orientation RMSE {:.4} deg",
+        l.errors.position_rmse * 1e3,
+        l.errors.orientation_rmse.to_degrees()
+    );
+    assert!(l.errors.position_rmse <= 1e-3 && l.errors.orientation_rmse <= 1f64.to_radians());
+    // the wrong topic: named
+    let e = hx::dmp::source::read_rosbag_fingertips(&path, "/nope")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("/nope"), "{e}");
 }

@@ -107,34 +107,56 @@ impl Basis {
     }
 
     /// Forcing-term regressors (Ijspeert 2013 eq. 3 without weights): `phi_i(s) = s psi_i(s) / sum_j psi_j(s)`
-    /// with `psi_i(s) = exp(-h_i (s - c_i)^2)`; written into `out` (length N).
-    pub fn regressors(&self, s: f64, out: &mut [f64]) {
+    /// with `psi_i(s) = exp(-h_i (s - c_i)^2)`; written into `out` (length N). Returns the index range
+    /// outside which every regressor is zero (activations below the cut-off are dropped).
+    pub fn regressors(&self, s: f64, out: &mut [f64]) -> std::ops::Range<usize> {
+        let (mut lo, mut hi) = (usize::MAX, 0);
         let mut sum = 0.0;
-        for ((o, &c), &h) in out.iter_mut().zip(&self.centres).zip(&self.widths) {
+        for (i, ((o, &c), &h)) in out
+            .iter_mut()
+            .zip(&self.centres)
+            .zip(&self.widths)
+            .enumerate()
+        {
             let e = h * (s - c) * (s - c);
-            *o = if e > CUTOFF { 0.0 } else { (-e).exp() };
+            *o = if e > CUTOFF {
+                0.0
+            } else {
+                lo = lo.min(i);
+                hi = i + 1;
+                (-e).exp()
+            };
             sum += *o;
         }
-        let k = if sum > 1e-300 { s / sum } else { 0.0 };
-        for o in out.iter_mut() {
+        if lo >= hi || sum <= 1e-300 {
+            out.iter_mut().for_each(|o| *o = 0.0);
+            return 0..0;
+        }
+        let k = s / sum;
+        for o in &mut out[lo..hi] {
             *o *= k;
         }
+        lo..hi
     }
 }
 
 /// Least-squares fit shared by all dimensions: solves `(Phi^T Phi + lambda I) w_d = Phi^T f_d` for every
 /// column `f_d` of `targets` (rows = samples). `phi` holds one regressor row per sample.
-pub fn ridge_fit(c: &Constants, phi: &[Vec<f64>], targets: &[Vec<f64>], n: usize) -> Vec<Vec<f64>> {
+/// `ranges[k]` is the non-zero range of row `k` (from [`Basis::regressors`]).
+pub fn ridge_fit(
+    c: &Constants,
+    phi: &[Vec<f64>],
+    ranges: &[std::ops::Range<usize>],
+    targets: &[Vec<f64>],
+    n: usize,
+) -> Vec<Vec<f64>> {
     let dims = targets.first().map(|r| r.len()).unwrap_or(0);
     let mut a = nalgebra::DMatrix::<f64>::zeros(n, n);
     let mut b = nalgebra::DMatrix::<f64>::zeros(n, dims);
-    for (row, f) in phi.iter().zip(targets) {
-        for i in 0..n {
+    for ((row, f), r) in phi.iter().zip(targets).zip(ranges) {
+        for i in r.clone() {
             let ri = row[i];
-            if ri == 0.0 {
-                continue;
-            }
-            for j in i..n {
+            for j in i..r.end {
                 a[(i, j)] += ri * row[j];
             }
             for d in 0..dims {
@@ -165,9 +187,13 @@ pub fn ridge_fit(c: &Constants, phi: &[Vec<f64>], targets: &[Vec<f64>], n: usize
         .collect()
 }
 
-/// Forcing value `f(s) = sum_i w_i phi_i(s)` from precomputed regressors.
-pub fn forcing(phi: &[f64], w: &[f64]) -> f64 {
-    phi.iter().zip(w).map(|(a, b)| a * b).sum()
+/// Forcing value `f(s) = sum_i w_i phi_i(s)` from precomputed regressors, non-zero in `range`.
+pub fn forcing(phi: &[f64], w: &[f64], range: std::ops::Range<usize>) -> f64 {
+    phi[range.clone()]
+        .iter()
+        .zip(&w[range])
+        .map(|(a, b)| a * b)
+        .sum()
 }
 
 /// Transformation-system acceleration in normalised form (eq. 1 of docs/dmp.md):

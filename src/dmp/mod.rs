@@ -56,6 +56,22 @@ pub fn check_positive(source: &str, field: &str, v: f64) -> Result<()> {
     }
 }
 
+/// Largest number of samples a rollout or a sampled task may have (a guard against absurd rates).
+pub const MAX_SAMPLES: f64 = 1e7;
+
+/// Checks that `duration * rate` stays within [`MAX_SAMPLES`].
+pub fn check_samples(source: &str, duration: f64, rate: f64) -> Result<()> {
+    if duration * rate > MAX_SAMPLES {
+        return Err(Error::invalid_found(
+            source,
+            "--rate",
+            format!("at most {MAX_SAMPLES:e} samples (duration x rate)"),
+            format!("{:.3e}", duration * rate),
+        ));
+    }
+    Ok(())
+}
+
 /// Learns from one demonstration: loads `spec` ([`source::load_demo`]), thins it to `src.rate` when it is
 /// denser, learns, and reproduces it.
 pub fn learn_from_spec(
@@ -64,6 +80,7 @@ pub fn learn_from_spec(
     src: &source::SourceOptions,
 ) -> Result<Learned> {
     check_positive("arguments", "--rate", src.rate)?;
+    check_samples("arguments", 3600.0, src.rate)?;
     let raw = source::load_demo(spec, src)?;
     raw.validate(spec)?;
     let demo = if raw.rate() > src.rate * 1.001 {

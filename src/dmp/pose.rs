@@ -147,13 +147,34 @@ pub fn pose_errors(reference: &[Isometry3<f64>], poses: &[Isometry3<f64>]) -> Po
 /// Orientation error of the quaternion DMP (Ude et al. 2014): `e = 2 log(g * q^-1)`, the rotation vector of
 /// `g q^-1` (shortest rotation, so the sign of either quaternion does not matter).
 pub fn quat_error(g: &UnitQuaternion<f64>, q: &UnitQuaternion<f64>) -> Vector3<f64> {
-    (g * q.inverse()).scaled_axis()
+    let r = g.quaternion() * q.quaternion().conjugate();
+    let (w, v) = if r.w < 0.0 {
+        (-r.w, -r.imag())
+    } else {
+        (r.w, r.imag())
+    };
+    let n = v.norm();
+    if n < 1e-12 {
+        // 2 atan2(n, w) / n -> 2 / w as n -> 0
+        v * (2.0 / w.max(1e-300))
+    } else {
+        v * (2.0 * n.atan2(w) / n)
+    }
 }
 
 /// One step of orientation integration on SO(3) (Ude et al. 2014): `q <- exp(dt/2 * omega) * q`, with
-/// `omega` the angular velocity in the palm frame. The result is a unit quaternion by construction.
+/// `omega` the angular velocity in the palm frame. The product is renormalised, so the result is a unit
+/// quaternion to machine precision whatever the number of steps.
 pub fn quat_step(q: &UnitQuaternion<f64>, omega: &Vector3<f64>, dt: f64) -> UnitQuaternion<f64> {
-    UnitQuaternion::from_scaled_axis(omega * dt) * q
+    let th = omega.norm() * dt;
+    let half = 0.5 * th;
+    let (c, k) = if th < 1e-9 {
+        (1.0 - half * half * 0.5, 0.5 * dt)
+    } else {
+        (half.cos(), half.sin() / omega.norm())
+    };
+    let d = nalgebra::Quaternion::new(c, omega.x * k, omega.y * k, omega.z * k);
+    UnitQuaternion::new_normalize(d * q.quaternion())
 }
 
 /// Angular velocities of a quaternion sequence, palm frame: `omega_k = 2 log(q_{k+1} q_{k-1}^-1) /
@@ -224,13 +245,11 @@ impl PoseDmp {
         let n = d.t.len();
         let basis = Basis::new(&c, opt.basis);
         let nb = basis.len();
-        let phi: Vec<Vec<f64>> =
+        let mut phi = vec![vec![0.0; nb]; n];
+        let ranges: Vec<std::ops::Range<usize>> =
             d.t.iter()
-                .map(|&t| {
-                    let mut r = vec![0.0; nb];
-                    basis.regressors(dynamics::phase(&c, t, tau), &mut r);
-                    r
-                })
+                .zip(phi.iter_mut())
+                .map(|(&t, r)| basis.regressors(dynamics::phase(&c, t, tau), r))
                 .collect();
         let fdims = opt.encoding.forcing_dims();
         let mut targets = vec![vec![0.0; fdims]; n];
@@ -258,7 +277,7 @@ impl PoseDmp {
                 }
             }
         }
-        let weights = dynamics::ridge_fit(&c, &phi, &targets, nb);
+        let weights = dynamics::ridge_fit(&c, &phi, &ranges, &targets, nb);
         Ok(PoseDmp {
             encoding: opt.encoding,
             constants: c,
@@ -331,16 +350,16 @@ impl PoseDmp {
                 let steps = (span / MAX_STEP - 1e-9).ceil().max(1.0) as usize;
                 let h = span / steps as f64;
                 for _ in 0..steps {
-                    self.basis.regressors(dynamics::phase(c, t, tau), &mut phi);
+                    let act = self.basis.regressors(dynamics::phase(c, t, tau), &mut phi);
                     for i in 0..cart {
-                        let f = dynamics::forcing(&phi, &self.weights[i]);
+                        let f = dynamics::forcing(&phi, &self.weights[i], act.clone());
                         z[i] += h / tau * dynamics::transform(c, sg[i] - y[i], z[i], f);
                         y[i] += h / tau * z[i];
                     }
                     if !axes {
                         let e = quat_error(&qg, &q);
                         for j in 0..3 {
-                            let f = dynamics::forcing(&phi, &self.weights[3 + j]);
+                            let f = dynamics::forcing(&phi, &self.weights[3 + j], act.clone());
                             eta[j] += h / tau * dynamics::transform(c, e[j], eta[j], f);
                         }
                         q = quat_step(&q, &(eta / tau), h);
@@ -396,6 +415,22 @@ mod tests {
             q = quat_step(&q, &Vector3::new(0.3, -1.0, 2.0 + k as f64 * 1e-3), 1e-3);
         }
         assert!((q.quaternion().norm() - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn hand_coded_log_and_exp_match_nalgebra() {
+        for (a, b) in [(0.4, -0.3), (2.9, 0.2), (1e-14, 0.0), (3.1, 3.0)] {
+            let g = UnitQuaternion::from_euler_angles(a, b, 0.3);
+            let q = UnitQuaternion::from_euler_angles(0.1, -b, a);
+            let e = quat_error(&g, &q);
+            assert!(
+                (e - (g * q.inverse()).scaled_axis()).norm() < 1e-12,
+                "{a} {b}"
+            );
+            let w = Vector3::new(a, b, -0.5);
+            let s = quat_step(&q, &w, 0.01);
+            assert!(s.angle_to(&(UnitQuaternion::from_scaled_axis(w * 0.01) * q)) < 1e-12);
+        }
     }
 
     #[test]

@@ -45,9 +45,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .unwrap_or_else(|| hx::dmp::default_model_path(&args.demo));
     ModelFile::new(&l.dmp, &l.demo, &args.demo).write(&out)?;
     println!(
-        "learned {} DMPs ({} encoding, {} basis functions each) from {} samples over {:.2} s -> {}",
-        l.dmp.encoding.forcing_dims(),
-        l.dmp.encoding.name(),
+        "learned {} ({} basis functions each) from {} samples over {:.2} s -> {}",
+        match l.dmp.encoding {
+            Encoding::Axes => "9 DMPs (axes encoding: position, x axis, z axis)",
+            Encoding::Quaternion => "3 position DMPs + 1 quaternion DMP (quaternion encoding)",
+        },
         l.dmp.basis.len(),
         l.demo.t.len(),
         l.dmp.duration,

@@ -46,6 +46,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let duration = args.duration.unwrap_or(dmp.duration);
     hx::dmp::check_positive("arguments", "--duration", duration)?;
+    hx::dmp::check_samples("arguments", duration, args.rate)?;
     let r = dmp.rollout(&start, &goal, duration, args.rate);
     let end = r.poses.last().copied().unwrap_or(start);
     println!(
