@@ -71,10 +71,13 @@ pub struct Basis {
     pub centres: Vec<f64>,
     /// Inverse widths `h_i = k_h / (c_{i+1} - c_i)^2` (the last uses the previous spacing).
     pub widths: Vec<f64>,
+    /// `ln(c_0 / c_1) = alpha_s / (N - 1)`: phase-to-index scale of the centres.
+    ln_ratio: f64,
 }
 
-/// Exponent beyond which a basis activation (`< 4e-18`, while the nearest centre is `>= 1/2`) is dropped.
-const CUTOFF: f64 = 40.0;
+/// Exponent beyond which a basis activation is dropped: `psi < 2.1e-9` while the best centre has
+/// `psi >= 0.4`, so the relative effect on the forcing term is below `5.3e-9` (about 5 active functions).
+pub const CUTOFF: f64 = 20.0;
 
 impl Basis {
     /// Builds `n >= 2` basis functions for the constants `c`.
@@ -93,7 +96,11 @@ impl Basis {
                 c.width / (d * d)
             })
             .collect();
-        Basis { centres, widths }
+        Basis {
+            centres,
+            widths,
+            ln_ratio: c.alpha_s / (n - 1) as f64,
+        }
     }
 
     /// Number of basis functions.
@@ -107,30 +114,56 @@ impl Basis {
     }
 
     /// Forcing-term regressors (Ijspeert 2013 eq. 3 without weights): `phi_i(s) = s psi_i(s) / sum_j psi_j(s)`
-    /// with `psi_i(s) = exp(-h_i (s - c_i)^2)`; written into `out` (length N). Returns the index range
-    /// outside which every regressor is zero (activations below the cut-off are dropped).
+    /// with `psi_i(s) = exp(-h_i (s - c_i)^2)`. Returns the index range of the active basis functions
+    /// (exponent `<= CUTOFF`); only `out[range]` is written, every other regressor is zero.
+    ///
+    /// The exponent is unimodal in `i` (distances grow faster than spacings away from `s`), so the active
+    /// set is contiguous around the best centre: found by starting at the centre nearest in time and
+    /// walking downhill, then widened while the exponent stays under the cut-off.
     pub fn regressors(&self, s: f64, out: &mut [f64]) -> std::ops::Range<usize> {
-        let (mut lo, mut hi) = (usize::MAX, 0);
-        let mut sum = 0.0;
-        for (i, ((o, &c), &h)) in out
-            .iter_mut()
-            .zip(&self.centres)
-            .zip(&self.widths)
-            .enumerate()
-        {
-            let e = h * (s - c) * (s - c);
-            *o = if e > CUTOFF {
-                0.0
-            } else {
-                lo = lo.min(i);
-                hi = i + 1;
-                (-e).exp()
-            };
-            sum += *o;
+        // centre nearest in time: c_i = exp(-alpha_s i / (N - 1))  =>  i = ln(1/s) / ln(c_0 / c_1)
+        let guess = if s > 0.0 {
+            -s.ln() / self.ln_ratio
+        } else {
+            f64::INFINITY
+        };
+        self.regressors_near(s, guess, out)
+    }
+
+    /// [`Basis::regressors`] with a guess of the best index (`(N - 1) t / tau`, any real number): saves the
+    /// logarithm when the time is known. The result does not depend on the guess.
+    pub fn regressors_near(&self, s: f64, guess: f64, out: &mut [f64]) -> std::ops::Range<usize> {
+        let n = self.centres.len();
+        let e = |i: usize| {
+            let d = s - self.centres[i];
+            self.widths[i] * d * d
+        };
+        let g = guess.round();
+        let mut best = if g.is_finite() {
+            (g.max(0.0) as usize).min(n - 1)
+        } else {
+            n - 1
+        };
+        while best > 0 && e(best - 1) < e(best) {
+            best -= 1;
         }
-        if lo >= hi || sum <= 1e-300 {
-            out.iter_mut().for_each(|o| *o = 0.0);
+        while best + 1 < n && e(best + 1) < e(best) {
+            best += 1;
+        }
+        if e(best) > CUTOFF {
             return 0..0;
+        }
+        let (mut lo, mut hi) = (best, best + 1);
+        while lo > 0 && e(lo - 1) <= CUTOFF {
+            lo -= 1;
+        }
+        while hi < n && e(hi) <= CUTOFF {
+            hi += 1;
+        }
+        let mut sum = 0.0;
+        for (i, o) in out[lo..hi].iter_mut().enumerate() {
+            *o = (-e(lo + i)).exp();
+            sum += *o;
         }
         let k = s / sum;
         for o in &mut out[lo..hi] {
@@ -261,13 +294,46 @@ mod tests {
         let mut phi = vec![0.0; 30];
         for k in 0..=100 {
             let s = phase(&c, k as f64 * 0.16, 16.0);
-            b.regressors(s, &mut phi);
-            let sum: f64 = phi.iter().sum();
+            let r = b.regressors(s, &mut phi);
+            let sum: f64 = phi[r].iter().sum();
             assert!((sum - s).abs() < 1e-12 * s.max(1.0), "sum {sum} s {s}");
         }
         // centres at uniformly spaced times
         assert!((b.centres[0] - 1.0).abs() < 1e-15);
         assert!((b.centres[29] - 0.01).abs() < 1e-12);
+    }
+
+    #[test]
+    fn windowed_regressors_match_full_evaluation() {
+        let c = Constants::default();
+        for n in [2, 3, 10, 40, 77] {
+            let b = Basis::new(&c, n);
+            let mut phi = vec![0.0; n];
+            for k in 0..=400 {
+                let s = phase(&c, k as f64 * 0.05, 16.0);
+                phi.iter_mut().for_each(|p| *p = 0.0);
+                let r = b.regressors(s, &mut phi);
+                let mut other = vec![0.0; n];
+                assert_eq!(b.regressors_near(s, k as f64 * 0.3 - 20.0, &mut other), r);
+                assert_eq!(other[r.clone()], phi[r.clone()]);
+                let psi: Vec<f64> = (0..n)
+                    .map(|i| {
+                        let e = b.widths[i] * (s - b.centres[i]).powi(2);
+                        if e > CUTOFF {
+                            0.0
+                        } else {
+                            (-e).exp()
+                        }
+                    })
+                    .collect();
+                let sum: f64 = psi.iter().sum();
+                for i in 0..n {
+                    let want = if sum > 0.0 { s * psi[i] / sum } else { 0.0 };
+                    assert!((phi[i] - want).abs() < 1e-15, "n {n} k {k} i {i}");
+                    assert_eq!(psi[i] > 0.0, r.contains(&i), "n {n} k {k} i {i}");
+                }
+            }
+        }
     }
 
     #[test]

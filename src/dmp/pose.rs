@@ -349,8 +349,13 @@ impl PoseDmp {
             if span > 0.0 {
                 let steps = (span / MAX_STEP - 1e-9).ceil().max(1.0) as usize;
                 let h = span / steps as f64;
+                // phase in closed form at the interval start, then multiplied by exp(-alpha_s h / tau)
+                let decay = (-c.alpha_s * h / tau).exp();
+                let mut s = dynamics::phase(c, t, tau);
+                let index_rate = (nb - 1) as f64 / tau;
                 for _ in 0..steps {
-                    let act = self.basis.regressors(dynamics::phase(c, t, tau), &mut phi);
+                    let act = self.basis.regressors_near(s, t * index_rate, &mut phi);
+                    s *= decay;
                     for i in 0..cart {
                         let f = dynamics::forcing(&phi, &self.weights[i], act.clone());
                         z[i] += h / tau * dynamics::transform(c, sg[i] - y[i], z[i], f);
