@@ -79,14 +79,41 @@ pub fn learn_from_spec(
     opt: &LearnOptions,
     src: &source::SourceOptions,
 ) -> Result<Learned> {
+    learn_from_specs(&[spec], opt, src)
+}
+
+/// Learns from one or more demonstrations (several are averaged in phase, [`demo::average_in_phase`], at
+/// the largest sample count) and reproduces the (averaged) demonstration.
+pub fn learn_from_specs(
+    specs: &[&str],
+    opt: &LearnOptions,
+    src: &source::SourceOptions,
+) -> Result<Learned> {
     check_positive("arguments", "--rate", src.rate)?;
     check_samples("arguments", 3600.0, src.rate)?;
-    let raw = source::load_demo(spec, src)?;
-    raw.validate(spec)?;
-    let demo = if raw.rate() > src.rate * 1.001 {
-        raw.resample(src.rate)
-    } else {
-        raw.rebased()
+    let mut demos = Vec::with_capacity(specs.len());
+    for spec in specs {
+        let raw = source::load_demo(spec, src)?;
+        raw.validate(spec)?;
+        demos.push(if raw.rate() > src.rate * 1.001 {
+            raw.resample(src.rate)
+        } else {
+            raw.rebased()
+        });
+    }
+    let demo = match demos.len() {
+        0 => {
+            return Err(Error::invalid(
+                "arguments",
+                "DEMO",
+                "at least one demonstration",
+            ))
+        }
+        1 => demos.remove(0),
+        _ => {
+            let n = demos.iter().map(|d| d.t.len()).max().unwrap_or(0);
+            demo::average_in_phase(&demos, n)?
+        }
     };
     let dmp = PoseDmp::learn(&demo, opt)?;
     let reproduction = dmp.reproduce(&demo.t);

@@ -9,8 +9,10 @@ use std::path::PathBuf;
 #[derive(clap::Args)]
 pub struct Args {
     /// The demonstration: an hx demo `.mcap` (`/frame/virtual`), a rosbag2 `.mcap` with fingertip
-    /// PoseArrays, a DMPBBO trajectory `.txt`, or a task (`task:task2`, `data/tasks/task2.json`).
-    pub demo: String,
+    /// PoseArrays, a DMPBBO trajectory `.txt`, or a task (`task:task2`, `data/tasks/task2.json`). Several
+    /// demonstrations are averaged in phase.
+    #[arg(required = true, num_args = 1..)]
+    pub demo: Vec<String>,
     /// Model file to write (default: the demo's name + `.dmp.json` in the current folder).
     #[arg(short = 'o', long)]
     pub output: Option<PathBuf>,
@@ -39,13 +41,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         rate: args.rate,
         pose_array_topic: args.topic.clone(),
     };
-    let l = hx::dmp::learn_from_spec(&args.demo, &opt, &src)?;
+    let specs: Vec<&str> = args.demo.iter().map(|s| s.as_str()).collect();
+    let l = hx::dmp::learn_from_specs(&specs, &opt, &src)?;
     let out = args
         .output
-        .unwrap_or_else(|| hx::dmp::default_model_path(&args.demo));
-    ModelFile::new(&l.dmp, &l.demo, &args.demo).write(&out)?;
+        .unwrap_or_else(|| hx::dmp::default_model_path(&args.demo[0]));
+    ModelFile::new(&l.dmp, &l.demo, &args.demo.join(" + ")).write(&out)?;
     println!(
-        "learned {} ({} basis functions each) from {} samples over {:.2} s -> {}",
+        "learned {}, {} basis functions each, from {} samples over {:.2} s ({} demo{}) -> {}",
         match l.dmp.encoding {
             Encoding::Axes => "9 DMPs (axes encoding: position, x axis, z axis)",
             Encoding::Quaternion => "3 position DMPs + 1 quaternion DMP (quaternion encoding)",
@@ -53,6 +56,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         l.dmp.basis.len(),
         l.demo.t.len(),
         l.dmp.duration,
+        specs.len(),
+        if specs.len() == 1 {
+            ""
+        } else {
+            "s averaged in phase"
+        },
         out.display()
     );
     let e = &l.errors;
