@@ -18,7 +18,8 @@ fn bench_read(c: &mut Criterion) {
             Translation3::new(0.01 * t.sin(), 0.02, 0.1),
             UnitQuaternion::from_euler_angles(0.0, 0.1, t),
         );
-        w.write(ch, t, &Pose::from_isometry(t, &iso)).expect("write");
+        w.write(ch, t, &Pose::from_isometry(t, &iso))
+            .expect("write");
     }
     w.finish().expect("finish");
     let mut g = c.benchmark_group("log_read");
