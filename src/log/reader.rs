@@ -44,47 +44,35 @@ pub struct LogReader {
     pub metadata: Vec<(String, BTreeMap<String, String>)>,
 }
 
-/// Every record of an MCAP buffer in file order, chunks flattened. Unlike `mcap::read::ChunkFlattener` it
-/// bounds record lengths, so a corrupted length field is an error instead of a huge allocation.
-struct Records<'a> {
-    buf: &'a [u8],
-    reader: mcap::sans_io::LinearReader,
-}
-
-impl<'a> Records<'a> {
-    fn new(buf: &'a [u8]) -> Self {
-        // A record (even inside a decompressed chunk) larger than this is a corrupted length.
-        let limit = buf.len().max(1 << 20).saturating_mul(16);
-        Records {
-            buf,
-            reader: mcap::sans_io::LinearReader::new_with_options(
-                mcap::sans_io::LinearReaderOptions::default().with_record_length_limit(limit),
-            ),
-        }
-    }
-}
-
-impl Iterator for Records<'_> {
-    type Item = mcap::McapResult<Record<'static>>;
-
-    fn next(&mut self) -> Option<Self::Item> {
-        use mcap::sans_io::LinearReadEvent;
-        while let Some(event) = self.reader.next_event() {
-            match event {
-                Ok(LinearReadEvent::ReadRequest(need)) => {
-                    let len = need.min(self.buf.len());
-                    self.reader.insert(len).copy_from_slice(&self.buf[..len]);
-                    self.reader.notify_read(len);
-                    self.buf = &self.buf[len..];
-                }
-                Ok(LinearReadEvent::Record { data, opcode }) => {
-                    return Some(mcap::parse_record(opcode, data).map(|r| r.into_owned()))
-                }
-                Err(e) => return Some(Err(e)),
+/// Calls `f` with every record of an MCAP buffer in file order, chunks flattened, borrowing the record's
+/// data (no copy per message). Unlike `mcap::read::ChunkFlattener` it bounds record lengths, so a corrupted
+/// length field is an error instead of a huge allocation.
+fn for_each_record(
+    path: &Path,
+    buf: &[u8],
+    mut f: impl FnMut(Record<'_>) -> Result<()>,
+) -> Result<()> {
+    use mcap::sans_io::LinearReadEvent;
+    // A record (even inside a decompressed chunk) larger than this is a corrupted length.
+    let limit = buf.len().max(1 << 20).saturating_mul(16);
+    let mut reader = mcap::sans_io::LinearReader::new_with_options(
+        mcap::sans_io::LinearReaderOptions::default().with_record_length_limit(limit),
+    );
+    let mut rest = buf;
+    while let Some(event) = reader.next_event() {
+        match event.map_err(|e| corrupt(path, e))? {
+            LinearReadEvent::ReadRequest(need) => {
+                let len = need.min(rest.len());
+                reader.insert(len).copy_from_slice(&rest[..len]);
+                reader.notify_read(len);
+                rest = &rest[len..];
+            }
+            LinearReadEvent::Record { data, opcode } => {
+                f(mcap::parse_record(opcode, data).map_err(|e| corrupt(path, e))?)?
             }
         }
-        None
     }
+    Ok(())
 }
 
 fn corrupt(path: &Path, e: impl std::fmt::Display) -> Error {
@@ -109,8 +97,8 @@ impl LogReader {
         let mut channels: BTreeMap<u16, ChannelInfo> = BTreeMap::new();
         let mut metadata = Vec::new();
         let mut in_summary = false;
-        for rec in Records::new(&bytes) {
-            match rec.map_err(|e| corrupt(path, e))? {
+        for_each_record(path, &bytes, |rec| {
+            match rec {
                 Record::Header(h) => {
                     profile = h.profile;
                     library = h.library;
@@ -126,7 +114,7 @@ impl LogReader {
                 }
                 Record::Channel(c) => {
                     if channels.contains_key(&c.id) {
-                        continue;
+                        return Ok(());
                     }
                     let (schema_name, schema_encoding, schema_text) = if c.schema_id == 0 {
                         Default::default()
@@ -172,7 +160,8 @@ impl LogReader {
                 Record::DataEnd(_) => in_summary = true,
                 _ => {}
             }
-        }
+            Ok(())
+        })?;
         Ok(LogReader {
             path: path.to_path_buf(),
             bytes,
@@ -231,14 +220,12 @@ impl LogReader {
         mut f: impl FnMut(u64, &[u8]) -> Result<()>,
     ) -> Result<()> {
         let ids: Vec<u16> = self.require_topic(topic)?.iter().map(|c| c.id).collect();
-        for rec in Records::new(&self.bytes) {
-            if let Record::Message { header, data } = rec.map_err(|e| corrupt(&self.path, e))? {
-                if ids.contains(&header.channel_id) {
-                    f(header.log_time, &data)?;
-                }
+        for_each_record(&self.path, &self.bytes, |rec| match rec {
+            Record::Message { header, data } if ids.contains(&header.channel_id) => {
+                f(header.log_time, &data)
             }
-        }
-        Ok(())
+            _ => Ok(()),
+        })
     }
 
     /// All messages of type `M` on `topic` as `(t, message)` with `t` in seconds. Checks that the channel
