@@ -658,3 +658,79 @@ fn learns_from_rosbag2_fingertip_pose_arrays() {
         .to_string();
     assert!(e.contains("/nope"), "{e}");
 }
+
+const JOINT_STATE_MSG: &str = "std_msgs/Header header\nstring[] name\nfloat64[] position\nfloat64[] velocity\nfloat64[] effort\n";
+
+#[test]
+fn rosbag2_joint_states_are_read_and_names_checked() {
+    let dir = tempfile::tempdir().unwrap();
+    let write = |path: &std::path::Path, names: &[String]| {
+        let f = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
+        let mut w = mcap::WriteOptions::new().profile("ros2").create(f).unwrap();
+        let schema = w
+            .add_schema(
+                "sensor_msgs/msg/JointState",
+                "ros2msg",
+                JOINT_STATE_MSG.as_bytes(),
+            )
+            .unwrap();
+        let ch = w
+            .add_channel(
+                schema,
+                "/allegroHand_0/joint_states",
+                "cdr",
+                &std::collections::BTreeMap::new(),
+            )
+            .unwrap();
+        let nr: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
+        for i in 0..30u32 {
+            let pos: Vec<f64> = (0..names.len())
+                .map(|j| 0.01 * (i as f64 + j as f64))
+                .collect();
+            let bytes = hand_joint_state(i as i32, 0, "", &nr, &pos, &[], &[]);
+            let t = i as u64 * 100_000_000;
+            w.write_to_known_channel(
+                &mcap::records::MessageHeader {
+                    channel_id: ch,
+                    sequence: i,
+                    log_time: t,
+                    publish_time: t,
+                },
+                &bytes,
+            )
+            .unwrap();
+        }
+        w.finish().unwrap();
+    };
+    let good = dir.path().join("good.mcap");
+    let mut names = ros::allegro_joint_names();
+    names.reverse();
+    write(&good, &names);
+    let expected = ros::allegro_joint_names();
+    let js =
+        hx::dmp::source::read_rosbag_joint_states(&good, "/allegroHand_0/joint_states", &expected)
+            .unwrap();
+    assert_eq!(js.len(), 30);
+    // reordered to joint_0.0 .. joint_15.0: joint_0.0 was last in the message (index 15)
+    assert!((js[3].1[0] - 0.01 * (3.0 + 15.0)).abs() < 1e-12);
+    assert!((js[3].0 - 0.3).abs() < 1e-12);
+    // learn explains why a joint-state-only bag is not enough
+    let e = hx::dmp::source::load_demo(good.to_str().unwrap(), &Default::default()).unwrap_err();
+    assert_eq!(e.exit_code(), 2);
+    assert!(e.to_string().contains("joint states"), "{e}");
+    // unknown names are listed by name
+    let bad = dir.path().join("bad.mcap");
+    let mut names = ros::allegro_joint_names();
+    names[5] = "finger_x".into();
+    write(&bad, &names);
+    let e =
+        hx::dmp::source::read_rosbag_joint_states(&bad, "/allegroHand_0/joint_states", &expected)
+            .unwrap_err();
+    assert_eq!(e.exit_code(), 2);
+    assert!(
+        e.to_string().contains("unknown joint names: finger_x"),
+        "{e}"
+    );
+    let out = hx().arg("learn").arg(&bad).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+}
