@@ -56,6 +56,22 @@ pub fn check_positive(source: &str, field: &str, v: f64) -> Result<()> {
     }
 }
 
+/// Largest number of samples a rollout or a sampled task may have (a guard against absurd rates).
+pub const MAX_SAMPLES: f64 = 1e7;
+
+/// Checks that `duration * rate` stays within [`MAX_SAMPLES`].
+pub fn check_samples(source: &str, duration: f64, rate: f64) -> Result<()> {
+    if duration * rate > MAX_SAMPLES {
+        return Err(Error::invalid_found(
+            source,
+            "--rate",
+            format!("at most {MAX_SAMPLES:e} samples (duration x rate)"),
+            format!("{:.3e}", duration * rate),
+        ));
+    }
+    Ok(())
+}
+
 /// Learns from one demonstration: loads `spec` ([`source::load_demo`]), thins it to `src.rate` when it is
 /// denser, learns, and reproduces it.
 pub fn learn_from_spec(
@@ -63,13 +79,41 @@ pub fn learn_from_spec(
     opt: &LearnOptions,
     src: &source::SourceOptions,
 ) -> Result<Learned> {
+    learn_from_specs(&[spec], opt, src)
+}
+
+/// Learns from one or more demonstrations (several are averaged in phase, [`demo::average_in_phase`], at
+/// the largest sample count) and reproduces the (averaged) demonstration.
+pub fn learn_from_specs(
+    specs: &[&str],
+    opt: &LearnOptions,
+    src: &source::SourceOptions,
+) -> Result<Learned> {
     check_positive("arguments", "--rate", src.rate)?;
-    let raw = source::load_demo(spec, src)?;
-    raw.validate(spec)?;
-    let demo = if raw.rate() > src.rate * 1.001 {
-        raw.resample(src.rate)
-    } else {
-        raw.rebased()
+    check_samples("arguments", 3600.0, src.rate)?;
+    let mut demos = Vec::with_capacity(specs.len());
+    for spec in specs {
+        let raw = source::load_demo(spec, src)?;
+        raw.validate(spec)?;
+        demos.push(if raw.rate() > src.rate * 1.001 {
+            raw.resample(src.rate)
+        } else {
+            raw.rebased()
+        });
+    }
+    let demo = match demos.len() {
+        0 => {
+            return Err(Error::invalid(
+                "arguments",
+                "DEMO",
+                "at least one demonstration",
+            ))
+        }
+        1 => demos.remove(0),
+        _ => {
+            let n = demos.iter().map(|d| d.t.len()).max().unwrap_or(0);
+            demo::average_in_phase(&demos, n)?
+        }
     };
     let dmp = PoseDmp::learn(&demo, opt)?;
     let reproduction = dmp.reproduce(&demo.t);
