@@ -83,8 +83,13 @@ pub fn balance(
     let mut dirs = Vec::with_capacity(n);
     let mut cols = Vec::with_capacity(n);
     for (i, (d, p)) in directions.iter().zip(positions).enumerate() {
-        check_finite(SRC, &format!("directions[{i}]"), d.as_slice())?;
-        check_finite(SRC, &format!("positions[{i}]"), p.as_slice())?;
+        // (field names are formatted only on error: this runs in the exploration loop)
+        if !d.iter().all(|v| v.is_finite()) {
+            check_finite(SRC, &format!("directions[{i}]"), d.as_slice())?;
+        }
+        if !p.iter().all(|v| v.is_finite()) {
+            check_finite(SRC, &format!("positions[{i}]"), p.as_slice())?;
+        }
         let norm = d.norm();
         if norm < 1e-12 {
             return Err(Error::invalid(
@@ -157,6 +162,7 @@ fn solve_box_qp(cols: &[Vector6<f64>], l: f64, u: f64) -> (Vec<f64>, u32) {
     let mut trial = vec![0.0; n];
     let mut chol = vec![0.0; n * n];
     let mut idx = Vec::with_capacity(n);
+    let mut rhs_buf = vec![0.0; n];
     let mut fc = objective(&c);
     let mut iter = 0;
     while iter < MAX_ITER {
@@ -205,8 +211,11 @@ fn solve_box_qp(cols: &[Vector6<f64>], l: f64, u: f64) -> (Vec<f64>, u32) {
                 d[i] = -grad[i];
             }
         } else {
-            let mut rhs: Vec<f64> = idx.iter().map(|&i| -grad[i]).collect();
-            cholesky_solve(&chol, k, &mut rhs);
+            let rhs = &mut rhs_buf[..k];
+            for (r, &i) in rhs.iter_mut().zip(&idx) {
+                *r = -grad[i];
+            }
+            cholesky_solve(&chol, k, rhs);
             for (a, &i) in idx.iter().enumerate() {
                 d[i] = rhs[a];
             }

@@ -39,7 +39,9 @@
 //! `AlmostSolved` *and* the forces, checked independently, meet every constraint to [`GFO_TOLERANCE`];
 //! `PrimalInfeasible`/`AlmostPrimalInfeasible` (a certificate of infeasibility) give
 //! [`GfoStatus::Infeasible`]; anything else (iteration limit, numerical trouble, residuals too large) gives
-//! [`GfoStatus::Failed`]. When not solved the result carries the flagged fallback (`fallback: true`): forces
+//! [`GfoStatus::Failed`]. Each call first solves without clarabel's iterative refinement of the KKT solves
+//! (a third faster); any outcome other than a checked solution is retried once with refinement on, and the
+//! retry's outcome is the one reported. When not solved the result carries the flagged fallback (`fallback: true`): forces
 //! pointing from each contact toward the object frame origin ("centre-bound", along `n_i` for a contact at
 //! the origin), their magnitudes balanced by [`super::balance`] within `[b_low, b_up]`. The residuals
 //! reported are always those of the forces returned.
@@ -140,7 +142,7 @@ pub struct GfoResult {
     pub residuals: GfoResiduals,
     /// Wall time of the whole call (data update, solve, checks, fallback).
     pub solve_time: Duration,
-    /// Interior-point iterations.
+    /// Interior-point iterations (of both attempts when the careful retry ran, see the module doc).
     pub iterations: u32,
     /// Clarabel's own status word (e.g. `Solved`, `PrimalInfeasible`).
     pub solver_status: String,
@@ -253,38 +255,26 @@ impl GfoSolver {
             b[6 + n + i] = 1.0;
         }
 
+        // Fast attempt without iterative refinement; anything but a checked solution is retried once
+        // with refinement on, so that "infeasible" and "failed" come from the careful solve.
         let mut iterations = 0;
-        let (raw_status, x) = match self.run() {
-            Some(solver) => {
-                iterations = solver.solution.iterations;
-                (Some(solver.solution.status), solver.solution.x.clone())
-            }
-            None => (None, Vec::new()),
-        };
-        let solver_status = match raw_status {
-            Some(s) => format!("{s:?}"),
-            None => "SetupFailed".to_string(),
-        };
-
-        let mut status = match raw_status {
-            Some(SolverStatus::Solved) | Some(SolverStatus::AlmostSolved) => GfoStatus::Solved,
-            Some(SolverStatus::PrimalInfeasible) | Some(SolverStatus::AlmostPrimalInfeasible) => {
-                GfoStatus::Infeasible
-            }
-            _ => GfoStatus::Failed,
-        };
-        let mut forces = Vec::new();
-        let mut residuals = GfoResiduals::default();
-        if status == GfoStatus::Solved {
-            forces = (0..n)
-                .map(|i| bases[i] * Vector3::new(x[3 * i], x[3 * i + 1], x[3 * i + 2]) * fs)
-                .collect();
-            residuals = gfo_residuals(contacts, bounds, w_ext, &forces);
-            let finite = forces.iter().all(|f| f.iter().all(|v| v.is_finite()));
-            if !finite || residuals.max() > GFO_TOLERANCE {
-                status = GfoStatus::Failed;
+        let mut attempt = None;
+        for refine in [false, true] {
+            let a = self.attempt(refine, contacts, bounds, w_ext, &bases, fs);
+            iterations += a.iterations;
+            let done = a.status == GfoStatus::Solved;
+            attempt = Some(a);
+            if done {
+                break;
             }
         }
+        let Attempt {
+            status,
+            solver_status,
+            mut forces,
+            mut residuals,
+            ..
+        } = attempt.unwrap_or_else(Attempt::setup_failed);
         let fallback = status != GfoStatus::Solved;
         if fallback {
             forces = fallback_forces(contacts, &normals, bounds)?;
@@ -301,6 +291,48 @@ impl GfoSolver {
             iterations,
             solver_status,
         })
+    }
+
+    /// One clarabel solve (refinement on or off) with the status mapping and the residual check.
+    fn attempt(
+        &mut self,
+        refine: bool,
+        contacts: &[Contact],
+        bounds: &GfoBounds,
+        w_ext: &Vector6<f64>,
+        bases: &[Matrix3<f64>],
+        fs: f64,
+    ) -> Attempt {
+        let n = self.n;
+        let Some(solver) = self.run(refine) else {
+            return Attempt::setup_failed();
+        };
+        let raw = solver.solution.status;
+        let x = &solver.solution.x;
+        let mut a = Attempt {
+            status: match raw {
+                SolverStatus::Solved | SolverStatus::AlmostSolved => GfoStatus::Solved,
+                SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+                    GfoStatus::Infeasible
+                }
+                _ => GfoStatus::Failed,
+            },
+            solver_status: format!("{raw:?}"),
+            forces: Vec::new(),
+            residuals: GfoResiduals::default(),
+            iterations: solver.solution.iterations,
+        };
+        if a.status == GfoStatus::Solved {
+            a.forces = (0..n)
+                .map(|i| bases[i] * Vector3::new(x[3 * i], x[3 * i + 1], x[3 * i + 2]) * fs)
+                .collect();
+            a.residuals = gfo_residuals(contacts, bounds, w_ext, &a.forces);
+            let finite = a.forces.iter().all(|f| f.iter().all(|v| v.is_finite()));
+            if !finite || a.residuals.max() > GFO_TOLERANCE {
+                a.status = GfoStatus::Failed;
+            }
+        }
+        a
     }
 
     /// Writes the values of the constraint matrix (same order as [`pattern`]).
@@ -339,12 +371,16 @@ impl GfoSolver {
         debug_assert_eq!(k, v.len());
     }
 
-    /// Sets up clarabel (first call) or updates its data, then solves. None if setup/update failed.
-    fn run(&mut self) -> Option<&DefaultSolver<f64>> {
+    /// Sets up clarabel (first call) or updates its data, then solves with iterative refinement on or
+    /// off. None if setup failed.
+    fn run(&mut self, refine: bool) -> Option<&DefaultSolver<f64>> {
         let n = self.n;
         let mut ok = false;
         if let Some(s) = self.solver.as_mut() {
             ok = s.update_A(&self.a_vals).is_ok() && s.update_b(&self.b).is_ok();
+            if ok && s.settings().iterative_refinement_enable != refine {
+                ok = s.update_settings(settings(refine)).is_ok();
+            }
         }
         if !ok {
             let a = CscMatrix::new(
@@ -363,7 +399,7 @@ impl GfoSolver {
             ];
             cones.extend((0..n).map(|_| SupportedConeT::SecondOrderConeT(3)));
             cones.extend((0..n).map(|_| SupportedConeT::SecondOrderConeT(4)));
-            self.solver = DefaultSolver::new(&p, &q, &a, &self.b, &cones, settings()).ok();
+            self.solver = DefaultSolver::new(&p, &q, &a, &self.b, &cones, settings(refine)).ok();
             self.setups += 1;
         }
         let s = self.solver.as_mut()?;
@@ -372,8 +408,9 @@ impl GfoSolver {
     }
 }
 
-/// Clarabel settings: quiet, tight tolerances, structure kept fixed for data updates.
-fn settings() -> DefaultSettings<f64> {
+/// Clarabel settings: quiet, tight tolerances, structure kept fixed for data updates; iterative refinement
+/// of the KKT solves only on the careful retry (it costs about a third of the solve time).
+fn settings(refine: bool) -> DefaultSettings<f64> {
     DefaultSettings {
         verbose: false,
         max_iter: 100,
@@ -383,7 +420,29 @@ fn settings() -> DefaultSettings<f64> {
         presolve_enable: false,
         input_sparse_dropzeros: false,
         equilibrate_enable: false,
+        iterative_refinement_enable: refine,
         ..DefaultSettings::default()
+    }
+}
+
+/// The outcome of one solve attempt.
+struct Attempt {
+    status: GfoStatus,
+    solver_status: String,
+    forces: Vec<Vector3<f64>>,
+    residuals: GfoResiduals,
+    iterations: u32,
+}
+
+impl Attempt {
+    fn setup_failed() -> Self {
+        Attempt {
+            status: GfoStatus::Failed,
+            solver_status: "SetupFailed".to_string(),
+            forces: Vec::new(),
+            residuals: GfoResiduals::default(),
+            iterations: 0,
+        }
     }
 }
 
@@ -433,9 +492,12 @@ fn validate(
         ));
     }
     for (i, c) in contacts.iter().enumerate() {
-        check_finite(SRC, &format!("contacts[{i}].p"), c.p.as_slice())?;
-        check_finite(SRC, &format!("contacts[{i}].n"), c.n.as_slice())?;
-        check_finite(SRC, &format!("contacts[{i}].mu"), &[c.mu])?;
+        // Field names are formatted only on error: this runs every control tick.
+        if !(c.p.iter().chain(c.n.iter()).all(|v| v.is_finite()) && c.mu.is_finite()) {
+            check_finite(SRC, &format!("contacts[{i}].p"), c.p.as_slice())?;
+            check_finite(SRC, &format!("contacts[{i}].n"), c.n.as_slice())?;
+            check_finite(SRC, &format!("contacts[{i}].mu"), &[c.mu])?;
+        }
         if c.n.norm() < 1e-12 {
             return Err(Error::invalid(
                 SRC,
