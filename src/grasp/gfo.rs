@@ -27,8 +27,9 @@
 //! the zero cone holds `G R y = -w_ext`; a nonnegative cone holds `y_i0 >= b_low` and `s_i <= b_up`;
 //! `(mu_i y_i0, y_i1, y_i2)` is a 3-D second-order cone (the exact friction cone) and `(s_i, y_i)` a 4-D one
 //! (`s_i >= ||f_i||`, rotations keep norms). The objective is `sum s_i`. `s_i <= b_up` together with
-//! `s_i >= ||f_i||` is exactly `||f_i|| <= b_up`. Forces are scaled by `b_up` and lengths by the largest
-//! `||p_i||` so that all data is of order one.
+//! `s_i >= ||f_i||` is exactly `||f_i|| <= b_up`. Lengths are scaled by the largest `||p_i||` and forces by
+//! the expected force size (the larger of `b_low` and the external load per contact, at most `b_up`) so that
+//! the data is of order one.
 //!
 //! **Structure reuse.** [`GfoSolver`] is built for a number of contacts; the sparsity pattern of the
 //! constraint matrix (dense 6 x 3 blocks of `G R`, explicit zeros kept) depends only on `n`, so the clarabel
@@ -237,13 +238,21 @@ impl GfoSolver {
         let normals: Vec<Vector3<f64>> = contacts.iter().map(|c| c.n.normalize()).collect();
         let bases: Vec<Matrix3<f64>> = normals.iter().map(normal_basis).collect();
 
-        // Scaling: forces by f_max, lengths by the largest contact distance.
-        let fs = bounds.f_max;
+        // Scaling: lengths by the largest contact distance; forces by the expected force size (the
+        // larger of f_min and the load per contact), at most f_max (f_max itself when both are zero).
         let ls = contacts
             .iter()
             .map(|c| c.p.norm())
             .fold(0.0, f64::max)
             .max(1e-6);
+        let load =
+            (w_ext.fixed_rows::<3>(0).norm() + w_ext.fixed_rows::<3>(3).norm() / ls) / n as f64;
+        let typical = bounds.f_min.max(load);
+        let fs = if typical > 0.0 {
+            typical.min(bounds.f_max)
+        } else {
+            bounds.f_max
+        };
         self.fill(contacts, &bases, ls);
         let b = &mut self.b;
         for k in 0..3 {
@@ -252,7 +261,7 @@ impl GfoSolver {
         }
         for i in 0..n {
             b[6 + i] = -bounds.f_min / fs;
-            b[6 + n + i] = 1.0;
+            b[6 + n + i] = bounds.f_max / fs;
         }
 
         // Fast attempt without iterative refinement; anything but a checked solution is retried once
@@ -364,7 +373,7 @@ impl GfoSolver {
             }
         }
         for _ in 0..n {
-            v[k] = 1.0; // s_i <= 1 (scaled b_up)
+            v[k] = 1.0; // s_i <= b_up (scaled)
             v[k + 1] = -1.0; // epigraph cone head
             k += 2;
         }
@@ -414,9 +423,9 @@ fn settings(refine: bool) -> DefaultSettings<f64> {
     DefaultSettings {
         verbose: false,
         max_iter: 100,
-        tol_feas: 1e-9,
-        tol_gap_abs: 1e-9,
-        tol_gap_rel: 1e-9,
+        tol_feas: 1e-8,
+        tol_gap_abs: 1e-8,
+        tol_gap_rel: 1e-8,
         presolve_enable: false,
         input_sparse_dropzeros: false,
         equilibrate_enable: false,
@@ -588,6 +597,30 @@ mod tests {
             r.objective
         );
         assert!((r.forces[0].z - w / 2.0).abs() < 1e-5);
+    }
+
+    #[test]
+    fn loose_upper_bound_does_not_cost_accuracy() {
+        // f_max far above the forces needed (a proptest regression when forces were scaled by f_max).
+        let (mu, w) = (0.1, 4.423935912927953);
+        let cs = vec![
+            Contact::new(Vector3::new(0.01, 0.0, 0.0), -Vector3::x(), mu),
+            Contact::new(Vector3::new(-0.01, 0.0, 0.0), Vector3::x(), mu),
+        ];
+        let b = GfoBounds {
+            f_min: 0.1,
+            f_max: 1000.0,
+        };
+        let wext = Vector6::new(0.0, 0.0, -w, 0.0, 0.0, 0.0);
+        let r = GfoSolver::new(2).unwrap().solve(&cs, &b, &wext).unwrap();
+        assert_eq!(r.status, GfoStatus::Solved, "{r:?}");
+        let f = w / (2.0 * mu);
+        let expected = 2.0 * (f * f + w * w / 4.0).sqrt();
+        assert!(
+            (r.objective - expected).abs() < 1e-6 * expected,
+            "{} vs {expected}",
+            r.objective
+        );
     }
 
     #[test]
