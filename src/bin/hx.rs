@@ -1,4 +1,9 @@
 //! The hx command line: parses arguments, calls the library, prints. One module per subcommand.
+//!
+//! Subcommand modules live in `src/bin/hx/` and are included with `#[path = "hx/CMD.rs"] mod CMD;`.
+
+#[path = "hx/inspect.rs"]
+mod inspect;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -21,6 +26,8 @@ struct Cli {
 enum Cmd {
     /// Solve a grasping force optimisation problem (paper eq. 7) from a JSON file.
     Gfo(gfo::Args),
+    /// Profile of MCAP files: channels, counts, times, metadata (any MCAP, ROS 2 bags included).
+    Inspect(inspect::Args),
 }
 
 fn main() -> ExitCode {
@@ -43,6 +50,7 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Cmd::Gfo(a) => gfo::run(a),
+        Cmd::Inspect(a) => inspect::run(a),
     }
 }
 
