@@ -2,14 +2,13 @@
 //!
 //! Subcommand modules live in `src/bin/hx/` and are included with `#[path = "hx/CMD.rs"] mod CMD;`.
 
+#[path = "hx/gfo.rs"]
+mod gfo;
 #[path = "hx/inspect.rs"]
 mod inspect;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
-
-#[path = "hx/gfo.rs"]
-mod gfo;
 
 #[derive(Parser)]
 #[command(
