@@ -6,6 +6,8 @@
 mod evaluate;
 #[path = "hx/explore.rs"]
 mod explore;
+#[path = "hx/gfo.rs"]
+mod gfo;
 #[path = "hx/inspect.rs"]
 mod inspect;
 #[path = "hx/learn.rs"]
