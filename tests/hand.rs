@@ -339,6 +339,7 @@ fn ik_round_trips_within_a_tenth_of_a_millimetre() {
     let mut rng = Rng(42);
     let q_start = h.mid_range_q();
     let mut worst: f64 = 0.0;
+    let mut iterations = 0;
     for f in 0..4 {
         for _ in 0..30 {
             let q_true = random_q(&h, &mut rng, 0.02);
@@ -359,9 +360,14 @@ fn ik_round_trips_within_a_tenth_of_a_millimetre() {
                 }
             }
             worst = worst.max(e);
+            iterations += r.iterations;
         }
     }
     assert!(worst < 1e-4);
+    eprintln!(
+        "IK: worst error {worst:.3e} m, mean iterations {:.1}",
+        iterations as f64 / 120.0
+    );
 }
 
 #[test]

@@ -226,6 +226,13 @@ impl HandModel {
             .collect()
     }
 
+    /// Fingertip centres from link poses into a caller buffer (length = number of fingers), no allocation.
+    pub fn tip_positions_into(&self, poses: &[Isometry3<f64>], out: &mut [Point3<f64>]) {
+        for (o, f) in out.iter_mut().zip(&self.fingers) {
+            *o = Point3::from(poses[f.tip_link].translation.vector);
+        }
+    }
+
     /// 3 x N linear Jacobian of finger `finger`'s tip centre (palm frame; columns = all actuated joints,
     /// zero for the joints of other fingers).
     pub fn tip_jacobian(&self, q: &DVector<f64>, finger: usize) -> Matrix3xX<f64> {
