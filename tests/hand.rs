@@ -368,6 +368,10 @@ fn ik_round_trips_within_a_tenth_of_a_millimetre() {
         "IK: worst error {worst:.3e} m, mean iterations {:.1}",
         iterations as f64 / 120.0
     );
+    assert!(
+        iterations < 30 * 120,
+        "IK needs too many iterations: {iterations} for 120 solves"
+    );
 }
 
 #[test]
