@@ -1,7 +1,27 @@
 #!/bin/sh
-# The short end-to-end run of what hx can do so far, on embedded defaults. Usage: demo.sh PATH/TO/hx
+# The short version of the experiment, on the simulated hand with embedded defaults: learn task 2, explore
+# object 1 by touch, manipulate it with the method (GFO + contact model) and the baseline (virtual springs),
+# 2 repetitions each, and evaluate. Usage: demo.sh PATH/TO/hx [OUT]
 set -eu
 HX=${1:-target/release/hx}
-OUT=${DEMO_OUT:-target/demo}
-mkdir -p "$OUT"
+OUT=${2:-target/demo}
+OBJ=obj1
+rm -rf "$OUT/runs"
+mkdir -p "$OUT/runs"
 echo "== hx $($HX --version)"
+echo "== learn task 2 (the task's teacher path sampled as the demonstration)"
+$HX learn task:task2 -o "$OUT/task2.dmp.json"
+for seed in 1 2; do
+  echo "== explore $OBJ (seed $seed)"
+  $HX explore --object $OBJ --seed $seed -o "$OUT/contact-$OBJ-$seed.json" --log "$OUT/explore-$OBJ-$seed.mcap"
+  echo "== manipulate $OBJ, task 2, seed $seed: exploration (GFO)"
+  $HX manipulate --dmp "$OUT/task2.dmp.json" --object $OBJ --contact "$OUT/contact-$OBJ-$seed.json" \
+    --seed $seed -o "$OUT/runs/$OBJ-task2-exploration-$seed.mcap" || echo "(run logged as a failure)"
+  echo "== manipulate $OBJ, task 2, seed $seed: baseline (virtual springs)"
+  $HX manipulate --dmp "$OUT/task2.dmp.json" --object $OBJ --baseline vsf \
+    --seed $seed -o "$OUT/runs/$OBJ-task2-baseline-$seed.mcap" || echo "(run logged as a failure)"
+done
+echo "== inspect one run log"
+$HX inspect "$OUT/runs/$OBJ-task2-exploration-1.mcap"
+echo "== evaluate"
+$HX evaluate "$OUT"/runs/*.mcap --out "$OUT/results"

@@ -8,6 +8,8 @@ mod evaluate;
 mod explore;
 #[path = "hx/gfo.rs"]
 mod gfo;
+#[path = "hx/hand.rs"]
+mod hand;
 #[path = "hx/inspect.rs"]
 mod inspect;
 #[path = "hx/learn.rs"]
@@ -16,16 +18,11 @@ mod learn;
 mod manipulate;
 #[path = "hx/reproduce.rs"]
 mod reproduce;
+#[path = "hx/sim.rs"]
+mod sim;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
-
-#[path = "hx/gfo.rs"]
-mod gfo;
-#[path = "hx/hand.rs"]
-mod hand;
-#[path = "hx/sim.rs"]
-mod sim;
 
 #[derive(Parser)]
 #[command(
@@ -38,26 +35,27 @@ struct Cli {
     command: Cmd,
 }
 
+/// In pipeline order.
 #[derive(Subcommand)]
 enum Cmd {
     /// Profile of MCAP files: channels, counts, times, metadata (any MCAP, ROS 2 bags included).
     Inspect(inspect::Args),
-    /// Haptic exploration: re-estimate the contact model (normals, friction) from a recorded exploration log.
-    Explore(explore::Args),
-    /// Solve a grasping force optimisation problem (paper eq. 7) from a JSON file.
-    Gfo(gfo::Args),
     /// Hand description and kinematics: joints, fingertips, forward kinematics and Jacobians.
     Hand(hand::Args),
-    /// Table I, Welch's t-tests and Fig. 7/8 from manipulation run logs.
-    Evaluate(evaluate::Args),
-    /// Learn DMPs of the virtual object frame from a demonstration (hx/rosbag2 MCAP, DMPBBO text, task).
-    Learn(learn::Args),
-    /// Lift the object and execute a learned task on the simulated hand (method or baseline); log the run.
-    Manipulate(manipulate::Args),
-    /// Reproduce a learned motion with a new start, goal and duration.
-    Reproduce(reproduce::Args),
     /// Simulate a grasp: place an object, pre-grasp, hold with forces toward the centre, log everything.
     Sim(sim::Args),
+    /// Solve a grasping force optimisation problem (paper eq. 7) from a JSON file.
+    Gfo(gfo::Args),
+    /// Learn DMPs of the virtual object frame from a demonstration (hx/rosbag2 MCAP, DMPBBO text, task).
+    Learn(learn::Args),
+    /// Reproduce a learned motion with a new start, goal and duration.
+    Reproduce(reproduce::Args),
+    /// Haptic exploration: estimate contact normals and friction by touch (simulated hand or recorded log).
+    Explore(explore::Args),
+    /// Lift the object and execute a learned task on the simulated hand (method or baseline); log the run.
+    Manipulate(manipulate::Args),
+    /// Table I, Welch's t-tests and Fig. 7/8 from manipulation run logs.
+    Evaluate(evaluate::Args),
 }
 
 fn main() -> ExitCode {
@@ -80,14 +78,14 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Cmd::Inspect(a) => inspect::run(a),
-        Cmd::Explore(a) => explore::run(a),
-        Cmd::Gfo(a) => gfo::run(a),
         Cmd::Hand(a) => hand::run(a),
-        Cmd::Evaluate(a) => evaluate::run(a),
-        Cmd::Manipulate(a) => manipulate::run(a),
+        Cmd::Sim(a) => sim::run(a),
+        Cmd::Gfo(a) => gfo::run(a),
         Cmd::Learn(a) => learn::run(a),
         Cmd::Reproduce(a) => reproduce::run(a),
-        Cmd::Sim(a) => sim::run(a),
+        Cmd::Explore(a) => explore::run(a),
+        Cmd::Manipulate(a) => manipulate::run(a),
+        Cmd::Evaluate(a) => evaluate::run(a),
     }
 }
 

@@ -1,0 +1,57 @@
+#!/bin/sh
+# The Table I experiment on the simulated hand: 2 tasks x 3 objects x 2 methods x 10 repetitions.
+# Exploration runs once per object and seed; the trials of one (object, seed) form one job, and the jobs run
+# in parallel on the available cores. Then `hx evaluate`.
+#
+# Usage: experiment.sh PATH/TO/hx [OUT] [SHARD]
+#   SHARD i/n runs only the jobs k with k mod n = i (k = 0..29), e.g. from a Slurm array
+#   (SHARD=$SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT) or GNU parallel; evaluate afterwards with
+#   `hx evaluate OUT/runs/*.mcap --out OUT/results` (run without SHARD, the script does it itself).
+#   REPS (default 10) and JOBS (default: nproc) override the repetitions and parallel jobs.
+set -eu
+HX=${1:-target/release/hx}
+OUT=${2:-results/experiment}
+SHARD=${3:-0/1}
+REPS=${REPS:-10}
+JOBS=${JOBS:-$(nproc 2>/dev/null || echo 2)}
+i=${SHARD%/*}
+n=${SHARD#*/}
+mkdir -p "$OUT/runs" "$OUT/contact" "$OUT/logs"
+job() { # object seed
+  obj=$1; seed=$2
+  log="$OUT/logs/$obj-$seed.txt"
+  {
+    if $HX explore --object "$obj" --seed "$seed" -o "$OUT/contact/$obj-$seed.json"; then :; else
+      echo "exploration of $obj seed $seed failed: the exploration runs of this job are skipped"; fi
+    for task in task1 task2; do
+      if [ -f "$OUT/contact/$obj-$seed.json" ]; then
+        $HX manipulate --dmp "$OUT/$task.dmp.json" --task "$task" --object "$obj" --seed "$seed" \
+          --contact "$OUT/contact/$obj-$seed.json" -o "$OUT/runs/$obj-$task-exploration-$seed.mcap" || true
+      fi
+      $HX manipulate --dmp "$OUT/$task.dmp.json" --task "$task" --object "$obj" --seed "$seed" \
+        --baseline vsf -o "$OUT/runs/$obj-$task-baseline-$seed.mcap" || true
+    done
+  } > "$log" 2>&1
+  echo "done: $obj seed $seed"
+}
+# Job mode: the script re-entered by xargs for one (object, seed).
+if [ "${HX_EXPERIMENT_JOB:-}" = 1 ]; then
+  job "$4" "$5"
+  exit 0
+fi
+if [ "$n" = 1 ]; then rm -f "$OUT"/runs/*.mcap; fi
+for task in task1 task2; do
+  [ -f "$OUT/$task.dmp.json" ] || $HX learn "task:$task" -o "$OUT/$task.dmp.json" >/dev/null
+done
+k=0
+for obj in obj1 obj2 obj3; do
+  seed=1
+  while [ "$seed" -le "$REPS" ]; do
+    if [ $((k % n)) -eq "$i" ]; then echo "$obj $seed"; fi
+    k=$((k + 1)); seed=$((seed + 1))
+  done
+done > "$OUT/jobs-$i-of-$n.txt"
+HX_EXPERIMENT_JOB=1 xargs -P "$JOBS" -L 1 sh "$0" "$HX" "$OUT" "$SHARD" < "$OUT/jobs-$i-of-$n.txt"
+if [ "$n" = 1 ]; then
+  $HX evaluate "$OUT"/runs/*.mcap --out "$OUT/results"
+fi
