@@ -714,10 +714,14 @@ fn rosbag2_joint_states_are_read_and_names_checked() {
     // reordered to joint_0.0 .. joint_15.0: joint_0.0 was last in the message (index 15)
     assert!((js[3].1[0] - 0.01 * (3.0 + 15.0)).abs() < 1e-12);
     assert!((js[3].0 - 0.3).abs() < 1e-12);
-    // learn explains why a joint-state-only bag is not enough
-    let e = hx::dmp::source::load_demo(good.to_str().unwrap(), &Default::default()).unwrap_err();
-    assert_eq!(e.exit_code(), 2);
-    assert!(e.to_string().contains("joint states"), "{e}");
+    // learn turns the joint states into fingertips (Allegro URDF) and the virtual frame
+    let demo = hx::dmp::source::load_demo(good.to_str().unwrap(), &Default::default()).unwrap();
+    assert_eq!(demo.t.len(), 30);
+    let hand = hx::hand::HandModel::allegro().unwrap();
+    let q3 = nalgebra::DVector::from_vec(js[3].1.clone());
+    let f3 =
+        hx::frame::virtual_frame(&hand.tip_positions(&q3), hx::frame::Centre::MidRange).unwrap();
+    assert!((demo.poses[3].translation.vector - f3.translation.vector).norm() < 1e-12);
     // unknown names are listed by name
     let bad = dir.path().join("bad.mcap");
     let mut names = ros::allegro_joint_names();

@@ -88,6 +88,33 @@ pub fn read_rosbag_joint_states(
     Ok(out)
 }
 
+/// A demonstration from Allegro joint states in a rosbag2 MCAP: per message the fingertips by the embedded
+/// Allegro URDF's forward kinematics (palm frame), then the virtual frame (eq. 1, mid-range).
+pub fn rosbag_joint_states(path: &Path, topic: &str) -> Result<Demo> {
+    let hand = crate::hand::HandModel::allegro()?;
+    let names = hand.joint_names();
+    let src = format!("{}: {topic}", path.display());
+    let mut samples = Vec::new();
+    for (k, (t, q)) in read_rosbag_joint_states(path, topic, &names)?
+        .into_iter()
+        .enumerate()
+    {
+        let q = nalgebra::DVector::from_vec(q);
+        let tips = hand.tip_positions(&q);
+        let frame =
+            crate::frame::virtual_frame(&tips, crate::frame::Centre::MidRange).map_err(|e| {
+                Error::invalid_found(
+                    format!("{src}[{k}]"),
+                    "position",
+                    "joint angles whose fingertips define a virtual frame",
+                    e,
+                )
+            })?;
+        samples.push((t, frame));
+    }
+    Demo::from_samples(&src, samples)
+}
+
 /// Options for [`load_demo`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct SourceOptions {
@@ -95,6 +122,8 @@ pub struct SourceOptions {
     pub rate: f64,
     /// Fingertip PoseArray topic for rosbag2 files.
     pub pose_array_topic: String,
+    /// Joint-state topic for rosbag2 files (Allegro joint names `joint_0.0`..`joint_15.0`).
+    pub joint_states_topic: String,
 }
 
 impl Default for SourceOptions {
@@ -102,6 +131,7 @@ impl Default for SourceOptions {
         SourceOptions {
             rate: DEFAULT_RATE,
             pose_array_topic: ROS_POSE_ARRAY_TOPIC.into(),
+            joint_states_topic: ROS_JOINT_STATES_TOPIC.into(),
         }
     }
 }
@@ -125,28 +155,18 @@ pub fn load_demo(spec: &str, opt: &SourceOptions) -> Result<Demo> {
         if r.has_topic(&opt.pose_array_topic) {
             return rosbag_fingertips(&r, &opt.pose_array_topic);
         }
-        let joint_topics: Vec<&str> = r
-            .channels
-            .iter()
-            .filter(|c| c.schema_name == "sensor_msgs/msg/JointState")
-            .map(|c| c.topic.as_str())
-            .collect();
-        let found = if joint_topics.is_empty() {
-            "neither".to_string()
-        } else {
-            format!(
-                "only joint states ({}), which need the hand kinematics (not wired into learn yet)",
-                joint_topics.join(", ")
-            )
-        };
+        if r.has_topic(&opt.joint_states_topic) {
+            return rosbag_joint_states(Path::new(spec), &opt.joint_states_topic);
+        }
+        let have: Vec<&str> = r.channels.iter().map(|c| c.topic.as_str()).collect();
         return Err(Error::invalid_found(
             spec,
             "topic",
             format!(
-                "`{FRAME_TOPIC}` (hx.Pose) or `{}` (geometry_msgs/msg/PoseArray)",
-                opt.pose_array_topic
+                "`{FRAME_TOPIC}` (hx.Pose), `{}` (geometry_msgs/msg/PoseArray) or `{}` (sensor_msgs/msg/JointState)",
+                opt.pose_array_topic, opt.joint_states_topic
             ),
-            found,
+            format!("only [{}]", have.join(", ")),
         ));
     }
     super::demo::read_dmpbbo(Path::new(spec))

@@ -1,7 +1,7 @@
 //! `hx learn`: learn a pose DMP from a demonstration and report how well it reproduces it.
 
 use hx::dmp::pose::DEFAULT_BASIS;
-use hx::dmp::source::{SourceOptions, DEFAULT_RATE, ROS_POSE_ARRAY_TOPIC};
+use hx::dmp::source::{SourceOptions, DEFAULT_RATE, ROS_JOINT_STATES_TOPIC, ROS_POSE_ARRAY_TOPIC};
 use hx::dmp::{Constants, Encoding, LearnOptions, ModelFile};
 use std::path::PathBuf;
 
@@ -9,7 +9,7 @@ use std::path::PathBuf;
 #[derive(clap::Args)]
 pub struct Args {
     /// The demonstration: an hx demo `.mcap` (`/frame/virtual`), a rosbag2 `.mcap` with fingertip
-    /// PoseArrays, a DMPBBO trajectory `.txt`, or a task (`task:task2`, `data/tasks/task2.json`). Several
+    /// PoseArrays or Allegro joint states, a DMPBBO trajectory `.txt`, or a task (`task:task2`, `data/tasks/task2.json`). Several
     /// demonstrations are averaged in phase.
     #[arg(required = true, num_args = 1..)]
     pub demo: Vec<String>,
@@ -28,6 +28,10 @@ pub struct Args {
     /// Fingertip PoseArray topic of rosbag2 demos.
     #[arg(long, default_value = ROS_POSE_ARRAY_TOPIC)]
     pub topic: String,
+    /// Joint-state topic of rosbag2 demos (sensor_msgs/msg/JointState with the Allegro driver's joint names,
+    /// turned into fingertips by the Allegro URDF kinematics); used when there is no PoseArray topic.
+    #[arg(long, default_value = ROS_JOINT_STATES_TOPIC)]
+    pub joint_topic: String,
 }
 
 /// Runs `hx learn`.
@@ -40,6 +44,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let src = SourceOptions {
         rate: args.rate,
         pose_array_topic: args.topic.clone(),
+        joint_states_topic: args.joint_topic.clone(),
     };
     let specs: Vec<&str> = args.demo.iter().map(|s| s.as_str()).collect();
     let l = hx::dmp::learn_from_specs(&specs, &opt, &src)?;
