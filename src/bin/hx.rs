@@ -12,6 +12,10 @@ use std::process::ExitCode;
 
 #[path = "hx/gfo.rs"]
 mod gfo;
+#[path = "hx/hand.rs"]
+mod hand;
+#[path = "hx/sim.rs"]
+mod sim;
 
 #[derive(Parser)]
 #[command(
@@ -32,6 +36,10 @@ enum Cmd {
     Explore(explore::Args),
     /// Solve a grasping force optimisation problem (paper eq. 7) from a JSON file.
     Gfo(gfo::Args),
+    /// Hand description and kinematics: joints, fingertips, forward kinematics and Jacobians.
+    Hand(hand::Args),
+    /// Simulate a grasp: place an object, pre-grasp, hold with forces toward the centre, log everything.
+    Sim(sim::Args),
 }
 
 fn main() -> ExitCode {
@@ -56,6 +64,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Cmd::Inspect(a) => inspect::run(a),
         Cmd::Explore(a) => explore::run(a),
         Cmd::Gfo(a) => gfo::run(a),
+        Cmd::Hand(a) => hand::run(a),
+        Cmd::Sim(a) => sim::run(a),
     }
 }
 
