@@ -381,3 +381,161 @@ fn cli_reestimates_from_a_log() {
     assert_eq!(r.status.code(), Some(2));
     assert!(!o3.exists());
 }
+
+/// SplitMix64, for the seeded synthetic campaign.
+fn splitmix(state: &mut u64) -> f64 {
+    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    let mut z = *state;
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let k = v.len();
+    if k % 2 == 1 {
+        v[k / 2]
+    } else {
+        (v[k / 2 - 1] + v[k / 2]) / 2.0
+    }
+}
+
+/// Three synthetic "objects" (facet tilt families) x 10 seeds (random tilts, mu, object turn, skew), both
+/// modes: the issue's bar measured on the synthetic hand.
+#[test]
+fn synthetic_campaign_meets_the_bar() {
+    let families: [([f64; 3], f64); 3] = [
+        ([0.0, 10.0, 0.0], 0.5),
+        ([-15.0, 5.0, 20.0], 0.4),
+        ([-10.0, -5.0, 10.0], 0.7),
+    ];
+    for (k, (tilts, mu)) in families.iter().enumerate() {
+        let mut normal_err = vec![];
+        let mut mu_err = vec![];
+        let mut disp: f64 = 0.0;
+        let mut times = [vec![], vec![]];
+        for seed in 0..10u64 {
+            let mut s = seed * 7919 + k as u64;
+            let jitter: Vec<f64> = (0..3).map(|_| (splitmix(&mut s) - 0.5) * 6.0).collect();
+            let t = [
+                tilts[0] + jitter[0],
+                tilts[1] + jitter[1],
+                tilts[2] + jitter[2],
+            ];
+            let m = mu + (splitmix(&mut s) - 0.5) * 0.1;
+            let mut h = PlaneHand::tilted(t, m);
+            h.rotate(
+                (splitmix(&mut s) - 0.5) * 0.2,
+                (splitmix(&mut s) - 0.5) * 0.2,
+                (splitmix(&mut s) - 0.5) * 0.2,
+            );
+            h.slip_skew = (splitmix(&mut s) - 0.5) * 2f64.to_radians();
+            h.mobility = 0.001;
+            let mut results = vec![];
+            for (j, mode) in [SearchMode::Parallel, SearchMode::Sequential]
+                .into_iter()
+                .enumerate()
+            {
+                let mut hh = h.clone();
+                let model = run(&mut hh, &params(mode)).unwrap().model;
+                times[j].push(model.duration.total_s);
+                results.push(model);
+            }
+            let model = &results[0];
+            let e = model.errors.as_ref().unwrap();
+            normal_err.extend(e.normal_deg.iter().copied());
+            if let Some(x) = e.mu_abs {
+                mu_err.push(x);
+            }
+            disp = disp.max(model.object_displacement.max_m);
+        }
+        let mu_max = mu_err.iter().copied().fold(0.0, f64::max);
+        eprintln!(
+            "family {k}: normal error median {:.2} deg (max {:.2}), mu error median {:.3} max {:.3} ({} runs with mu), \
+             displacement max {:.2} mm, sim time median parallel {:.2} s, sequential {:.2} s",
+            median(normal_err.clone()),
+            normal_err.iter().copied().fold(0.0, f64::max),
+            median(mu_err.clone()),
+            mu_max,
+            mu_err.len(),
+            disp * 1e3,
+            median(times[0].clone()),
+            median(times[1].clone())
+        );
+        assert!(median(normal_err) <= 5.0);
+        assert!(mu_max <= 0.05);
+        assert!(disp <= 5e-3);
+        assert!(median(times[0].clone()) <= 30.0);
+    }
+}
+
+fn sim_opts(object: &str, seed: u64, mode: SearchMode) -> SimExploreOptions {
+    SimExploreOptions {
+        object: object.into(),
+        fidelity: hx::sim::Fidelity::Fingertips,
+        seed,
+        params: params(mode),
+        log: None,
+        command_line: "test".into(),
+    }
+}
+
+#[test]
+fn simulated_hand_explores_obj2() {
+    let mut lines = vec![];
+    let out = explore_simulated(&sim_opts("obj2", 0, SearchMode::Parallel), &mut |p| {
+        lines.push(p.message.clone())
+    })
+    .unwrap();
+    let m = out
+        .model
+        .unwrap_or_else(|e| panic!("{e}\n{}", lines.join("\n")));
+    eprintln!("{}", m.summary());
+    assert!(m.ground_truth.is_some());
+    let back = estimate(&out.trace, &params(SearchMode::Parallel).judge(), "t").unwrap();
+    assert_eq!(back, m);
+}
+
+/// The issue's bar on the simulator: obj1-3 x 10 seeds (run with `--ignored --nocapture`).
+#[test]
+#[ignore]
+fn simulated_campaign() {
+    for object in ["obj1", "obj2", "obj3"] {
+        for mode in [SearchMode::Parallel, SearchMode::Sequential] {
+            let mut ne = vec![];
+            let mut me = vec![];
+            let mut disp: f64 = 0.0;
+            let mut times = vec![];
+            let mut failed = 0;
+            for seed in 0..10 {
+                let out = explore_simulated(&sim_opts(object, seed, mode), &mut |_| {}).unwrap();
+                match out.model {
+                    Ok(m) => {
+                        let e = m.errors.clone().unwrap();
+                        ne.extend(e.normal_deg.iter().copied());
+                        me.extend(e.mu_abs);
+                        disp = disp.max(m.object_displacement.max_m);
+                        times.push(m.duration.total_s);
+                    }
+                    Err(e) => {
+                        eprintln!("{object} seed {seed}: {e}");
+                        failed += 1;
+                    }
+                }
+            }
+            eprintln!(
+                "{object} {}: normal error median {:.2} deg max {:.2}; mu error median {:.3} max {:.3} ({} with mu); \
+                 displacement max {:.2} mm; sim time median {:.2} s; {failed} stopped",
+                mode.name(),
+                if ne.is_empty() { f64::NAN } else { median(ne.clone()) },
+                ne.iter().copied().fold(0.0, f64::max),
+                if me.is_empty() { f64::NAN } else { median(me.clone()) },
+                me.iter().copied().fold(0.0, f64::max),
+                me.len(),
+                disp * 1e3,
+                if times.is_empty() { f64::NAN } else { median(times.clone()) },
+            );
+        }
+    }
+}

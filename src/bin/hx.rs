@@ -32,7 +32,7 @@ struct Cli {
 enum Cmd {
     /// Profile of MCAP files: channels, counts, times, metadata (any MCAP, ROS 2 bags included).
     Inspect(inspect::Args),
-    /// Haptic exploration: re-estimate the contact model (normals, friction) from a recorded exploration log.
+    /// Haptic exploration: find contact normals and friction on the simulated hand, or re-estimate them from a log.
     Explore(explore::Args),
     /// Solve a grasping force optimisation problem (paper eq. 7) from a JSON file.
     Gfo(gfo::Args),

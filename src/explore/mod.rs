@@ -7,6 +7,7 @@
 //! - [`estimate`]: the pure function from an observation stream ([`Trace`]) to a [`ContactModel`]; the
 //!   online model is built with it, and [`reestimate`] applies it to a recorded log.
 //! - [`ContactModel`]: the versioned contact model file, validated on read.
+//! - [`explore_simulated`]: pre-grasp and explore an object on the simulated hand, with its truth.
 //! - [`synthetic::PlaneHand`]: a small quasi-static test hand with known normals and friction.
 //!
 //! See `docs/explore.md` for the procedure, the parameters, the log channels and the file format.
@@ -15,6 +16,7 @@ mod logio;
 pub mod math;
 mod model;
 mod run;
+mod simulated;
 pub mod synthetic;
 mod trace;
 
@@ -24,6 +26,7 @@ pub use run::{
     explore, explore_into, parse_distance, Exploration, ExploreParams, Progress, SearchMode,
     DEFAULT_SLIP_THRESHOLD,
 };
+pub use simulated::{explore_simulated, SimExploration, SimExploreOptions};
 pub use trace::{
     estimate, overall_mu, reestimate_trace, slip_at, stage1_outcome, CommandSample, EventRecord,
     JudgeParams, MarkerSample, ReestimateParams, TipSample, Trace,

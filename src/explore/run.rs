@@ -76,6 +76,12 @@ pub struct ExploreParams {
     pub regrasp_tolerance: f64,
     /// Longest regrasp (s).
     pub regrasp_timeout_s: f64,
+    /// Speed of the regrasp set points toward the initial contacts (m/s).
+    pub regrasp_speed: f64,
+    /// Regrasp position targets are the contact points moved this far back along the pressing normal (m):
+    /// 0 for a hand whose position control tracks the contact points (as `Observation::tips`), the tip
+    /// radius for one that tracks the tip centres (the simulator, `hx::sim::SimHand`).
+    pub regrasp_target_offset: f64,
     /// The exploration stops if the object moves more than this from its start pose (m).
     pub max_object_displacement: f64,
     /// The exploration stops if a finger has lost touch for longer than this (s).
@@ -90,12 +96,14 @@ impl Default for ExploreParams {
             slip_threshold: DEFAULT_SLIP_THRESHOLD,
             stage1_hold_s: 3.0,
             trial_hold_s: 0.75,
-            settle_s: 0.05,
+            settle_s: 0.0,
             search_steps: 5,
             force_min: 1.0,
             force_max: 4.0,
-            regrasp_tolerance: 0.3e-3,
-            regrasp_timeout_s: 1.0,
+            regrasp_tolerance: 0.5e-3,
+            regrasp_timeout_s: 0.4,
+            regrasp_target_offset: 0.0,
+            regrasp_speed: 0.02,
             max_object_displacement: 10e-3,
             touch_grace_s: 0.05,
             mode: SearchMode::Parallel,
@@ -123,6 +131,7 @@ impl ExploreParams {
             ("force_max", self.force_max),
             ("regrasp_tolerance", self.regrasp_tolerance),
             ("regrasp_timeout_s", self.regrasp_timeout_s),
+            ("regrasp_speed", self.regrasp_speed),
             ("max_object_displacement", self.max_object_displacement),
         ];
         for (f, v) in pos {
@@ -483,19 +492,17 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
         self.event(stage, "regrasp_start", None, json!({}));
         let t0 = self.obs.t;
         let forces = self.balanced(dirs)?;
+        let th = self.obs.tips[self.thumb];
+        let goals: Vec<Point3<f64>> = (0..self.n)
+            .map(|i| th + (self.init[i] - self.init[self.thumb]))
+            .collect();
+        // rate-limited set points, from where the contacts are to the goals
+        let mut set = self.obs.tips.clone();
+        let max_step = self.p.regrasp_speed * self.hand.layout().dt;
+        let off = self.p.regrasp_target_offset;
         loop {
-            let th = self.obs.tips[self.thumb];
-            let targets: Vec<Point3<f64>> = (0..self.n)
-                .map(|i| {
-                    if i == self.thumb {
-                        th
-                    } else {
-                        th + (self.init[i] - self.init[self.thumb])
-                    }
-                })
-                .collect();
             let err = (0..self.n)
-                .map(|i| (self.obs.tips[i] - targets[i]).norm())
+                .map(|i| (self.obs.tips[i] - goals[i]).norm())
                 .fold(0.0, f64::max);
             let done = err <= self.p.regrasp_tolerance;
             if done || self.obs.t - t0 >= self.p.regrasp_timeout_s {
@@ -503,10 +510,26 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                     stage,
                     "regrasp_end",
                     None,
-                    json!({ "converged": done, "max_error_m": err }),
+                    json!({
+                        "converged": done,
+                        "max_error_m": err,
+                        "errors_m": (0..self.n)
+                            .map(|i| (self.obs.tips[i] - goals[i]).norm())
+                            .collect::<Vec<_>>(),
+                    }),
                 );
                 return Ok(());
             }
+            for (s, g) in set.iter_mut().zip(&goals) {
+                let d = g - *s;
+                let k = d.norm();
+                *s += if k > max_step { d * (max_step / k) } else { d };
+            }
+            let targets: Vec<Point3<f64>> = set
+                .iter()
+                .zip(dirs)
+                .map(|(p, d)| p - d.normalize() * off)
+                .collect();
             let cmd = Command {
                 tip_forces: Some(forces.clone()),
                 tip_targets: Some(targets),

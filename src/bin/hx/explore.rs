@@ -1,17 +1,32 @@
-//! `hx explore`: haptic exploration. The offline form re-estimates the contact model from a recorded
-//! exploration log (from hx or any robot whose log follows the channels of docs/explore.md).
+//! `hx explore`: haptic exploration. With `--object`, the whole procedure on the simulated hand; without it,
+//! the offline form re-estimates the contact model from a recorded exploration log (from hx or any robot
+//! whose log follows the channels of docs/explore.md).
 
 use std::path::PathBuf;
 
 /// Arguments of `hx explore`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Recorded exploration log (MCAP) to re-estimate the contact model from.
+    /// Object to explore on the simulated hand (built-in obj1..obj3 or an object file). Without it,
+    /// `--log` is read and re-estimated offline.
     #[arg(long)]
-    log: PathBuf,
-    /// Slip threshold a_slip: metres (0.0015) or with a unit (1.5mm); default: the one recorded in the log.
+    object: Option<String>,
+    /// With `--object`: the log to write; without: the recorded exploration log (MCAP) to re-estimate.
+    #[arg(long)]
+    log: Option<PathBuf>,
+    /// Slip threshold a_slip: metres (0.0013) or with a unit (1.3mm); default 1.3 mm online, the recorded one
+    /// offline.
     #[arg(long)]
     slip_threshold: Option<String>,
+    /// Stage-2 search mode (simulated hand): parallel or sequential.
+    #[arg(long, default_value = "parallel")]
+    mode: String,
+    /// Noise seed of the simulator.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Simulator fidelity: fingertips or articulated.
+    #[arg(long, default_value = "fingertips")]
+    fidelity: String,
     /// Where to write the contact model (JSON); without it only the summary is printed.
     #[arg(short = 'o', long)]
     output: Option<PathBuf>,
@@ -24,8 +39,43 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .as_deref()
         .map(|s| hx::explore::parse_distance("--slip-threshold", s))
         .transpose()?;
-    let model =
-        hx::explore::reestimate(&args.log, &hx::explore::ReestimateParams { slip_threshold })?;
+    let model = match &args.object {
+        Some(object) => {
+            let mut params = hx::explore::ExploreParams {
+                mode: hx::explore::SearchMode::parse(&args.mode)?,
+                ..Default::default()
+            };
+            if let Some(a) = slip_threshold {
+                params.slip_threshold = a;
+            }
+            let opts = hx::explore::SimExploreOptions {
+                object: object.clone(),
+                fidelity: args.fidelity.parse()?,
+                seed: args.seed,
+                params,
+                log: args.log.clone(),
+                command_line: std::env::args().collect::<Vec<_>>().join(" "),
+            };
+            let out = hx::explore::explore_simulated(&opts, &mut |p| {
+                println!("[{}] {}", p.stage, p.message)
+            })?;
+            if let Some(l) = &args.log {
+                println!("wrote {}", l.display());
+            }
+            out.model?
+        }
+        None => {
+            let Some(log) = &args.log else {
+                return Err(hx::Error::invalid(
+                    "hx explore",
+                    "--log / --object",
+                    "--object NAME (explore on the simulated hand) or --log FILE (re-estimate a recorded log)",
+                )
+                .into());
+            };
+            hx::explore::reestimate(log, &hx::explore::ReestimateParams { slip_threshold })?
+        }
+    };
     print!("{}", model.summary());
     if let Some(out) = &args.output {
         model.save(out)?;
