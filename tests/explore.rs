@@ -501,7 +501,8 @@ fn simulated_hand_explores_obj2() {
 #[test]
 #[ignore]
 fn simulated_campaign() {
-    for object in ["obj1", "obj2", "obj3"] {
+    let objects = std::env::var("HX_OBJECTS").unwrap_or_else(|_| "obj1,obj2,obj3".into());
+    for object in objects.split(',') {
         for mode in [SearchMode::Parallel, SearchMode::Sequential] {
             let mut ne = vec![];
             let mut me = vec![];
