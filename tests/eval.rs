@@ -464,3 +464,47 @@ fn cli_skips_a_corrupted_log_names_it_and_exits_1() {
 fn bad_name(p: &std::path::Path) -> String {
     p.display().to_string()
 }
+
+#[test]
+fn late_outcome_record_wins_and_failed_runs_may_lack_channels() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("dropped.mcap");
+    let mut info = hx::log::RunInfo::new("test");
+    for (k, v) in [
+        ("object", "obj2"),
+        ("task", "task2"),
+        ("method", "baseline"),
+        ("outcome", "success"),
+    ] {
+        info.extra.insert(k.into(), v.into());
+    }
+    let mut w = hx::log::LogWriter::create(&p, &info).unwrap();
+    let ch = w
+        .channel::<hx::log::msg::Pose>(hx::log::msg::OBJECT_DESIRED)
+        .unwrap();
+    w.write(
+        ch,
+        0.0,
+        &hx::log::msg::Pose::from_isometry(0.0, &Isometry3::identity()),
+    )
+    .unwrap();
+    let late = [("outcome", "failure"), ("failure_reason", "object dropped")]
+        .into_iter()
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect();
+    w.metadata(hx::eval::read::OUTCOME_METADATA, late).unwrap();
+    w.finish().unwrap();
+    let run = hx::eval::read_run(&p).unwrap();
+    assert!(run.failed);
+    assert_eq!(run.failure_reason.as_deref(), Some("object dropped"));
+    let rec = record(&run);
+    assert!(rec.metrics.is_none());
+    let ev = build_evaluation(vec![rec], Vec::new(), 0.5);
+    assert_eq!(ev.group("obj2", "task2", "baseline").unwrap().n_failed, 1);
+    assert!(
+        ev.to_markdown()
+            .contains("| obj2 | task2 | - | - | - | - | - | - | 1 | - | 0 | - |"),
+        "{}",
+        ev.to_markdown()
+    );
+}

@@ -243,7 +243,9 @@ impl RunData {
                 ));
             }
             for (i, f) in fs.iter().enumerate() {
-                check_finite(s, &format!("/hand/tips[{k}].force[{i}]"), f.as_slice())?;
+                if !f.iter().all(|x| x.is_finite()) {
+                    check_finite(s, &format!("/hand/tips[{k}].force[{i}]"), f.as_slice())?;
+                }
             }
         }
         Ok(())

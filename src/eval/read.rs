@@ -4,9 +4,10 @@ use super::metrics::{sample_previous, RunData};
 use super::table::{build_evaluation, Evaluation, RunRecord, Skipped};
 use crate::error::{Error, Result};
 use crate::log::msg::{self, Fingertips, Pose};
-use crate::log::{LogReader, LogWriter, RunInfo, RUN_METADATA};
+use crate::log::{LogReader, LogWriter, Message, RunInfo, RUN_METADATA};
 use nalgebra::Vector3;
 use rayon::prelude::*;
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 /// Name of the optional metadata record, written at the end of a run, that holds `outcome` and
@@ -20,7 +21,10 @@ pub const OUTCOME_METADATA: &str = "hx.outcome";
 /// it (the first marker sample before any arrives). A failed run may lack channels (they read as empty).
 pub fn read_run(path: &Path) -> Result<RunData> {
     let source = path.display().to_string();
-    let r = LogReader::open(path)?;
+    let bytes = crate::output::read_file(path)?;
+    // The log layer scans (and validates) the whole file once; the messages are then read in one more
+    // pass (see `read_messages`).
+    let r = LogReader::from_bytes(path, bytes.clone())?;
     let info = r.info()?.ok_or_else(|| {
         Error::invalid(
             &source,
@@ -64,24 +68,29 @@ pub fn read_run(path: &Path) -> Result<RunData> {
     let failure_reason = late_get("failure_reason")
         .or_else(|| info.extra.get("failure_reason").cloned())
         .filter(|s| !s.is_empty());
-    let read_poses = |topic: &str| -> Result<Vec<Pose>> {
+    // Channel checks as `LogReader::read` does them (topic present, schema name, JSON encoding).
+    for (topic, schema) in [
+        (msg::OBJECT_DESIRED, <Pose as Message>::SCHEMA_NAME),
+        (msg::OBJECT_MARKER, <Pose as Message>::SCHEMA_NAME),
+        (msg::TIPS, <Fingertips as Message>::SCHEMA_NAME),
+    ] {
         if failed && !r.has_topic(topic) {
-            return Ok(Vec::new());
+            continue;
         }
-        let mut v: Vec<Pose> = r.read::<Pose>(topic)?.into_iter().map(|(_, m)| m).collect();
-        sort_by_t(&source, topic, &mut v, |p| p.t)?;
-        Ok(v)
-    };
-    let desired = read_poses(msg::OBJECT_DESIRED)?;
-    let marker = read_poses(msg::OBJECT_MARKER)?;
-    let mut tips: Vec<Fingertips> = if failed && !r.has_topic(msg::TIPS) {
-        Vec::new()
-    } else {
-        r.read::<Fingertips>(msg::TIPS)?
-            .into_iter()
-            .map(|(_, m)| m)
-            .collect()
-    };
+        for c in r.require_topic(topic)? {
+            if c.schema_name != schema || c.message_encoding != "json" {
+                return Err(Error::invalid_found(
+                    &source,
+                    format!("channel {topic} schema"),
+                    format!("schema {schema}, json encoding"),
+                    format!("`{}`, {}", c.schema_name, c.message_encoding),
+                ));
+            }
+        }
+    }
+    let (mut desired, mut marker, mut tips) = read_messages(path, &r, &bytes)?;
+    sort_by_t(&source, msg::OBJECT_DESIRED, &mut desired, |p| p.t)?;
+    sort_by_t(&source, msg::OBJECT_MARKER, &mut marker, |p| p.t)?;
     sort_by_t(&source, msg::TIPS, &mut tips, |m| m.t)?;
     if !failed {
         for (topic, empty) in [
@@ -127,6 +136,65 @@ pub fn read_run(path: &Path) -> Result<RunData> {
             })
             .collect(),
     })
+}
+
+/// The fingertip fields the metrics need (`position` and `touch` are skipped, not parsed).
+#[derive(serde::Deserialize)]
+struct TipForces {
+    t: f64,
+    force: Vec<[f64; 3]>,
+}
+
+/// Reads the three contract channels in ONE pass over `bytes` (already scanned and validated by `r`):
+/// `LogReader::read` would decompress the whole file once per topic, which dominated `hx evaluate`'s time.
+fn read_messages(
+    path: &Path,
+    r: &LogReader,
+    bytes: &[u8],
+) -> Result<(Vec<Pose>, Vec<Pose>, Vec<TipForces>)> {
+    let source = path.display().to_string();
+    let kinds: HashMap<u16, usize> = r
+        .channels
+        .iter()
+        .filter_map(|c| {
+            [msg::OBJECT_DESIRED, msg::OBJECT_MARKER, msg::TIPS]
+                .iter()
+                .position(|t| *t == c.topic)
+                .map(|k| (c.id, k))
+        })
+        .collect();
+    let corrupt = |e: mcap::McapError| {
+        Error::mcap(
+            path,
+            format!("not a readable MCAP file (truncated or corrupted?): {e}"),
+        )
+    };
+    let (mut desired, mut marker, mut tips) = (Vec::new(), Vec::new(), Vec::new());
+    let stream = mcap::MessageStream::new(bytes).map_err(corrupt)?;
+    for m in stream {
+        let m = m.map_err(corrupt)?;
+        let Some(&kind) = kinds.get(&m.channel.id) else {
+            continue;
+        };
+        let bad = |n: usize, e: serde_json::Error| {
+            Error::invalid_found(
+                &source,
+                format!("channel {} message #{n}", m.channel.topic),
+                "a message of the channel's schema",
+                e,
+            )
+        };
+        match kind {
+            0 => desired
+                .push(serde_json::from_slice::<Pose>(&m.data).map_err(|e| bad(desired.len(), e))?),
+            1 => marker
+                .push(serde_json::from_slice::<Pose>(&m.data).map_err(|e| bad(marker.len(), e))?),
+            _ => tips.push(
+                serde_json::from_slice::<TipForces>(&m.data).map_err(|e| bad(tips.len(), e))?,
+            ),
+        }
+    }
+    Ok((desired, marker, tips))
 }
 
 fn sort_by_t<T>(source: &str, topic: &str, v: &mut [T], t: impl Fn(&T) -> f64) -> Result<()> {
