@@ -342,8 +342,6 @@ fn outputs_are_written_and_deterministic() {
     }
     let svg = std::fs::read_to_string(d1.path().join("fig7.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
-    std::fs::copy(d1.path().join("fig7.svg"), "/tmp/eval_fig7.svg").ok();
-    std::fs::copy(d1.path().join("fig8.svg"), "/tmp/eval_fig8.svg").ok();
     assert!(
         svg.contains("\n*\n</text>"),
         "asterisk for the significant e_rot"

@@ -50,7 +50,8 @@ pub fn fig7_svg(ev: &Evaluation) -> Result<String> {
                     }
                 }
             }
-            let ymax = if ymax > 0.0 { ymax * 1.3 } else { 1.0 };
+            // headroom for the asterisks and (first row) the legend
+            let ymax = if ymax > 0.0 { ymax * 1.45 } else { 1.0 };
             let labels = cases.clone();
             let mut chart = ChartBuilder::on(area)
                 .margin(12)
