@@ -295,6 +295,22 @@ fn groups_exclude_failed_runs_and_mark_the_better_side() {
     assert!(epos["p"].is_null());
     let csv = ev.to_csv();
     assert_eq!(csv.lines().count(), 2);
+    let head: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let row: Vec<&str> = csv.lines().nth(1).unwrap().split(',').collect();
+    let col = |name: &str| row[head.iter().position(|h| *h == name).unwrap()];
+    let p: f64 = col("e_rot_p").parse().unwrap();
+    close(
+        p,
+        ev.comparison("obj1", "task2", Metric::ERot)
+            .unwrap()
+            .welch
+            .unwrap()
+            .p,
+        0.0,
+    );
+    assert_eq!(col("e_rot_better"), "exploration");
+    assert_eq!(col("e_pos_p"), "");
+    assert_eq!((col("failures_baseline"), col("n_baseline")), ("1", "4"));
 }
 
 #[test]

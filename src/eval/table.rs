@@ -410,7 +410,8 @@ impl Evaluation {
         }
         let mut s = cols.join(",");
         s.push('\n');
-        let num = |x: Option<f64>| x.map_or(String::new(), |v| format!("{v}"));
+        // `{:?}` prints the shortest round-trip form, exponent notation for tiny p-values
+        let num = |x: Option<f64>| x.map_or(String::new(), |v| format!("{v:?}"));
         for (object, task) in cases(&self.groups) {
             let b = self.group(&object, &task, "baseline");
             let e = self.group(&object, &task, "exploration");
