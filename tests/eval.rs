@@ -295,6 +295,22 @@ fn groups_exclude_failed_runs_and_mark_the_better_side() {
     assert!(epos["p"].is_null());
     let csv = ev.to_csv();
     assert_eq!(csv.lines().count(), 2);
+    let head: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let row: Vec<&str> = csv.lines().nth(1).unwrap().split(',').collect();
+    let col = |name: &str| row[head.iter().position(|h| *h == name).unwrap()];
+    let p: f64 = col("e_rot_p").parse().unwrap();
+    close(
+        p,
+        ev.comparison("obj1", "task2", Metric::ERot)
+            .unwrap()
+            .welch
+            .unwrap()
+            .p,
+        0.0,
+    );
+    assert_eq!(col("e_rot_better"), "exploration");
+    assert_eq!(col("e_pos_p"), "");
+    assert_eq!((col("failures_baseline"), col("n_baseline")), ("1", "4"));
 }
 
 #[test]
@@ -342,8 +358,6 @@ fn outputs_are_written_and_deterministic() {
     }
     let svg = std::fs::read_to_string(d1.path().join("fig7.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
-    std::fs::copy(d1.path().join("fig7.svg"), "/tmp/eval_fig7.svg").ok();
-    std::fs::copy(d1.path().join("fig8.svg"), "/tmp/eval_fig8.svg").ok();
     assert!(
         svg.contains("\n*\n</text>"),
         "asterisk for the significant e_rot"
@@ -463,4 +477,48 @@ fn cli_skips_a_corrupted_log_names_it_and_exits_1() {
 
 fn bad_name(p: &std::path::Path) -> String {
     p.display().to_string()
+}
+
+#[test]
+fn late_outcome_record_wins_and_failed_runs_may_lack_channels() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("dropped.mcap");
+    let mut info = hx::log::RunInfo::new("test");
+    for (k, v) in [
+        ("object", "obj2"),
+        ("task", "task2"),
+        ("method", "baseline"),
+        ("outcome", "success"),
+    ] {
+        info.extra.insert(k.into(), v.into());
+    }
+    let mut w = hx::log::LogWriter::create(&p, &info).unwrap();
+    let ch = w
+        .channel::<hx::log::msg::Pose>(hx::log::msg::OBJECT_DESIRED)
+        .unwrap();
+    w.write(
+        ch,
+        0.0,
+        &hx::log::msg::Pose::from_isometry(0.0, &Isometry3::identity()),
+    )
+    .unwrap();
+    let late = [("outcome", "failure"), ("failure_reason", "object dropped")]
+        .into_iter()
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect();
+    w.metadata(hx::eval::read::OUTCOME_METADATA, late).unwrap();
+    w.finish().unwrap();
+    let run = hx::eval::read_run(&p).unwrap();
+    assert!(run.failed);
+    assert_eq!(run.failure_reason.as_deref(), Some("object dropped"));
+    let rec = record(&run);
+    assert!(rec.metrics.is_none());
+    let ev = build_evaluation(vec![rec], Vec::new(), 0.5);
+    assert_eq!(ev.group("obj2", "task2", "baseline").unwrap().n_failed, 1);
+    assert!(
+        ev.to_markdown()
+            .contains("| obj2 | task2 | - | - | - | - | - | - | 1 | - | 0 | - |"),
+        "{}",
+        ev.to_markdown()
+    );
 }
