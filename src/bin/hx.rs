@@ -40,10 +40,6 @@ struct Cli {
 enum Cmd {
     /// Profile of MCAP files: channels, counts, times, metadata (any MCAP, ROS 2 bags included).
     Inspect(inspect::Args),
-    /// Haptic exploration: find contact normals and friction on the simulated hand, or re-estimate them from a log.
-    Explore(explore::Args),
-    /// Solve a grasping force optimisation problem (paper eq. 7) from a JSON file.
-    Gfo(gfo::Args),
     /// Hand description and kinematics: joints, fingertips, forward kinematics and Jacobians.
     Hand(hand::Args),
     /// Simulate a grasp: place an object, pre-grasp, hold with forces toward the centre, log everything.
