@@ -54,8 +54,7 @@ pub fn inspect(path: &Path) -> Result<FileSummary> {
 
 /// Summarises an already opened file.
 pub fn summarise(r: &LogReader) -> FileSummary {
-    let start_ns = r.channels.iter().filter_map(|c| c.first_time).min();
-    let end_ns = r.channels.iter().filter_map(|c| c.last_time).max();
+    let (start_ns, end_ns) = (r.start_ns, r.end_ns);
     let duration_s = match (start_ns, end_ns) {
         (Some(a), Some(b)) => (b - a) as f64 * 1e-9,
         _ => 0.0,

@@ -173,8 +173,17 @@ struct JointState {
 const JOINT_STATE_MSG: &str = "std_msgs/Header header\nstring[] name\nfloat64[] position\nfloat64[] velocity\nfloat64[] effort\n================================================================================\nMSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\nstring frame_id\n================================================================================\nMSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n";
 
 fn write_rosbag(path: &Path, n: u32) {
+    write_rosbag_with(path, n, true)
+}
+
+fn write_rosbag_with(path: &Path, n: u32, summary: bool) {
     let f = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
     let mut w = mcap::WriteOptions::new()
+        .emit_statistics(summary)
+        .emit_summary_records(summary)
+        .emit_message_indexes(summary)
+        .emit_chunk_indexes(summary)
+        .emit_summary_offsets(summary)
         .profile("ros2")
         .library("rosbag2 (test)")
         .create(f)
@@ -246,6 +255,27 @@ fn inspect_reads_ros2_bags() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("schema hx.Pose"), "{e}");
+}
+
+#[test]
+fn files_without_a_summary_are_scanned() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (
+        dir.path().join("with.mcap"),
+        dir.path().join("without.mcap"),
+    );
+    write_rosbag_with(&a, 120, true);
+    write_rosbag_with(&b, 120, false);
+    let (sa, sb) = (
+        hx::inspect::inspect(&a).unwrap(),
+        hx::inspect::inspect(&b).unwrap(),
+    );
+    assert_eq!(sa.channels, sb.channels);
+    assert_eq!(
+        (sa.start_ns, sa.end_ns, sa.messages),
+        (sb.start_ns, sb.end_ns, sb.messages)
+    );
+    assert_eq!(sb.messages, 120);
 }
 
 #[test]

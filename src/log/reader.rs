@@ -23,10 +23,6 @@ pub struct ChannelInfo {
     pub schema_text: String,
     /// Number of messages.
     pub count: u64,
-    /// Log time of the first message (ns), if any.
-    pub first_time: Option<u64>,
-    /// Log time of the last message (ns), if any.
-    pub last_time: Option<u64>,
 }
 
 /// A whole MCAP file in memory, scanned once: header, channels with message counts, metadata records.
@@ -42,6 +38,10 @@ pub struct LogReader {
     pub channels: Vec<ChannelInfo>,
     /// Metadata records (name, key/values) in file order.
     pub metadata: Vec<(String, BTreeMap<String, String>)>,
+    /// Log time of the first message (ns), if any.
+    pub start_ns: Option<u64>,
+    /// Log time of the last message (ns), if any.
+    pub end_ns: Option<u64>,
 }
 
 /// Calls `f` with every record of an MCAP buffer in file order, chunks flattened, borrowing the record's
@@ -75,6 +75,36 @@ fn for_each_record(
     Ok(())
 }
 
+/// The summary section and its statistics, if the file has both and they parse.
+fn read_summary(bytes: &[u8]) -> Option<(mcap::Summary, mcap::records::Statistics)> {
+    let summary = mcap::Summary::read(bytes).ok()??;
+    let stats = summary.stats.clone()?;
+    Some((summary, stats))
+}
+
+/// Profile and library of the header record that follows the leading magic.
+fn read_header(path: &Path, bytes: &[u8]) -> Result<(String, String)> {
+    let magic = mcap::MAGIC;
+    if bytes.len() < magic.len() + 9 || &bytes[..magic.len()] != magic {
+        return Err(corrupt(path, "no MCAP magic at the start"));
+    }
+    let rest = &bytes[magic.len()..];
+    let op = rest[0];
+    let len = u64::from_le_bytes(
+        rest[1..9]
+            .try_into()
+            .map_err(|_| corrupt(path, "short header"))?,
+    );
+    let body = rest
+        .get(9..)
+        .and_then(|b| b.get(..usize::try_from(len).ok()?))
+        .ok_or_else(|| corrupt(path, "the header record runs past the end"))?;
+    match mcap::parse_record(op, body).map_err(|e| corrupt(path, e))? {
+        Record::Header(h) => Ok((h.profile, h.library)),
+        _ => Err(corrupt(path, "the first record is not a header")),
+    }
+}
+
 fn corrupt(path: &Path, e: impl std::fmt::Display) -> Error {
     Error::mcap(
         path,
@@ -89,14 +119,85 @@ impl LogReader {
         Self::from_bytes(path, bytes)
     }
 
-    /// Scans an MCAP held in memory; `path` names it in errors.
+    /// Reads an MCAP held in memory; `path` names it in errors. A file with a summary section (schemas,
+    /// channels, statistics, metadata indexes) is described from it; a file without one is scanned whole.
     pub fn from_bytes(path: &Path, bytes: Vec<u8>) -> Result<Self> {
+        if let Some(summary) = read_summary(&bytes) {
+            return Self::from_summary(path, bytes, summary);
+        }
+        Self::scan(path, bytes)
+    }
+
+    fn from_summary(
+        path: &Path,
+        bytes: Vec<u8>,
+        summary: (mcap::Summary, mcap::records::Statistics),
+    ) -> Result<Self> {
+        let (summary, stats) = summary;
+        let (profile, library) = read_header(path, &bytes)?;
+        let mut channels: Vec<ChannelInfo> = summary
+            .channels
+            .values()
+            .map(|c| {
+                let (schema_name, schema_encoding, schema_text) = match &c.schema {
+                    Some(s) => (
+                        s.name.clone(),
+                        s.encoding.clone(),
+                        String::from_utf8_lossy(&s.data).into_owned(),
+                    ),
+                    None => Default::default(),
+                };
+                ChannelInfo {
+                    id: c.id,
+                    topic: c.topic.clone(),
+                    message_encoding: c.message_encoding.clone(),
+                    schema_name,
+                    schema_encoding,
+                    schema_text,
+                    count: stats
+                        .channel_message_counts
+                        .get(&c.id)
+                        .copied()
+                        .unwrap_or(0),
+                }
+            })
+            .collect();
+        channels.sort_by_key(|c| c.id);
+        let mut metadata = Vec::new();
+        let mut indexes = summary.metadata_indexes.clone();
+        indexes.sort_by_key(|i| i.offset);
+        for idx in &indexes {
+            let in_file = idx
+                .offset
+                .checked_add(idx.length)
+                .is_some_and(|end| end <= bytes.len() as u64);
+            if !in_file {
+                return Err(corrupt(path, "a metadata index points outside the file"));
+            }
+            let m = mcap::read::metadata(&bytes, idx).map_err(|e| corrupt(path, e))?;
+            metadata.push((m.name, m.metadata));
+        }
+        let any = stats.message_count > 0;
+        Ok(LogReader {
+            path: path.to_path_buf(),
+            bytes,
+            profile,
+            library,
+            channels,
+            metadata,
+            start_ns: any.then_some(stats.message_start_time),
+            end_ns: any.then_some(stats.message_end_time),
+        })
+    }
+
+    fn scan(path: &Path, bytes: Vec<u8>) -> Result<Self> {
         let mut profile = String::new();
         let mut library = String::new();
         let mut schemas: BTreeMap<u16, (String, String, String)> = BTreeMap::new();
         let mut channels: BTreeMap<u16, ChannelInfo> = BTreeMap::new();
         let mut metadata = Vec::new();
         let mut in_summary = false;
+        let (mut start_ns, mut end_ns) = (None, None);
         for_each_record(path, &bytes, |rec| {
             match rec {
                 Record::Header(h) => {
@@ -139,8 +240,6 @@ impl LogReader {
                             schema_encoding,
                             schema_text,
                             count: 0,
-                            first_time: None,
-                            last_time: None,
                         },
                     );
                 }
@@ -153,8 +252,8 @@ impl LogReader {
                     })?;
                     ch.count += 1;
                     let t = header.log_time;
-                    ch.first_time = Some(ch.first_time.map_or(t, |f| f.min(t)));
-                    ch.last_time = Some(ch.last_time.map_or(t, |l| l.max(t)));
+                    start_ns = Some(start_ns.map_or(t, |f: u64| f.min(t)));
+                    end_ns = Some(end_ns.map_or(t, |l: u64| l.max(t)));
                 }
                 Record::Metadata(m) if !in_summary => metadata.push((m.name, m.metadata)),
                 Record::DataEnd(_) => in_summary = true,
@@ -169,6 +268,8 @@ impl LogReader {
             library,
             channels: channels.into_values().collect(),
             metadata,
+            start_ns,
+            end_ns,
         })
     }
 
