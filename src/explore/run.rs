@@ -79,8 +79,8 @@ pub struct ExploreParams {
     /// Speed of the regrasp set points toward the initial contacts (m/s).
     pub regrasp_speed: f64,
     /// Regrasp position targets are the contact points moved this far back along the pressing normal (m):
-    /// 0 for a hand whose position control tracks the contact points (as `Observation::tips`), the tip
-    /// radius for one that tracks the tip centres (the simulator, `hx::sim::SimHand`).
+    /// 0 for a hand that follows the `Hand` trait's convention (targets are contact points, as
+    /// `Observation::tips`; `hx::sim::SimHand` does), the tip radius for one that tracks tip centres.
     pub regrasp_target_offset: f64,
     /// The exploration stops if the object moves more than this from its start pose (m).
     pub max_object_displacement: f64,

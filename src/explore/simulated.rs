@@ -21,8 +21,7 @@ pub struct SimExploreOptions {
     pub fidelity: Fidelity,
     /// Noise seed.
     pub seed: u64,
-    /// Exploration parameters (`regrasp_target_offset` is set to the hand's tip radius: the simulator's
-    /// position control tracks the tip centres).
+    /// Exploration parameters.
     pub params: ExploreParams,
     /// Log to write (also when the exploration stops on a safety check).
     pub log: Option<PathBuf>,
@@ -67,8 +66,7 @@ pub fn explore_simulated(
                 .collect(),
             mu: hand.true_mu(),
         });
-    let mut params = opts.params.clone();
-    params.regrasp_target_offset = hand.model().tip_radius;
+    let params = opts.params.clone();
     let mut trace = Trace::default();
     let model = explore_into(
         &mut hand,

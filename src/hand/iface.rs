@@ -51,7 +51,8 @@ pub struct Observation {
 pub struct Command {
     /// Fingertip forces to apply to the object (palm frame, N), mapped to torques by `J^T`.
     pub tip_forces: Option<Vec<Vector3<f64>>>,
-    /// Fingertip position targets (palm frame, m), reached by per-finger IK and joint position control.
+    /// Fingertip contact-point targets (palm frame, m): the same points as [`Observation::tips`] (a hand that
+    /// tracks its tip centres converts them), reached by per-finger IK and joint position control.
     pub tip_targets: Option<Vec<Point3<f64>>>,
     /// Joint position targets (rad), tracked by the hand's joint position controller.
     pub joint_targets: Option<DVector<f64>>,

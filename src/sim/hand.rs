@@ -147,6 +147,9 @@ pub struct SimHand {
     cmd: Command,
     /// Tip targets (palm frame) resolved from the command.
     targets: Option<Vec<Point3<f64>>>,
+    /// Per finger, the vector from the sensed contact point to the tip-sphere centre (palm frame, noise-free;
+    /// zero when not touching): turns contact-point targets into centre targets.
+    contact_offsets: Vec<Vector3<f64>>,
     /// Tip forces (palm frame) resolved from the command.
     forces: Vec<Vector3<f64>>,
     q: DVector<f64>,
@@ -292,6 +295,7 @@ impl SimHand {
             noise: Noise::new(seed),
             cmd: Command::default(),
             targets: Some(tip_pos),
+            contact_offsets: vec![Vector3::zeros(); nf],
             forces: vec![Vector3::zeros(); nf],
             q: q_pre.clone(),
             qd: DVector::zeros(n),
@@ -330,7 +334,7 @@ impl SimHand {
         if self.rig.is_some() {
             // preshape above the object, then descend to the pre-grasp pose
             for (height, steps) in [(PRESHAPE_RAISE, 400), (0.0, 1300)] {
-                self.command(&Command {
+                self.command_centres(&Command {
                     joint_targets: Some(self.q_pre.clone()),
                     arm_height: Some(height),
                     gravity_compensation: true,
@@ -382,7 +386,7 @@ impl SimHand {
                     }
                 }
             }
-            self.command(&Command {
+            self.command_centres(&Command {
                 tip_targets: Some(targets),
                 tip_forces: Some(forces),
                 gravity_compensation: true,
@@ -405,7 +409,7 @@ impl SimHand {
                 .iter()
                 .map(|p| p.unwrap_or(Point3::origin()))
                 .collect();
-            self.command(&Command {
+            self.command_centres(&Command {
                 tip_targets: Some(targets),
                 tip_forces: Some(forces),
                 gravity_compensation: true,
@@ -677,8 +681,10 @@ impl SimHand {
                 );
             let touching = f_palm.norm() > self.cfg.touch_threshold;
             let mut p = centres_world[k];
+            self.contact_offsets[k] = Vector3::zeros();
             if let (true, Some(n)) = (touching, c.normal) {
                 p -= n * r;
+                self.contact_offsets[k] = inv.rotation * (n * r);
             }
             let noise = Vector3::new(
                 self.noise.normal(self.cfg.tip_noise),
@@ -776,8 +782,9 @@ impl HandSensors for SimHand {
     }
 }
 
-impl Hand for SimHand {
-    fn command(&mut self, command: &Command) -> Result<()> {
+impl SimHand {
+    /// Like [`Hand::command`], but `tip_targets` are tip-sphere centres (palm frame), not contact points.
+    pub(crate) fn command_centres(&mut self, command: &Command) -> Result<()> {
         let old = std::mem::replace(&mut self.cmd, command.clone());
         if let Err(e) = self.resolve_command() {
             self.cmd = old;
@@ -785,5 +792,22 @@ impl Hand for SimHand {
             return Err(e);
         }
         Ok(())
+    }
+}
+
+impl Hand for SimHand {
+    /// `tip_targets` are contact points, as [`HandSensors::observe`] reports them: a touching finger's target is
+    /// moved by its current contact-to-centre offset (the tip radius along the contact normal) to the
+    /// tip-sphere centre the simulator tracks; a free finger's contact point is its centre.
+    fn command(&mut self, command: &Command) -> Result<()> {
+        let mut c = command.clone();
+        if let Some(t) = &mut c.tip_targets {
+            if t.len() == self.contact_offsets.len() {
+                for (p, off) in t.iter_mut().zip(&self.contact_offsets) {
+                    *p += off;
+                }
+            }
+        }
+        self.command_centres(&c)
     }
 }

@@ -5,7 +5,7 @@ use super::hand::{Fidelity, SimHand};
 use super::object::ObjectSpec;
 use crate::error::Result;
 use crate::frame::{virtual_frame, Centre};
-use crate::hand::{Command, Hand, HandSensors, Observation};
+use crate::hand::{Command, HandSensors, Observation};
 use crate::log::msg::{Fingertips, FrameTransform, FrameTransforms, JointState, Pose};
 use crate::log::{ChannelId, LogWriter, RunInfo};
 use nalgebra::{Isometry3, Point3};
@@ -209,7 +209,7 @@ pub fn run_sim(opts: &SimRunOptions) -> Result<SimSummary> {
         if i == 0 && opts.lift != 0.0 {
             hold.arm_height = Some(opts.lift);
         }
-        hand.command(&hold)?;
+        hand.command_centres(&hold)?;
         hand.advance()?;
         let o = hand.observe();
         let inv = hand.true_object_pose().inverse();
