@@ -454,7 +454,7 @@ pub fn task_name(dmp: &std::path::Path) -> String {
 pub fn run_simulated(run: &SimulatedRun) -> Result<Outcome> {
     use crate::sim::{ObjectSpec, SimHand};
     let (_, dmp, _) = crate::dmp::ModelFile::read(&run.dmp)?;
-    let object = ObjectSpec::load(&run.object)?;
+    let object = crate::sim::variation::vary(&ObjectSpec::load(&run.object)?, run.seed);
     let contact = match &run.method {
         Method::Exploration(p) => Some((p.clone(), crate::explore::ContactModel::load(p)?)),
         Method::Baseline => None,

@@ -44,7 +44,7 @@ pub fn explore_simulated(
     opts: &SimExploreOptions,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<SimExploration> {
-    let object = ObjectSpec::load(&opts.object)?;
+    let object = crate::sim::variation::vary(&ObjectSpec::load(&opts.object)?, opts.seed);
     let name = object.name.clone();
     let mut hand = SimHand::new(object, opts.fidelity, opts.seed)?;
     hand.pregrasp()?;

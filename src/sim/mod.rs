@@ -17,5 +17,6 @@ pub mod world;
 pub use hand::{Fidelity, SimConfig, SimHand};
 pub use world::{PhysicsSettings, World};
 pub mod run;
+pub mod variation;
 
 pub use run::{run_sim, SimRunOptions, SimSummary};
