@@ -4,12 +4,25 @@ use hx::sim::{Fidelity, SimHand};
 fn main() {
     let obj = ObjectSpec::load(&std::env::args().nth(1).unwrap_or("obj2".into())).unwrap();
     let mut h = SimHand::new(obj, Fidelity::Articulated, 1).unwrap();
+    println!(
+        "qpre {:?}",
+        h.pregrasp_q()
+            .iter()
+            .map(|x| (x * 100.0).round() / 100.0)
+            .collect::<Vec<_>>()
+    );
     let t = std::time::Instant::now();
     let r = h.pregrasp_with(|h| {
         let step = (h.time() * 1000.0).round() as u64;
         if step % 100 == 0 {
             let o = h.observe();
             let tc = h.true_tip_centres();
+            println!(
+                "q {:?}",
+                o.q.iter()
+                    .map(|x| (x * 100.0).round() / 100.0)
+                    .collect::<Vec<_>>()
+            );
             println!(
                 "t {:.2} touch {:?} f {:?} tips {:?} obj {:?}",
                 o.t,

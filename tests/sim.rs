@@ -124,8 +124,13 @@ fn inside_cone_command(h: &SimHand, f: f64) -> Command {
 
 #[test]
 fn pregrasp_touches_all_fingers() {
-    for name in ["obj1", "obj2", "obj3"] {
-        let mut h = SimHand::new(ObjectSpec::load(name).unwrap(), Fidelity::Fingertips, 1).unwrap();
+    for (name, fidelity) in [
+        ("obj1", Fidelity::Fingertips),
+        ("obj2", Fidelity::Fingertips),
+        ("obj3", Fidelity::Fingertips),
+        ("obj3", Fidelity::Articulated),
+    ] {
+        let mut h = SimHand::new(ObjectSpec::load(name).unwrap(), fidelity, 1).unwrap();
         h.pregrasp().unwrap();
         let o = h.observe();
         assert!(o.touch.iter().all(|t| *t), "{name}: {:?}", o.touch);
@@ -135,9 +140,11 @@ fn pregrasp_touches_all_fingers() {
     }
 }
 
-#[test]
-fn no_slip_inside_the_cone_and_held_object_lifts() {
-    let mut h = SimHand::new(ObjectSpec::load("obj1").unwrap(), Fidelity::Fingertips, 2).unwrap();
+/// Holds the object with 2 N along the true inward normals (inside every cone) and position targets at the contacts,
+/// lifts it 5 cm and holds for 5 s in all: the object must move < 1 mm relative to the hand, no contact may
+/// slip > 1.3 mm relative to the object.
+fn hold_and_lift(object: &str, fidelity: Fidelity) {
+    let mut h = SimHand::new(ObjectSpec::load(object).unwrap(), fidelity, 2).unwrap();
     h.pregrasp().unwrap();
     let cmd = inside_cone_command(&h, 2.0);
     h.command(&cmd).unwrap();
@@ -151,6 +158,7 @@ fn no_slip_inside_the_cone_and_held_object_lifts() {
         .iter()
         .map(|p| obj0.inverse() * p)
         .collect();
+    let z0 = h.true_object_pose_world().translation.z;
     let mut lift = cmd.clone();
     lift.arm_height = Some(0.05);
     h.command(&lift).unwrap();
@@ -159,22 +167,55 @@ fn no_slip_inside_the_cone_and_held_object_lifts() {
     }
     let obj1 = h.true_object_pose();
     let moved = (obj1.translation.vector - obj0.translation.vector).norm();
+    let lifted = h.true_object_pose_world().translation.z - z0;
+    assert!(lifted > 0.045, "{fidelity:?}: lifted only {lifted} m");
     assert!(
-        h.true_object_pose_world().translation.z > h.object().world_pose().translation.z + 0.045
+        moved < 1e-3,
+        "{fidelity:?}: object moved {moved} m relative to the hand"
     );
-    assert!(moved < 1e-3, "object moved {moved} m relative to the hand");
     for (k, p) in h.observe().tips.iter().enumerate() {
         let slip = (obj1.inverse() * p - tips0[k]).norm();
-        assert!(slip < 1.3e-3, "finger {k} slipped {slip} m inside the cone");
+        assert!(
+            slip < 1.3e-3,
+            "{fidelity:?}: finger {k} slipped {slip} m inside the cone"
+        );
     }
 }
 
 #[test]
-fn articulated_is_reported_unavailable_or_works() {
-    match SimHand::new(ObjectSpec::load("obj2").unwrap(), Fidelity::Articulated, 1) {
-        Ok(mut h) => h.pregrasp().unwrap(),
-        Err(e) => assert!(e.to_string().contains("articulated")),
+fn held_object_lifts_fingertips() {
+    hold_and_lift("obj1", Fidelity::Fingertips);
+}
+
+#[test]
+fn held_object_lifts_articulated() {
+    hold_and_lift("obj2", Fidelity::Articulated);
+}
+
+#[test]
+fn articulated_jt_press_reads_back() {
+    // pure J^T f (no position targets): the middle finger presses 5 N along its true inward normal, the others
+    // 2 N along theirs
+    let mut h = SimHand::new(ObjectSpec::load("obj2").unwrap(), Fidelity::Articulated, 1).unwrap();
+    h.pregrasp().unwrap();
+    let mut cmd = inside_cone_command(&h, 2.0);
+    cmd.tip_targets = None;
+    let n = h.true_normals()[1].unwrap();
+    cmd.tip_forces.as_mut().unwrap()[1] = -n * 5.0;
+    h.command(&cmd).unwrap();
+    let mut sum = Vector3::zeros();
+    for i in 0..600 {
+        h.advance().unwrap();
+        if i >= 400 {
+            sum += h.true_forces()[1];
+        }
     }
+    let f = sum / 200.0;
+    assert!(
+        (f - (-n * 5.0)).norm() < 0.1,
+        "read back {f:?}, commanded {:?}",
+        -n * 5.0
+    );
 }
 
 #[test]

@@ -306,7 +306,9 @@ impl ArticulatedRig {
     /// every link's forces).
     pub fn apply_torques(&self, world: &mut World, tau: &DVector<f64>) {
         for b in &self.link_bodies {
+            // reset_forces clears forces only: torques persist too until cleared
             world.pw.bodies[*b].reset_forces(false);
+            world.pw.bodies[*b].reset_torques(false);
         }
         for (i, j) in self.joints.iter().enumerate() {
             let p = pose_from_rapier(world.pw.bodies[j.parent].position());

@@ -417,6 +417,11 @@ impl SimHand {
         Ok(())
     }
 
+    /// Joint values of the planned pre-grasp (open, 8 mm outside the grasp points).
+    pub fn pregrasp_q(&self) -> &DVector<f64> {
+        &self.q_pre
+    }
+
     /// The hand model in use.
     pub fn model(&self) -> &HandModel {
         &self.model
