@@ -703,7 +703,7 @@ impl SimHand {
         } else if self.step.is_multiple_of(every) && self.step > 0 {
             let opts = crate::hand::IkOptions {
                 restarts: false,
-                max_iterations: 20,
+                max_iterations: 3,
                 tolerance: 1e-5,
                 ..Default::default()
             };
