@@ -421,6 +421,11 @@ impl SimHand {
         Ok(())
     }
 
+    /// Joint values of the planned pre-grasp (open, 8 mm outside the grasp points).
+    pub fn pregrasp_q(&self) -> &DVector<f64> {
+        &self.q_pre
+    }
+
     /// The hand model in use.
     pub fn model(&self) -> &HandModel {
         &self.model
@@ -704,7 +709,7 @@ impl SimHand {
         } else if self.step.is_multiple_of(every) && self.step > 0 {
             let opts = crate::hand::IkOptions {
                 restarts: false,
-                max_iterations: 20,
+                max_iterations: 3,
                 tolerance: 1e-5,
                 ..Default::default()
             };
