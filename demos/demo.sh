@@ -13,15 +13,19 @@ echo "== learn task 2 (the task's teacher path sampled as the demonstration)"
 $HX learn task:task2 -o "$OUT/task2.dmp.json"
 for seed in 1 2; do
   echo "== explore $OBJ (seed $seed)"
-  $HX explore --object $OBJ --seed $seed -o "$OUT/contact-$OBJ-$seed.json" --log "$OUT/explore-$OBJ-$seed.mcap"
-  echo "== manipulate $OBJ, task 2, seed $seed: exploration (GFO)"
-  $HX manipulate --dmp "$OUT/task2.dmp.json" --object $OBJ --contact "$OUT/contact-$OBJ-$seed.json" \
-    --seed $seed -o "$OUT/runs/$OBJ-task2-exploration-$seed.mcap" || echo "(run logged as a failure)"
+  rm -f "$OUT/contact-$OBJ-$seed.json"
+  $HX explore --object $OBJ --seed $seed -o "$OUT/contact-$OBJ-$seed.json" --log "$OUT/explore-$OBJ-$seed.mcap" ||
+    echo "(exploration stopped safely: no contact model, so no method run for seed $seed)"
+  if [ -f "$OUT/contact-$OBJ-$seed.json" ]; then
+    echo "== manipulate $OBJ, task 2, seed $seed: exploration (GFO)"
+    $HX manipulate --dmp "$OUT/task2.dmp.json" --object $OBJ --contact "$OUT/contact-$OBJ-$seed.json" \
+      --seed $seed -o "$OUT/runs/$OBJ-task2-exploration-$seed.mcap" || echo "(run logged as a failure)"
+  fi
   echo "== manipulate $OBJ, task 2, seed $seed: baseline (virtual springs)"
   $HX manipulate --dmp "$OUT/task2.dmp.json" --object $OBJ --baseline vsf \
     --seed $seed -o "$OUT/runs/$OBJ-task2-baseline-$seed.mcap" || echo "(run logged as a failure)"
 done
 echo "== inspect one run log"
-$HX inspect "$OUT/runs/$OBJ-task2-exploration-1.mcap"
+$HX inspect "$OUT/runs/$OBJ-task2-baseline-1.mcap"
 echo "== evaluate"
 $HX evaluate "$OUT"/runs/*.mcap --out "$OUT/results"
