@@ -2,7 +2,7 @@
 CARGO ?= cargo
 HX = target/release/hx
 
-.PHONY: build release test fmt fmt-check clippy bench demo demos clean
+.PHONY: build release test fmt fmt-check clippy bench demo experiment clean
 
 build:
 	$(CARGO) build
@@ -29,6 +29,10 @@ bench:
 
 demo: release
 	@sh demos/demo.sh $(HX)
+
+# The Table I experiment (2 tasks x 3 objects x 2 methods x 10 repetitions), then hx evaluate.
+experiment: release
+	@sh demos/experiment.sh $(HX) results/experiment
 
 clean:
 	$(CARGO) clean
