@@ -394,6 +394,11 @@ pub fn manipulate<H: Hand + ?Sized>(
     Ok(outcome)
 }
 
+/// Default initial spring force per finger of the baseline, in object weights: 3 W lifts every object of
+/// `data/objects` in the nominal case (1 W, the `hx::grasp` default, does not lift obj1 at all), so the
+/// baseline is a working grasp, as the paper's hand-tuned springs were.
+pub const DEFAULT_VSF_SQUEEZE_PER_WEIGHT: f64 = 3.0;
+
 /// Which grasp forces a simulated run uses.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Method {
@@ -430,6 +435,9 @@ pub struct SimulatedRun {
     pub fidelity: crate::sim::Fidelity,
     /// GFO force bounds.
     pub bounds: crate::grasp::GfoBounds,
+    /// Baseline: initial spring force per finger as a multiple of the object weight (the paper's hand-tuned
+    /// stiffness "depending on the object weight").
+    pub vsf_squeeze_per_weight: f64,
     /// Run settings (`mass` and `gravity_palm` are filled in from the simulator).
     pub params: ManipulateParams,
     /// The run log to write.
@@ -490,10 +498,10 @@ pub fn run_simulated(run: &SimulatedRun) -> Result<Outcome> {
             let obs = hand.observe();
             let frame = virtual_frame(&obs.tips, Centre::MidRange)?;
             let pts: Vec<Vector3<f64>> = obs.tips.iter().map(|p| p.coords).collect();
-            GraspForces::Vsf(crate::grasp::VirtualSprings::at_first_touch(
+            GraspForces::Vsf(crate::grasp::VirtualSprings::with_squeeze(
                 &pts,
                 &frame.translation.vector,
-                mass * 9.81,
+                run.vsf_squeeze_per_weight * mass * 9.81,
             )?)
         }
     };

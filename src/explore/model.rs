@@ -22,10 +22,10 @@ pub struct ContactModel {
     pub object_frame: FramePose,
     /// One entry per finger, in the hand's finger order.
     pub fingers: Vec<FingerModel>,
-    /// Overall friction coefficient of the (assumed uniform) surface: the minimum of the per-finger
+    /// Overall friction coefficient of the (assumed uniform) surface: the (lower) median of the per-finger
     /// estimates (see [`overall_mu`](super::overall_mu)); `None` when no finger slipped in stage 1.
     pub mu: Option<f64>,
-    /// How `mu` was made from the per-finger estimates (`"min"`).
+    /// How `mu` was made from the per-finger estimates (`"median"`).
     pub mu_rule: String,
     /// Exploration parameters that decide the result.
     pub params: ModelParams,

@@ -463,7 +463,7 @@ pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactMode
         },
         fingers,
         mu,
-        mu_rule: "min".into(),
+        mu_rule: "median".into(),
         params: ModelParams {
             slip_threshold: p.slip_threshold,
             settle_s: p.settle_s,
@@ -484,14 +484,22 @@ pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactMode
     Ok(model)
 }
 
-/// The overall friction coefficient of a uniform surface from the per-finger estimates: their minimum.
+/// The overall friction coefficient of a uniform surface from the per-finger estimates: their median (the
+/// lower middle one for an even count).
 ///
-/// Each finger's `tan(alpha_mu)` is an upper bound of the true mu up to the search resolution (alpha_mu is
-/// the smallest angle seen to slip), so the minimum is the tightest of these bounds, and it is the
-/// conservative choice for the grasp optimisation (a smaller mu never admits a force outside the true
-/// cone). `None` if no finger was searched.
+/// Each finger's `tan(alpha_mu)` would be an upper bound of the true mu up to the search resolution if every
+/// detected slip were a true one. On the simulator they are not always: when the object moves, or a regrasp
+/// leaves a finger off its point, a finger is judged slipping at a force well inside the cone, and its
+/// estimate falls far below the truth (0.03 against 0.55 was seen on obj1). The minimum takes such an outlier
+/// and leaves the grasp optimisation infeasible; the median of the searched fingers is robust to one outlier,
+/// and the lower middle keeps it on the conservative side. `None` if no finger was searched.
 pub fn overall_mu(fingers: &[FingerModel]) -> Option<f64> {
-    fingers.iter().filter_map(|f| f.mu).reduce(f64::min)
+    let mut mus: Vec<f64> = fingers.iter().filter_map(|f| f.mu).collect();
+    if mus.is_empty() {
+        return None;
+    }
+    mus.sort_by(f64::total_cmp);
+    Some(mus[(mus.len() - 1) / 2])
 }
 
 fn marker_iso(m: &MarkerSample) -> Isometry3<f64> {

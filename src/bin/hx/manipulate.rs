@@ -1,7 +1,9 @@
 //! `hx manipulate`: lift the object and execute a learned task on the simulated hand, with the method's
 //! GFO forces (`--contact`) or the virtual-spring baseline (`--baseline vsf`); writes the run log.
 
-use hx::control::run::{run_simulated, task_name, ManipulateParams, Method, SimulatedRun};
+use hx::control::run::{
+    run_simulated, task_name, ManipulateParams, Method, SimulatedRun, DEFAULT_VSF_SQUEEZE_PER_WEIGHT,
+};
 use std::path::PathBuf;
 
 /// Arguments of `hx manipulate`.
@@ -35,12 +37,16 @@ pub struct Args {
     /// Simulator fidelity.
     #[arg(long, default_value = "fingertips")]
     fidelity: String,
-    /// Lower bound of the GFO normal forces (N).
-    #[arg(long, default_value_t = 1.0)]
+    /// Lower bound of the GFO normal forces (N); the default is about the baseline's initial squeeze (3
+    /// object weights for the 0.1-0.14 kg objects), so both methods grip about as hard.
+    #[arg(long, default_value_t = 3.0)]
     f_min: f64,
     /// Upper bound of the GFO force magnitudes (N).
     #[arg(long, default_value_t = 10.0)]
     f_max: f64,
+    /// Baseline: initial spring force per finger, in object weights.
+    #[arg(long, default_value_t = DEFAULT_VSF_SQUEEZE_PER_WEIGHT)]
+    vsf_squeeze: f64,
     /// Lift height (m).
     #[arg(long, default_value_t = 0.05)]
     lift: f64,
@@ -101,6 +107,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             f_min: args.f_min,
             f_max: args.f_max,
         },
+        vsf_squeeze_per_weight: args.vsf_squeeze,
         params,
         output: output.clone(),
         command: std::env::args().collect::<Vec<_>>().join(" "),
