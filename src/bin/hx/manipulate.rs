@@ -2,7 +2,8 @@
 //! GFO forces (`--contact`) or the virtual-spring baseline (`--baseline vsf`); writes the run log.
 
 use hx::control::run::{
-    run_simulated, task_name, ManipulateParams, Method, SimulatedRun, DEFAULT_VSF_SQUEEZE_PER_WEIGHT,
+    run_simulated, task_name, ManipulateParams, Method, SimulatedRun,
+    DEFAULT_VSF_SQUEEZE_PER_WEIGHT,
 };
 use std::path::PathBuf;
 
