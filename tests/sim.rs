@@ -107,7 +107,8 @@ fn same_seed_same_results() {
     assert_ne!(a, c);
 }
 
-/// Forces along the true inward normals (inside every cone) with position targets at the contacts.
+/// Forces along the true inward normals (inside every cone) with position targets at the contacts (the
+/// observed contact points, as the `Hand` trait's `tip_targets` are).
 fn inside_cone_command(h: &SimHand, f: f64) -> Command {
     let normals = h.true_normals();
     let forces = normals
@@ -116,7 +117,7 @@ fn inside_cone_command(h: &SimHand, f: f64) -> Command {
         .collect();
     Command {
         tip_forces: Some(forces),
-        tip_targets: Some(h.true_tip_centres()),
+        tip_targets: Some(h.observe().tips),
         gravity_compensation: true,
         ..Default::default()
     }
