@@ -25,7 +25,7 @@ pub const RUN_METADATA: &str = "hx.run";
 pub const PROFILE: &str = "";
 
 /// A message type that can be written to and read from an hx log.
-pub trait Message: serde::Serialize + serde::de::DeserializeOwned {
+pub trait Message: serde::Serialize + serde::de::DeserializeOwned + Send {
     /// The schema name, e.g. `hx.Pose` or `foxglove.FrameTransforms`.
     const SCHEMA_NAME: &'static str;
     /// A JSON Schema describing the message.

@@ -42,21 +42,32 @@ pub struct LogReader {
     pub start_ns: Option<u64>,
     /// Log time of the last message (ns), if any.
     pub end_ns: Option<u64>,
+    /// Chunk indexes of the summary in file order (empty when the file was scanned), for parallel reads.
+    chunks: Vec<mcap::records::ChunkIndex>,
 }
 
 /// Calls `f` with every record of an MCAP buffer in file order, chunks flattened, borrowing the record's
 /// data (no copy per message). Unlike `mcap::read::ChunkFlattener` it bounds record lengths, so a corrupted
 /// length field is an error instead of a huge allocation.
-fn for_each_record(
+fn for_each_record(path: &Path, buf: &[u8], f: impl FnMut(Record<'_>) -> Result<()>) -> Result<()> {
+    for_each_record_in(path, buf, true, f)
+}
+
+/// [`for_each_record`] over a whole file (`magic`) or over a slice of records without the magic bytes.
+fn for_each_record_in(
     path: &Path,
     buf: &[u8],
+    magic: bool,
     mut f: impl FnMut(Record<'_>) -> Result<()>,
 ) -> Result<()> {
     use mcap::sans_io::LinearReadEvent;
     // A record (even inside a decompressed chunk) larger than this is a corrupted length.
     let limit = buf.len().max(1 << 20).saturating_mul(16);
     let mut reader = mcap::sans_io::LinearReader::new_with_options(
-        mcap::sans_io::LinearReaderOptions::default().with_record_length_limit(limit),
+        mcap::sans_io::LinearReaderOptions::default()
+            .with_record_length_limit(limit)
+            .with_skip_start_magic(!magic)
+            .with_skip_end_magic(!magic),
     );
     let mut rest = buf;
     while let Some(event) = reader.next_event() {
@@ -178,6 +189,16 @@ impl LogReader {
             metadata.push((m.name, m.metadata));
         }
         let any = stats.message_count > 0;
+        let mut chunks = summary.chunk_indexes.clone();
+        chunks.sort_by_key(|c| c.chunk_start_offset);
+        let in_file = chunks.iter().all(|c| {
+            c.chunk_start_offset
+                .checked_add(c.chunk_length)
+                .is_some_and(|end| end <= bytes.len() as u64)
+        });
+        if !in_file {
+            return Err(corrupt(path, "a chunk index points outside the file"));
+        }
         Ok(LogReader {
             path: path.to_path_buf(),
             bytes,
@@ -187,6 +208,7 @@ impl LogReader {
             metadata,
             start_ns: any.then_some(stats.message_start_time),
             end_ns: any.then_some(stats.message_end_time),
+            chunks,
         })
     }
 
@@ -270,6 +292,7 @@ impl LogReader {
             metadata,
             start_ns,
             end_ns,
+            chunks: Vec::new(),
         })
     }
 
@@ -351,19 +374,57 @@ impl LogReader {
                 ));
             }
         }
-        let mut out = Vec::new();
-        self.for_each_raw(topic, |log_time, data| {
+        let parse = |k: usize, log_time: u64, data: &[u8]| -> Result<(f64, M)> {
             let msg: M = serde_json::from_slice(data).map_err(|e| {
                 Error::invalid_found(
                     &source,
-                    format!("channel {topic} message #{}", out.len()),
+                    format!("channel {topic} message #{k}"),
                     format!("a {} message", M::SCHEMA_NAME),
                     e,
                 )
             })?;
-            out.push((log_time as f64 * 1e-9, msg));
-            Ok(())
-        })?;
+            Ok((log_time as f64 * 1e-9, msg))
+        };
+        if self.chunks.is_empty() {
+            let mut out = Vec::new();
+            self.for_each_raw(topic, |log_time, data| {
+                out.push(parse(out.len(), log_time, data)?);
+                Ok(())
+            })?;
+            return Ok(out);
+        }
+        // Chunks are independent: decompress and parse them in parallel, keep the file order. (A chunk's
+        // message index offsets name the channels it holds; chunks without the topic are skipped.)
+        use rayon::prelude::*;
+        let ids: Vec<u16> = self.require_topic(topic)?.iter().map(|c| c.id).collect();
+        let per_chunk: Vec<Result<Vec<(f64, M)>>> = self
+            .chunks
+            .par_iter()
+            .filter(|c| {
+                c.message_index_offsets.is_empty()
+                    || ids
+                        .iter()
+                        .any(|id| c.message_index_offsets.contains_key(id))
+            })
+            .map(|c| {
+                let start = c.chunk_start_offset as usize;
+                let slice = &self.bytes[start..start + c.chunk_length as usize];
+                let mut out = Vec::new();
+                for_each_record_in(&self.path, slice, false, |rec| {
+                    if let Record::Message { header, data } = rec {
+                        if ids.contains(&header.channel_id) {
+                            out.push(parse(out.len(), header.log_time, &data)?);
+                        }
+                    }
+                    Ok(())
+                })?;
+                Ok(out)
+            })
+            .collect();
+        let mut out = Vec::new();
+        for chunk in per_chunk {
+            out.extend(chunk?);
+        }
         Ok(out)
     }
 }
