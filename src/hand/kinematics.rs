@@ -54,20 +54,27 @@ impl KinematicTree {
         assert_eq!(out.ncols(), self.dof(), "Jacobian columns");
         out.fill(0.0);
         for &a in &self.links[link].chain {
-            let j = &self.joints[self.actuated[a]];
-            let pose = &poses[j.child];
-            let w = pose.rotation * j.axis.into_inner();
+            let (v, w) = self.joint_column(poses, a, p);
             let mut col = out.column_mut(a);
-            match j.kind {
-                JointKind::Prismatic => {
-                    col.fixed_rows_mut::<3>(0).copy_from(&w);
-                }
-                _ => {
-                    let r = p.coords - pose.translation.vector;
-                    col.fixed_rows_mut::<3>(0).copy_from(&w.cross(&r));
-                    col.fixed_rows_mut::<3>(3).copy_from(&w);
-                }
-            }
+            col.fixed_rows_mut::<3>(0).copy_from(&v);
+            col.fixed_rows_mut::<3>(3).copy_from(&w);
+        }
+    }
+
+    /// Linear and angular velocity of the point `p` per unit rate of actuated joint `a`: `(w x r, w)` for a
+    /// revolute or continuous joint, `(w, 0)` for a prismatic one (`w` its world-aligned axis).
+    fn joint_column(
+        &self,
+        poses: &[Isometry3<f64>],
+        a: usize,
+        p: &Point3<f64>,
+    ) -> (nalgebra::Vector3<f64>, nalgebra::Vector3<f64>) {
+        let j = &self.joints[self.actuated[a]];
+        let pose = &poses[j.child];
+        let w = pose.rotation * j.axis.into_inner();
+        match j.kind {
+            JointKind::Prismatic => (w, nalgebra::Vector3::zeros()),
+            _ => (w.cross(&(p.coords - pose.translation.vector)), w),
         }
     }
 
@@ -82,13 +89,7 @@ impl KinematicTree {
         assert_eq!(out.ncols(), self.dof(), "Jacobian columns");
         out.fill(0.0);
         for &a in &self.links[link].chain {
-            let j = &self.joints[self.actuated[a]];
-            let pose = &poses[j.child];
-            let w = pose.rotation * j.axis.into_inner();
-            let v = match j.kind {
-                JointKind::Prismatic => w,
-                _ => w.cross(&(p.coords - pose.translation.vector)),
-            };
+            let (v, _) = self.joint_column(poses, a, p);
             out.column_mut(a).copy_from(&v);
         }
     }
