@@ -2,7 +2,7 @@
 CARGO ?= cargo
 HX = target/release/hx
 
-.PHONY: build release test fmt fmt-check clippy bench demo experiment clean
+.PHONY: build release test fmt fmt-check clippy bench demo demos experiment clean
 
 build:
 	$(CARGO) build
@@ -26,6 +26,11 @@ test: fmt-check clippy
 
 bench:
 	$(CARGO) bench
+
+# Regenerates the shipped demonstrations demos/task1.mcap and demos/task2.mcap (hx record, obj1, seed 0).
+demos: release
+	$(HX) record --task task1 --object obj1 --seed 0 -o demos/task1.mcap
+	$(HX) record --task task2 --object obj1 --seed 0 -o demos/task2.mcap
 
 demo: release
 	@sh demos/demo.sh $(HX)

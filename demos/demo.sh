@@ -1,6 +1,6 @@
 #!/bin/sh
-# The short version of the experiment, on the simulated hand with embedded defaults: learn task 2, explore
-# object 1 by touch, manipulate it with the method (GFO + contact model) and the baseline (virtual springs),
+# The short version of the experiment, on the simulated hand with embedded defaults: record a demonstration
+# of task 2, learn it, explore object 1 by touch, manipulate it with the method (GFO + contact model) and the baseline (virtual springs),
 # 2 repetitions each, and evaluate. Usage: demo.sh PATH/TO/hx [OUT]
 set -eu
 HX=${1:-target/release/hx}
@@ -9,8 +9,10 @@ OBJ=obj1
 rm -rf "$OUT/runs"
 mkdir -p "$OUT/runs"
 echo "== hx $($HX --version)"
-echo "== learn task 2 (the task's teacher path sampled as the demonstration)"
-$HX learn task:task2 -o "$OUT/task2.dmp.json"
+echo "== record a demonstration of task 2 (simulated kinesthetic teaching on $OBJ)"
+$HX record --task task2 --object $OBJ -o "$OUT/task2-demo.mcap"
+echo "== learn task 2 from it"
+$HX learn "$OUT/task2-demo.mcap" -o "$OUT/task2.dmp.json"
 for seed in 1 2; do
   echo "== explore $OBJ (seed $seed)"
   rm -f "$OUT/contact-$OBJ-$seed.json"

@@ -1,7 +1,7 @@
 #!/bin/sh
 # The Table I experiment on the simulated hand: 2 tasks x 3 objects x 2 methods x 10 repetitions.
 # Exploration runs once per object and seed; the trials of one (object, seed) form one job, and the jobs run
-# in parallel on the available cores. Then `hx evaluate`.
+# in parallel on the available cores. Then `hx evaluate`. The tasks are recorded (hx record) and learned first.
 #
 # Usage: experiment.sh PATH/TO/hx [OUT] [SHARD]
 #   SHARD i/n runs only the jobs k with k mod n = i (k = 0..29), e.g. from a Slurm array
@@ -40,8 +40,12 @@ if [ "${HX_EXPERIMENT_JOB:-}" = 1 ]; then
   exit 0
 fi
 if [ "$n" = 1 ]; then rm -f "$OUT"/runs/*.mcap; fi
+# Each task is demonstrated once (hx record, on obj1, seed 0: the shipped demos/TASK.mcap) and learned.
 for task in task1 task2; do
-  [ -f "$OUT/$task.dmp.json" ] || $HX learn "task:$task" -o "$OUT/$task.dmp.json" >/dev/null
+  if [ ! -f "$OUT/$task.dmp.json" ]; then
+    $HX record --task "$task" --object obj1 --seed 0 -o "$OUT/$task-demo.mcap" >/dev/null
+    $HX learn "$OUT/$task-demo.mcap" -o "$OUT/$task.dmp.json" >/dev/null
+  fi
 done
 k=0
 for obj in obj1 obj2 obj3; do

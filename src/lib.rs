@@ -12,6 +12,7 @@ pub mod hand;
 pub mod inspect;
 pub mod log;
 pub mod output;
+pub mod record;
 pub mod sim;
 
 pub use error::{Error, Result};

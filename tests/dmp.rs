@@ -522,7 +522,8 @@ fn learns_from_hx_demo_log_at_1khz() {
     // thinned from 1 kHz to 100 Hz
     assert_eq!(l.demo.t.len(), 1601);
     assert!(l.errors.position_rmse <= 1e-3 && l.errors.orientation_rmse <= 1f64.to_radians());
-    assert!((l.dmp.start.translation.vector - start.translation.vector).norm() < 1e-12);
+    // the box filter of the thinning barely moves the start of a motion that starts at rest
+    assert!((l.dmp.start.translation.vector - start.translation.vector).norm() < 1e-6);
     // a log without the topic, and a truncated log: exit 2, named
     let other = dir.path().join("other.mcap");
     {

@@ -16,6 +16,8 @@ mod inspect;
 mod learn;
 #[path = "hx/manipulate.rs"]
 mod manipulate;
+#[path = "hx/record.rs"]
+mod record;
 #[path = "hx/reproduce.rs"]
 mod reproduce;
 #[path = "hx/sim.rs"]
@@ -46,6 +48,8 @@ enum Cmd {
     Sim(sim::Args),
     /// Solve a grasping force optimisation problem (paper eq. 7) from a JSON file.
     Gfo(gfo::Args),
+    /// Record a demonstration on the simulated hand: a teacher moves the grasped object along a task's path.
+    Record(record::Args),
     /// Learn DMPs of the virtual object frame from a demonstration (hx/rosbag2 MCAP, DMPBBO text, task).
     Learn(learn::Args),
     /// Reproduce a learned motion with a new start, goal and duration.
@@ -81,6 +85,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Cmd::Hand(a) => hand::run(a),
         Cmd::Sim(a) => sim::run(a),
         Cmd::Gfo(a) => gfo::run(a),
+        Cmd::Record(a) => record::run(a),
         Cmd::Learn(a) => learn::run(a),
         Cmd::Reproduce(a) => reproduce::run(a),
         Cmd::Explore(a) => explore::run(a),

@@ -7,6 +7,12 @@ use std::path::Path;
 
 /// Shortest accepted demonstration, seconds.
 pub const MIN_DURATION: f64 = 2.0;
+/// Width of the box filter with which dense demos are thinned to the learning rate (s): 0.1 s. A recorded
+/// 1 kHz demo's virtual frame carries about 0.1 mm of sensor noise per sample; thinned to 100 Hz by point
+/// sampling (or a 10 ms box), the DMP learned from `hx record`'s demos reproduced them with 6.3 mm position
+/// RMSE (the start transient), with a 40 ms box 1.4 mm, with 0.1 s 0.15 mm. The tasks' motions are below
+/// 1 Hz, where a 0.1 s box attenuates by less than 2 %.
+pub const THIN_WINDOW_S: f64 = 0.1;
 /// Fewest accepted samples.
 pub const MIN_SAMPLES: usize = 10;
 
@@ -115,6 +121,48 @@ impl Demo {
         }
         let poses = t.iter().map(|&x| self.pose_at(x)).collect();
         Demo { t, poses }
+    }
+
+    /// Thinned to `rate` Hz from time 0 (times restart at 0) with a box filter: each output sample is the mean
+    /// of the input samples within `window / 2` (at least half an output period) of it (positions averaged,
+    /// quaternions sign-aligned, summed and normalised), the window truncated at the ends. This is how a dense
+    /// recorded demo (1 kHz, with sensor noise) is brought to the learning rate: point sampling keeps all of
+    /// the noise, whose second differences then swamp the forcing term (see [`THIN_WINDOW_S`]).
+    pub fn thin(&self, rate: f64, window: f64) -> Demo {
+        let r = self.resample(rate);
+        let t0 = self.t[0];
+        let half = (0.5 * window).max(0.5 / rate);
+        let mut lo = 0usize;
+        let poses = r
+            .t
+            .iter()
+            .zip(&r.poses)
+            .map(|(&tk, centre)| {
+                let (a, b) = (t0 + tk - half, t0 + tk + half);
+                while lo < self.t.len() && self.t[lo] < a - 1e-12 {
+                    lo += 1;
+                }
+                let q0 = centre.rotation.coords;
+                let (mut p, mut q, mut n) = (Vector3::zeros(), nalgebra::Vector4::zeros(), 0usize);
+                for (ti, pose) in self.t[lo..].iter().zip(&self.poses[lo..]) {
+                    if *ti > b + 1e-12 {
+                        break;
+                    }
+                    p += pose.translation.vector;
+                    let c = pose.rotation.coords;
+                    q += if c.dot(&q0) < 0.0 { -c } else { c };
+                    n += 1;
+                }
+                if n == 0 {
+                    return *centre;
+                }
+                Isometry3::from_parts(
+                    Translation3::from(p / n as f64),
+                    UnitQuaternion::from_quaternion(Quaternion::from(q)),
+                )
+            })
+            .collect();
+        Demo { t: r.t, poses }
     }
 
     /// The demo with times restarting at 0.

@@ -96,7 +96,7 @@ pub fn learn_from_specs(
         let raw = source::load_demo(spec, src)?;
         raw.validate(spec)?;
         demos.push(if raw.rate() > src.rate * 1.001 {
-            raw.resample(src.rate)
+            raw.thin(src.rate, demo::THIN_WINDOW_S)
         } else {
             raw.rebased()
         });

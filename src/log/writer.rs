@@ -26,19 +26,27 @@ pub struct LogWriter {
 impl LogWriter {
     /// Creates a log at `path` with the run's configuration as the `hx.run` metadata record.
     pub fn create(path: &Path, info: &RunInfo) -> Result<Self> {
+        Self::create_with(path, info, 0)
+    }
+
+    /// Like [`LogWriter::create`], with zstd at `level` (0: zstd's default, fast; 19: compact, slow) and, for a
+    /// non-zero level, 8 MiB chunks (larger chunks compress better). For files that are kept, e.g. shipped demos.
+    pub fn create_with(path: &Path, info: &RunInfo, level: u32) -> Result<Self> {
         let dir = match path.parent() {
             Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
             _ => PathBuf::from("."),
         };
         std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
-        let tmp = tempfile::Builder::new()
-            .prefix(".hx-")
-            .suffix(".mcap.tmp")
-            .tempfile_in(&dir)
-            .map_err(|e| Error::io(&dir, e))?;
+        let tmp = crate::output::temp_file_in(&dir, ".mcap.tmp")?;
         let mut writer = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
             .compression_threads(0)
+            .compression_level(level)
+            .chunk_size(if level > 0 {
+                Some(8 << 20)
+            } else {
+                Some(mcap::WriteOptions::DEFAULT_CHUNK_SIZE)
+            })
             .profile(PROFILE)
             .library(format!("hx {}", env!("CARGO_PKG_VERSION")))
             .create(BufWriter::new(tmp))

@@ -338,4 +338,16 @@ impl ArticulatedRig {
             })
             .collect()
     }
+
+    /// Velocity of each fingertip link's centre (world).
+    pub fn tip_velocities(&self, world: &World, model: &HandModel) -> Vec<Vector3<f64>> {
+        model
+            .fingers
+            .iter()
+            .map(|f| {
+                let b = &world.pw.bodies[self.link_bodies[f.tip_link]];
+                vec_from_rapier(b.velocity_at_point(b.translation()))
+            })
+            .collect()
+    }
 }

@@ -158,6 +158,10 @@ pub struct SimHand {
     normals: Vec<Option<Vector3<f64>>>,
     obs: Observation,
     q_pre: DVector<f64>,
+    /// Where an outside hand moves the object next (world), if one holds it (a teacher's).
+    object_held: Option<Isometry3<f64>>,
+    /// External forces on the fingertips (world, N), e.g. a teacher's hand guiding the fingers.
+    tip_external: Option<Vec<Vector3<f64>>>,
 }
 
 /// Palm axes in the object frame for the pre-grasp: palm z (fingers) along object x (toward the finger side),
@@ -303,6 +307,8 @@ impl SimHand {
             normals: vec![None; nf],
             obs,
             q_pre,
+            object_held: None,
+            tip_external: None,
         };
         hand.cmd.gravity_compensation = true;
         if hand.rig.is_some() {
@@ -518,6 +524,70 @@ impl SimHand {
         &self.world
     }
 
+    /// Holds the object from outside the hand and moves it to `pose` (world) over the next step, until changed;
+    /// `None` lets it go (it is dynamic again, at rest). The object is then kinematic: an infinitely stiff
+    /// teacher's grip, which contacts cannot push (a teacher's hand in a kinesthetic demonstration, `hx record`).
+    pub fn hold_object(&mut self, pose: Option<Isometry3<f64>>) -> Result<()> {
+        if let Some(p) = &pose {
+            let v = p.translation.vector;
+            let q = p.rotation.coords;
+            crate::error::check_finite(
+                "held object",
+                "pose",
+                &[v.x, v.y, v.z, q.x, q.y, q.z, q.w],
+            )?;
+        }
+        let body = &mut self.world.pw.bodies[self.world.object];
+        match (&pose, self.object_held.is_some()) {
+            (Some(_), false) => body.set_body_type(RigidBodyType::KinematicPositionBased, true),
+            (None, true) => {
+                body.set_body_type(RigidBodyType::Dynamic, true);
+                body.set_linvel(Default::default(), true);
+                body.set_angvel(Default::default(), true);
+            }
+            _ => {}
+        }
+        self.object_held = pose;
+        Ok(())
+    }
+
+    /// Applies external forces to the fingertips (world, N, one per finger; at the tip-sphere centre) from the
+    /// next step on, until changed; `None` removes them. This is a teacher's hand guiding the fingers in a
+    /// kinesthetic demonstration (`hx record`): not an actuator, the hand's sensors and commands are unchanged.
+    pub fn set_tip_external_forces(&mut self, forces: Option<Vec<Vector3<f64>>>) -> Result<()> {
+        if let Some(f) = &forces {
+            check_len(
+                "tip external forces",
+                "forces",
+                f.len(),
+                self.model.fingers.len(),
+            )?;
+            for (k, v) in f.iter().enumerate() {
+                crate::error::check_finite(
+                    "tip external forces",
+                    &format!("forces[{k}]"),
+                    v.as_slice(),
+                )?;
+            }
+        }
+        self.tip_external = forces;
+        Ok(())
+    }
+
+    /// Ground truth: fingertip sphere centres and velocities (world).
+    pub fn true_tip_states_world(&self) -> Vec<(Point3<f64>, Vector3<f64>)> {
+        let centres = self.tip_centres_world();
+        let vel: Vec<Vector3<f64>> = match &self.rig {
+            Some(r) => r.tip_velocities(&self.world, &self.model),
+            None => self
+                .tips
+                .iter()
+                .map(|t| vec_from_rapier(self.world.pw.bodies[t.body].linvel()))
+                .collect(),
+        };
+        centres.into_iter().zip(vel).collect()
+    }
+
     fn resolve_command(&mut self) -> Result<()> {
         let nf = self.model.fingers.len();
         let n = self.model.dof();
@@ -594,6 +664,10 @@ impl SimHand {
 
     fn apply_actuation(&mut self) {
         let dt = self.cfg.physics.dt;
+        if let Some(p) = &self.object_held {
+            self.world.pw.bodies[self.world.object]
+                .set_next_kinematic_position(super::conv::pose_to_rapier(p));
+        }
         // the arm: rate-limited toward its target
         let da =
             (self.arm_target - self.arm).clamp(-self.cfg.arm_speed * dt, self.cfg.arm_speed * dt);
@@ -620,6 +694,9 @@ impl SimHand {
             }
             if !self.cmd.gravity_compensation {
                 f += g * self.cfg.tip_mass;
+            }
+            if let Some(ext) = &self.tip_external {
+                f += ext[k];
             }
             let body = &mut self.world.pw.bodies[tip.body];
             body.reset_forces(false);
@@ -659,6 +736,20 @@ impl SimHand {
                 &mut j,
             );
             tau += j.fixed_rows::<3>(0).transpose() * f;
+        }
+        if let Some(ext) = &self.tip_external {
+            // an external force at a tip-sphere centre acts on the joints through J^T
+            let centres = rig.tip_centres(&self.world, &self.model);
+            let inv = palm.inverse();
+            for (k, f) in ext.iter().enumerate() {
+                self.model.jacobian_at_palm_point_into(
+                    &poses,
+                    self.model.fingers[k].tip_link,
+                    &(inv * centres[k]),
+                    &mut j,
+                );
+                tau += j.fixed_rows::<3>(0).transpose() * (inv.rotation * f);
+            }
         }
         rig.apply_torques(&mut self.world, &tau);
     }

@@ -1,0 +1,77 @@
+//! `hx record`: a simulated kinesthetic demonstration.
+
+use hx::record::{record, RecordOptions};
+use hx::sim::Fidelity;
+use std::path::PathBuf;
+
+/// Record a demonstration on the simulated hand: the object is grasped with virtual springs and a teacher moves
+/// it along the task's path while the hand complies; the log is what `hx learn` reads.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Task: a built-in name (task1, task2) or a task file (JSON, see docs/dmp.md).
+    #[arg(long)]
+    task: String,
+    /// Object: a built-in name (obj1, obj2, obj3) or an object file (JSON, see docs/objects.md).
+    #[arg(long, default_value = "obj1")]
+    object: String,
+    /// The demonstration log to write (default: demos/TASK.mcap).
+    #[arg(short = 'o', long)]
+    output: Option<PathBuf>,
+    /// Seed of the object's variation (placement, friction; 0 = nominal) and of the sensor noise.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Hand fidelity: articulated or fingertips.
+    #[arg(long, default_value = "fingertips")]
+    fidelity: String,
+    /// Initial spring force per finger, in object weights.
+    #[arg(long, default_value_t = hx::control::run::DEFAULT_VSF_SQUEEZE_PER_WEIGHT)]
+    squeeze: f64,
+    /// Stiffness of the teacher's hold of each fingertip on its contact, along the surface (N/m).
+    #[arg(long, default_value_t = 2000.0)]
+    finger_stiffness: f64,
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let fidelity: Fidelity = args.fidelity.parse()?;
+    let output = args.output.clone().unwrap_or_else(|| {
+        let name = args
+            .task
+            .trim_start_matches("task:")
+            .rsplit('/')
+            .next()
+            .unwrap_or("demo")
+            .trim_end_matches(".json")
+            .to_string();
+        PathBuf::from("demos").join(format!("{name}.mcap"))
+    });
+    let mut opts = RecordOptions::new(&args.task, &args.object, output.clone());
+    opts.seed = args.seed;
+    opts.fidelity = fidelity;
+    opts.squeeze_per_weight = args.squeeze;
+    opts.finger_stiffness = args.finger_stiffness;
+    opts.command_line = std::iter::once("hx".to_string())
+        .chain(std::env::args().skip(1))
+        .collect::<Vec<_>>()
+        .join(" ");
+    let s = record(&opts)?;
+    println!(
+        "recorded {} on {}: {:.2} s, {} control ticks (1 kHz) -> {}",
+        s.task,
+        s.object,
+        s.duration,
+        s.samples,
+        output.display()
+    );
+    println!(
+        "object moved {:.2} cm and turned {:.2} deg",
+        s.object_translation * 100.0,
+        s.object_rotation.to_degrees(),
+    );
+    println!(
+        "virtual frame vs object motion: max {:.3} mm, {:.3} deg; largest contact slip on the object {:.3} mm",
+        s.frame_vs_object_position_max * 1e3,
+        s.frame_vs_object_rotation_max.to_degrees(),
+        s.max_contact_slip * 1e3
+    );
+    Ok(())
+}

@@ -1,0 +1,425 @@
+//! Simulated kinesthetic demonstrations (`hx record`), as the paper's (Sec. IV-C, V): the hand grasps the
+//! object with virtual springs (eq. 9) and compensates gravity, position control off; the teacher holds the
+//! robot, guiding its fingers on their contacts, and moves the object along the task's path. Here the teacher
+//! is two things acting from outside the hand: a grip on the object that moves it exactly along the path (an
+//! infinitely stiff teacher: the object is kinematic, [`SimHand::hold_object`]) and a hold of each fingertip on its contact point, carried with the object (a spring-damper on the
+//! tip, not one of the hand's actuators). The log records the joint states, the fingertip positions and forces
+//! and the virtual object frame (eq. 1) at the control rate (1 kHz), for `hx learn` (`docs/dmp.md`).
+//! The demonstration is what the fingertips did, not what the teacher wanted: the learner reads
+//! `/frame/virtual`, computed from the sensed contacts.
+
+use crate::control::run::DEFAULT_VSF_SQUEEZE_PER_WEIGHT;
+use crate::control::GraspForces;
+use crate::dmp::pose::apply_offset;
+use crate::dmp::Task;
+use crate::error::{Error, Result};
+use crate::frame::{virtual_frame, Centre};
+use crate::hand::{Command, Hand, HandSensors};
+use crate::log::msg::{
+    self, Event, Fingertips, FrameTransform, FrameTransforms, JointState, Pose, TipCommand,
+};
+use crate::log::{LogWriter, RunInfo};
+use crate::sim::{Fidelity, ObjectSpec, SimHand};
+use nalgebra::{Isometry3, Point3, Vector3, Vector6};
+use std::path::PathBuf;
+
+/// What to record.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordOptions {
+    /// Task name or file (`task2`, `task:task2`, `data/tasks/task2.json`).
+    pub task: String,
+    /// Object name or file.
+    pub object: String,
+    /// Seed of the object's variation (placement, friction; 0 = nominal) and of the sensor noise.
+    pub seed: u64,
+    /// Simulator fidelity.
+    pub fidelity: Fidelity,
+    /// Hold with the springs before the teacher moves (s, not logged).
+    pub settle_s: f64,
+    /// Initial spring force per finger, in object weights.
+    pub squeeze_per_weight: f64,
+    /// Stiffness of the teacher's hold of each fingertip on its contact (N/m).
+    pub finger_stiffness: f64,
+    /// zstd level of the log (0: fast default; 19: compact, for demos that are kept).
+    pub compression_level: u32,
+    /// The log to write.
+    pub output: PathBuf,
+    /// The command line, for the log's metadata.
+    pub command_line: String,
+}
+
+impl RecordOptions {
+    /// Defaults for `task` on `object` written to `output`.
+    pub fn new(task: &str, object: &str, output: PathBuf) -> Self {
+        RecordOptions {
+            task: task.to_string(),
+            object: object.to_string(),
+            seed: 0,
+            fidelity: Fidelity::Fingertips,
+            settle_s: 0.5,
+            squeeze_per_weight: DEFAULT_VSF_SQUEEZE_PER_WEIGHT,
+            finger_stiffness: 2000.0,
+            compression_level: 9,
+            output,
+            command_line: String::new(),
+        }
+    }
+}
+
+/// What a recording did (SI units).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordSummary {
+    /// Object name.
+    pub object: String,
+    /// Task name.
+    pub task: String,
+    /// Demonstration length (s).
+    pub duration: f64,
+    /// Control ticks logged (one message per channel each, marker at its own rate).
+    pub samples: usize,
+    /// Largest displacement of a contact point relative to the object over the demonstration (m).
+    pub max_contact_slip: f64,
+    /// The virtual frame's motion against the object's (both as palm-frame offsets from their start): largest
+    /// position difference (m) ...
+    pub frame_vs_object_position_max: f64,
+    /// ... and largest rotation difference (rad).
+    pub frame_vs_object_rotation_max: f64,
+    /// Object motion over the demonstration: translation (m) and rotation angle (rad) from start to end.
+    pub object_translation: f64,
+    /// Rotation angle from start to end (rad).
+    pub object_rotation: f64,
+}
+
+/// The task's path from where the object starts (palm frame), and where the teacher holds the fingertips.
+struct Path<'a> {
+    task: &'a Task,
+    /// Palm pose (world), fixed during the demonstration.
+    palm: Isometry3<f64>,
+    /// Object pose at the start (palm frame).
+    start: Isometry3<f64>,
+    /// Fingertip-sphere centres in the object frame, where the teacher holds them.
+    tips_object: Vec<Point3<f64>>,
+}
+
+impl Path<'_> {
+    /// Desired object pose (palm frame) at `t`.
+    fn object_palm(&self, t: f64) -> Isometry3<f64> {
+        apply_offset(&self.start, &self.task.pose_at(t))
+    }
+
+    /// Desired object pose (world) at `t`.
+    fn object_world(&self, t: f64) -> Isometry3<f64> {
+        self.palm * self.object_palm(t)
+    }
+}
+
+/// Resolution of logged positions (m): 1 um, 50 times below the fingertips' noise (50 um; marker 0.5 mm).
+pub const POSITION_RESOLUTION: f64 = 1e-6;
+/// Resolution of logged joint angles (rad), joint velocities (rad/s) and quaternion components: 200 times
+/// below the encoder noise (2e-4 rad).
+pub const ANGLE_RESOLUTION: f64 = 1e-6;
+/// Resolution of logged forces (N): 100 times below the force sensor noise (0.01 N).
+pub const FORCE_RESOLUTION: f64 = 1e-4;
+/// Rate of the truth, teacher and command channels (Hz); the demonstration channels are logged every tick.
+pub const AUX_RATE: f64 = 100.0;
+
+/// `x` rounded to a multiple of `res` (a power of ten): the log keeps the sensors' resolution, not 17 digits
+/// of noise. Dividing by the exact `1 / res` makes the result the double nearest the short decimal, which
+/// JSON then prints in as few digits.
+fn quant(x: f64, res: f64) -> f64 {
+    let inv = (1.0 / res).round();
+    (x * inv).round() / inv
+}
+
+fn arr(v: &Vector3<f64>, res: f64) -> [f64; 3] {
+    [quant(v.x, res), quant(v.y, res), quant(v.z, res)]
+}
+
+/// A pose message with positions and quaternion components at the log's resolution.
+fn pose_msg(t: f64, iso: &Isometry3<f64>) -> Pose {
+    let mut p = Pose::from_isometry(t, iso);
+    for x in p.position.iter_mut() {
+        *x = quant(*x, POSITION_RESOLUTION);
+    }
+    for x in p.orientation.iter_mut() {
+        *x = quant(*x, ANGLE_RESOLUTION);
+    }
+    p
+}
+
+/// Records a demonstration on the simulated hand (see the module doc) and writes the log. Fails (no log
+/// written) when the grasp is lost: fewer than 2 fingers in touch for more than 0.5 s.
+pub fn record(opts: &RecordOptions) -> Result<RecordSummary> {
+    const SRC: &str = "hx record";
+    crate::error::check_finite(SRC, "--finger-stiffness", &[opts.finger_stiffness])?;
+    if opts.finger_stiffness <= 0.0 {
+        return Err(Error::invalid_found(
+            SRC,
+            "--finger-stiffness",
+            "a positive stiffness (N/m)",
+            opts.finger_stiffness,
+        ));
+    }
+    crate::error::check_finite(SRC, "--squeeze", &[opts.squeeze_per_weight])?;
+    if opts.squeeze_per_weight <= 0.0 {
+        return Err(Error::invalid_found(
+            SRC,
+            "--squeeze",
+            "a positive number of object weights",
+            opts.squeeze_per_weight,
+        ));
+    }
+    let task = Task::resolve(&opts.task)?;
+    let object = crate::sim::variation::vary(&ObjectSpec::load(&opts.object)?, opts.seed);
+    let mut info = RunInfo::new(opts.command_line.clone());
+    info.seed = Some(opts.seed);
+    info.inputs.insert("object".into(), object.source.clone());
+    info.inputs.insert("task".into(), opts.task.clone());
+    for (k, v) in [
+        ("kind", "demonstration".to_string()),
+        ("object", object.name.clone()),
+        ("task", task.file.name.clone()),
+        ("fidelity", opts.fidelity.as_str().to_string()),
+        ("true_mu", object.mu.to_string()),
+    ] {
+        info.extra.insert(k.to_string(), v);
+    }
+    let mut hand = SimHand::new(object.clone(), opts.fidelity, opts.seed)?;
+    hand.pregrasp()?;
+    let dt = hand.layout().dt;
+    let fingers = hand.layout().fingers.clone();
+    let joints = hand.layout().joints.clone();
+
+    // The springs, set at the grasp.
+    let obs = hand.observe();
+    let frame0 = virtual_frame(&obs.tips, Centre::MidRange)?;
+    let pts: Vec<Vector3<f64>> = obs.tips.iter().map(|p| p.coords).collect();
+    let mut springs = GraspForces::Vsf(crate::grasp::VirtualSprings::with_squeeze(
+        &pts,
+        &frame0.translation.vector,
+        opts.squeeze_per_weight * object.mass * 9.81,
+    )?);
+    let palm = hand.palm_pose();
+    let start_world = hand.true_object_pose_world();
+    let tips_object = |hand: &SimHand, object: &Isometry3<f64>| -> Vec<Point3<f64>> {
+        let inv = object.inverse();
+        hand.true_tip_states_world()
+            .iter()
+            .map(|(p, _)| inv * p)
+            .collect()
+    };
+    let mut path = Path {
+        task: &task,
+        palm,
+        start: palm.inverse() * start_world,
+        tips_object: tips_object(&hand, &start_world),
+    };
+    let finger_k = opts.finger_stiffness;
+    let finger_d = 2.0 * (finger_k * hand.config().tip_mass).sqrt();
+    let no_wrench = Vector6::zeros();
+
+    // One control tick: springs (forces only, no position targets); the teacher moves the object and the tips.
+    let tick = |hand: &mut SimHand, path: &Path, springs: &mut GraspForces, t: f64| {
+        let o = hand.observe();
+        let frame = virtual_frame(&o.tips, Centre::MidRange).unwrap_or(frame0);
+        let tf = springs.forces(&o.tips, &frame, &no_wrench)?;
+        // The teacher moves the object along the path (an infinitely stiff grip) ...
+        let now = path.object_world(t);
+        let next = path.object_world(t + dt);
+        hand.hold_object(Some(next))?;
+        // The teacher's fingers hold each fingertip on its contact, carried with the object: along the surface
+        // only (where a finger is in contact), so the contact force stays the hand's spring force.
+        let normals = hand.true_normals();
+        let guide = hand
+            .true_tip_states_world()
+            .iter()
+            .zip(&path.tips_object)
+            .zip(&normals)
+            .map(|(((p, vp), c), n)| {
+                let target = now * c;
+                let vt = (next * c - target) / dt;
+                let f = (target - p) * finger_k + (vt - vp) * finger_d;
+                match n {
+                    Some(n) => {
+                        let n = palm.rotation * n;
+                        f - n * n.dot(&f)
+                    }
+                    None => f,
+                }
+            })
+            .collect();
+        hand.set_tip_external_forces(Some(guide))?;
+        // Position control off: the fingers carry only their spring forces (and gravity compensation).
+        hand.command(&Command {
+            tip_forces: Some(tf.forces.clone()),
+            tip_targets: None,
+            gravity_compensation: true,
+            ..Default::default()
+        })?;
+        hand.advance()?;
+        Ok::<_, Error>(tf)
+    };
+
+    // Settle: the springs close, the teacher holds the object where it is.
+    let settle = (opts.settle_s.max(0.0) / dt).round() as usize;
+    for _ in 0..settle {
+        tick(&mut hand, &path, &mut springs, 0.0)?;
+    }
+    // The demonstration starts from where the object and the fingers are now.
+    let start_world = hand.true_object_pose_world();
+    path.start = palm.inverse() * start_world;
+    path.tips_object = tips_object(&hand, &start_world);
+
+    let mut log = LogWriter::create_with(&opts.output, &info, opts.compression_level)?;
+    let ch_joints = log.channel::<JointState>(msg::JOINT_STATES)?;
+    let ch_tips = log.channel::<Fingertips>(msg::TIPS)?;
+    let ch_cmd = log.channel::<TipCommand>(msg::COMMAND)?;
+    let ch_marker = log.channel::<Pose>(msg::OBJECT_MARKER)?;
+    let ch_true = log.channel::<Pose>(msg::OBJECT_TRUE)?;
+    let ch_desired = log.channel::<Pose>(msg::OBJECT_DESIRED)?;
+    let ch_virt = log.channel::<Pose>(msg::VIRTUAL_FRAME)?;
+    let ch_events = log.channel::<Event>(msg::EVENTS)?;
+    let ch_tf = log.channel::<FrameTransforms>(msg::TF)?;
+    let event = |log: &mut LogWriter, t: f64, kind: &str, data: serde_json::Value| {
+        log.write(
+            ch_events,
+            t,
+            &Event {
+                t,
+                stage: "demonstration".into(),
+                kind: kind.into(),
+                finger: None,
+                data,
+            },
+        )
+    };
+    event(
+        &mut log,
+        0.0,
+        "start",
+        serde_json::json!({"task": task.file.name, "object": object.name, "fingers": fingers}),
+    )?;
+
+    let t0 = hand.observe().t;
+    let steps = (task.duration() / dt).round() as usize;
+    let aux_every = ((1.0 / AUX_RATE) / dt).round().max(1.0) as usize;
+    let obj_start_palm = path.start;
+    let inv0 = obj_start_palm.inverse();
+    let tips_obj0: Vec<Point3<f64>> = hand.true_tip_centres().iter().map(|p| inv0 * p).collect();
+    let mut frame_start: Option<Isometry3<f64>> = None;
+    let mut last_marker = None;
+    let mut lost_since: Option<f64> = None;
+    let (mut slip, mut fvo_p, mut fvo_r) = (0.0f64, 0.0f64, 0.0f64);
+    let mut samples = 0usize;
+    for k in 0..=steps {
+        let o = hand.observe();
+        let t = quant((o.t - t0).max(0.0), 1e-6);
+        let truth = hand.true_object_pose();
+        let desired = path.object_palm(t);
+        // log this tick
+        log.write(
+            ch_joints,
+            t,
+            &JointState {
+                t,
+                name: joints.clone(),
+                position: o.q.iter().map(|x| quant(*x, ANGLE_RESOLUTION)).collect(),
+                velocity: o.qd.iter().map(|x| quant(*x, ANGLE_RESOLUTION)).collect(),
+                effort: Vec::new(),
+            },
+        )?;
+        log.write(
+            ch_tips,
+            t,
+            &Fingertips {
+                t,
+                position: o
+                    .tips
+                    .iter()
+                    .map(|p| arr(&p.coords, POSITION_RESOLUTION))
+                    .collect(),
+                force: o.forces.iter().map(|f| arr(f, FORCE_RESOLUTION)).collect(),
+                touch: o.touch.clone(),
+            },
+        )?;
+        let aux = k % aux_every == 0;
+        if aux {
+            log.write(ch_true, t, &pose_msg(t, &truth))?;
+            log.write(ch_desired, t, &pose_msg(t, &desired))?;
+        }
+        let frame = virtual_frame(&o.tips, Centre::MidRange).ok();
+        if let Some(f) = &frame {
+            log.write(ch_virt, t, &pose_msg(t, f))?;
+            let fs = *frame_start.get_or_insert(*f);
+            let df = crate::dmp::pose::offset_between(&fs, f);
+            let dobj = crate::dmp::pose::offset_between(&obj_start_palm, &truth);
+            fvo_p = fvo_p.max((df.translation.vector - dobj.translation.vector).norm());
+            fvo_r = fvo_r.max(df.rotation.angle_to(&dobj.rotation));
+        }
+        if let Some(m) = o.marker {
+            if last_marker != Some(m) {
+                log.write(ch_marker, t, &pose_msg(t, &m))?;
+                let mut tfs = vec![
+                    FrameTransform::new(t, "world", "palm", &palm),
+                    FrameTransform::new(t, "palm", "object", &truth),
+                    FrameTransform::new(t, "palm", "object_marker", &m),
+                ];
+                if let Some(f) = &frame {
+                    tfs.push(FrameTransform::new(t, "palm", "virtual_frame", f));
+                }
+                log.write(ch_tf, t, &FrameTransforms { transforms: tfs })?;
+                last_marker = Some(m);
+            }
+        }
+        let inv = truth.inverse();
+        for (p, p0) in hand.true_tip_centres().iter().zip(&tips_obj0) {
+            slip = slip.max((inv * p - p0).norm());
+        }
+        samples += 1;
+        // the grasp must hold
+        if o.touch.iter().filter(|&&b| b).count() < 2 {
+            let since = *lost_since.get_or_insert(t);
+            if t - since > 0.5 {
+                return Err(Error::failed(format!(
+                    "{SRC}: the grasp of {} was lost at t = {t:.3} s of the demonstration (fewer than 2 fingers in touch for 0.5 s); nothing written to {}",
+                    object.name,
+                    opts.output.display()
+                )));
+            }
+        } else {
+            lost_since = None;
+        }
+        if k == steps {
+            break;
+        }
+        let tf = tick(&mut hand, &path, &mut springs, t)?;
+        if aux {
+            log.write(
+                ch_cmd,
+                t,
+                &TipCommand {
+                    t,
+                    force: tf.forces.iter().map(|f| arr(f, FORCE_RESOLUTION)).collect(),
+                    status: tf.status.to_string(),
+                    solve_time_s: 0.0,
+                },
+            )?;
+        }
+    }
+    let t_end = (hand.observe().t - t0).max(0.0);
+    let end = hand.true_object_pose();
+    let motion = crate::dmp::pose::offset_between(&obj_start_palm, &end);
+    event(&mut log, t_end, "end", serde_json::Value::Null)?;
+    log.finish()?;
+    Ok(RecordSummary {
+        object: object.name.clone(),
+        task: task.file.name.clone(),
+        duration: t_end,
+        samples,
+        max_contact_slip: slip,
+        frame_vs_object_position_max: fvo_p,
+        frame_vs_object_rotation_max: fvo_r,
+        object_translation: motion.translation.vector.norm(),
+        object_rotation: motion.rotation.angle(),
+    })
+}

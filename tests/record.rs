@@ -1,0 +1,155 @@
+//! `hx record`: simulated kinesthetic demonstrations, and the shipped demos `demos/task1.mcap`, `task2.mcap`.
+
+use hx::dmp::source::SourceOptions;
+use hx::dmp::LearnOptions;
+use hx::log::{msg, LogReader};
+use hx::record::{record, RecordOptions};
+use std::path::{Path, PathBuf};
+
+/// A short task (4 s): up 6 mm while turning 12 deg about the palm x axis.
+const SHORT_TASK: &str = r#"{
+  "version": 1, "name": "short", "description": "test", "duration": 4.0,
+  "keyframes": [
+    { "t": 0.0, "position": [0.0, 0.0, 0.0],   "rpy": [0.0, 0.0, 0.0] },
+    { "t": 2.0, "position": [0.0, 0.0, 0.003], "rpy": [0.1, 0.0, 0.0] },
+    { "t": 4.0, "position": [0.0, 0.0, 0.006], "rpy": [0.2094, 0.0, 0.0] }
+  ]
+}"#;
+
+fn short_task(dir: &Path) -> String {
+    let p = dir.join("short.json");
+    std::fs::write(&p, SHORT_TASK).unwrap();
+    p.display().to_string()
+}
+
+fn opts(task: &str, out: PathBuf, seed: u64) -> RecordOptions {
+    let mut o = RecordOptions::new(task, "obj1", out);
+    o.seed = seed;
+    o
+}
+
+#[test]
+fn records_a_demonstration_that_learns_within_1mm_1deg() {
+    let dir = tempfile::tempdir().unwrap();
+    let task = short_task(dir.path());
+    let out = dir.path().join("short.mcap");
+    let s = record(&opts(&task, out.clone(), 3)).unwrap();
+    println!("{s:?}");
+    assert_eq!(s.samples, 4001);
+    assert!((s.duration - 4.0).abs() < 1e-9);
+    // the teacher moved the object along the path, and the fingers came along
+    assert!((s.object_rotation.to_degrees() - 12.0).abs() < 0.2, "{s:?}");
+    assert!((s.object_translation - 0.006).abs() < 2e-4, "{s:?}");
+    assert!(s.frame_vs_object_position_max < 3e-3, "{s:?}");
+    assert!(s.frame_vs_object_rotation_max < 2f64.to_radians(), "{s:?}");
+    assert!(s.max_contact_slip < 3e-3, "{s:?}");
+
+    // what the log holds: the demonstration channels at 1 kHz, the metadata
+    let r = LogReader::open(&out).unwrap();
+    for topic in [msg::JOINT_STATES, msg::TIPS, msg::VIRTUAL_FRAME] {
+        let c = r.channels.iter().find(|c| c.topic == topic).unwrap();
+        assert_eq!(c.count, 4001, "{topic}");
+    }
+    let frames = r.read::<msg::Pose>(msg::VIRTUAL_FRAME).unwrap();
+    assert!((frames[1].0 - frames[0].0 - 1e-3).abs() < 1e-9);
+    let tips = r.read::<msg::Fingertips>(msg::TIPS).unwrap();
+    assert!(tips.iter().all(|(_, m)| m.touch.iter().all(|&b| b)));
+    let meta = r.metadata_record("hx.run").unwrap();
+    assert_eq!(meta.get("kind").map(String::as_str), Some("demonstration"));
+    assert_eq!(meta.get("task").map(String::as_str), Some("short"));
+
+    // hx learn reads it (thinned to 100 Hz) and reproduces it
+    let l = hx::dmp::learn_from_spec(
+        out.to_str().unwrap(),
+        &LearnOptions::default(),
+        &SourceOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(l.demo.t.len(), 401);
+    println!("{:?}", l.errors);
+    assert!(l.errors.position_rmse <= 1e-3, "{:?}", l.errors);
+    assert!(
+        l.errors.orientation_rmse <= 1f64.to_radians(),
+        "{:?}",
+        l.errors
+    );
+}
+
+#[test]
+fn same_seed_same_bytes_and_bad_options_write_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let task = short_task(dir.path());
+    let (a, b) = (dir.path().join("a.mcap"), dir.path().join("b.mcap"));
+    record(&opts(&task, a.clone(), 5)).unwrap();
+    record(&opts(&task, b.clone(), 5)).unwrap();
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+
+    let bad = dir.path().join("bad.mcap");
+    let mut o = opts(&task, bad.clone(), 0);
+    o.finger_stiffness = -1.0;
+    let e = record(&o).unwrap_err();
+    assert_eq!(e.exit_code(), 2);
+    assert!(e.to_string().contains("--finger-stiffness"), "{e}");
+    let mut o = opts(&task, bad.clone(), 0);
+    o.squeeze_per_weight = f64::NAN;
+    assert_eq!(record(&o).unwrap_err().exit_code(), 2);
+    let e = record(&opts("task9", bad.clone(), 0)).unwrap_err();
+    assert_eq!(e.exit_code(), 2);
+    assert!(e.to_string().contains("task9"), "{e}");
+    assert!(!bad.exists());
+    // no temporary files left behind
+    let left: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains(".tmp"))
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
+}
+
+#[test]
+fn cli_record_bad_input_exits_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.mcap");
+    let o = assert_cmd::Command::cargo_bin("hx")
+        .unwrap()
+        .args(["record", "--task", "task2", "--object", "nope", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("nope"));
+    assert!(!out.exists());
+}
+
+/// `hx learn demos/task2.mcap` works right after cloning: the shipped demos are hx demonstration logs of the
+/// whole 16 s tasks, learned within the bar.
+#[test]
+fn shipped_demos_learn_within_1mm_1deg() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    for (task, turn_deg) in [("task1", None), ("task2", Some(28.0))] {
+        let path = root.join("demos").join(format!("{task}.mcap"));
+        let r = LogReader::open(&path).unwrap();
+        let meta = r.metadata_record("hx.run").unwrap();
+        assert_eq!(meta.get("kind").map(String::as_str), Some("demonstration"));
+        assert_eq!(meta.get("task").map(String::as_str), Some(task));
+        let l = hx::dmp::learn_from_spec(
+            path.to_str().unwrap(),
+            &LearnOptions::default(),
+            &SourceOptions::default(),
+        )
+        .unwrap();
+        println!("{task}: {:?}", l.errors);
+        assert!((l.dmp.duration - 16.0).abs() < 1e-6);
+        assert!(l.errors.position_rmse <= 1e-3, "{task}: {:?}", l.errors);
+        assert!(l.errors.orientation_rmse <= 1f64.to_radians(), "{task}");
+        if let Some(d) = turn_deg {
+            let turned = l
+                .dmp
+                .goal
+                .rotation
+                .angle_to(&l.dmp.start.rotation)
+                .to_degrees();
+            assert!((turned - d).abs() < 2.0, "{task} turned {turned} deg");
+        }
+    }
+}
