@@ -1,9 +1,11 @@
 //! `hx record`: simulated kinesthetic demonstrations, and the shipped demos `demos/task1.mcap`, `task2.mcap`.
 
+use hx::dmp::pose::apply_offset;
 use hx::dmp::source::SourceOptions;
-use hx::dmp::LearnOptions;
+use hx::dmp::{Encoding, LearnOptions};
 use hx::log::{msg, LogReader};
 use hx::record::{record, RecordOptions};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use std::path::{Path, PathBuf};
 
 /// A short task (4 s): up 6 mm while turning 12 deg about the palm x axis.
@@ -132,16 +134,37 @@ fn shipped_demos_learn_within_1mm_1deg() {
         let meta = r.metadata_record("hx.run").unwrap();
         assert_eq!(meta.get("kind").map(String::as_str), Some("demonstration"));
         assert_eq!(meta.get("task").map(String::as_str), Some(task));
+        for enc in [Encoding::Quaternion, Encoding::Axes] {
+            let opt = LearnOptions {
+                encoding: enc,
+                ..Default::default()
+            };
+            let l =
+                hx::dmp::learn_from_spec(path.to_str().unwrap(), &opt, &SourceOptions::default())
+                    .unwrap();
+            println!("{task} {enc:?}: {:?}", l.errors);
+            assert!((l.dmp.duration - 16.0).abs() < 1e-6);
+            assert!(l.errors.position_rmse <= 1e-3, "{task}: {:?}", l.errors);
+            assert!(l.errors.orientation_rmse <= 1f64.to_radians(), "{task}");
+            // a new goal is reached within 0.1 mm / 0.1 deg
+            let goal = apply_offset(
+                &l.dmp.goal,
+                &Isometry3::from_parts(
+                    Translation3::new(0.005, -0.004, 0.003),
+                    UnitQuaternion::from_euler_angles(0.1, -0.05, 0.08),
+                ),
+            );
+            let r = l.dmp.rollout(&l.dmp.start, &goal, 16.0, 100.0);
+            let end = r.poses.last().unwrap();
+            assert!((end.translation.vector - goal.translation.vector).norm() < 1e-4);
+            assert!(end.rotation.angle_to(&goal.rotation) < 0.1f64.to_radians());
+        }
         let l = hx::dmp::learn_from_spec(
             path.to_str().unwrap(),
             &LearnOptions::default(),
             &SourceOptions::default(),
         )
         .unwrap();
-        println!("{task}: {:?}", l.errors);
-        assert!((l.dmp.duration - 16.0).abs() < 1e-6);
-        assert!(l.errors.position_rmse <= 1e-3, "{task}: {:?}", l.errors);
-        assert!(l.errors.orientation_rmse <= 1f64.to_radians(), "{task}");
         if let Some(d) = turn_deg {
             let turned = l
                 .dmp

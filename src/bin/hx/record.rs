@@ -73,5 +73,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         s.frame_vs_object_rotation_max.to_degrees(),
         s.max_contact_slip * 1e3
     );
+    if s.frame_vs_object_position_max > 5e-3 || s.frame_vs_object_rotation_max > 5f64.to_radians() {
+        eprintln!(
+            "hx: warning: the fingertips did not follow the object (virtual frame off its motion by up to {:.1} mm, {:.1} deg): this demonstration does not represent the teacher's motion",
+            s.frame_vs_object_position_max * 1e3,
+            s.frame_vs_object_rotation_max.to_degrees()
+        );
+    }
     Ok(())
 }
