@@ -132,7 +132,16 @@ impl Error {
     }
 }
 
-/// Checks that every value is finite; names the field otherwise.
+/// Checks that a value is finite and positive; otherwise an error naming the field and what was `expected`.
+pub fn check_positive(source_name: &str, field: &str, expected: &str, v: f64) -> Result<()> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(Error::invalid_found(source_name, field, expected, v))
+    }
+}
+
+/// Checks that every value is finite; the error names the field (and the index of the first bad value).
 pub fn check_finite(source_name: &str, field: &str, values: &[f64]) -> Result<()> {
     if let Some((i, v)) = values.iter().enumerate().find(|(_, v)| !v.is_finite()) {
         return Err(Error::invalid_found(

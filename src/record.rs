@@ -151,24 +151,18 @@ fn pose_msg(t: f64, iso: &Isometry3<f64>) -> Pose {
 /// written) when the grasp is lost: fewer than 2 fingers in touch for more than 0.5 s.
 pub fn record(opts: &RecordOptions) -> Result<RecordSummary> {
     const SRC: &str = "hx record";
-    crate::error::check_finite(SRC, "--finger-stiffness", &[opts.finger_stiffness])?;
-    if opts.finger_stiffness <= 0.0 {
-        return Err(Error::invalid_found(
-            SRC,
-            "--finger-stiffness",
-            "a positive stiffness (N/m)",
-            opts.finger_stiffness,
-        ));
-    }
-    crate::error::check_finite(SRC, "--squeeze", &[opts.squeeze_per_weight])?;
-    if opts.squeeze_per_weight <= 0.0 {
-        return Err(Error::invalid_found(
-            SRC,
-            "--squeeze",
-            "a positive number of object weights",
-            opts.squeeze_per_weight,
-        ));
-    }
+    crate::error::check_positive(
+        SRC,
+        "--finger-stiffness",
+        "a finite positive stiffness (N/m)",
+        opts.finger_stiffness,
+    )?;
+    crate::error::check_positive(
+        SRC,
+        "--squeeze",
+        "a finite positive number of object weights",
+        opts.squeeze_per_weight,
+    )?;
     let task = Task::resolve(&opts.task)?;
     let object = crate::sim::variation::vary(&ObjectSpec::load(&opts.object)?, opts.seed);
     let mut info = RunInfo::new(opts.command_line.clone());

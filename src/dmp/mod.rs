@@ -44,16 +44,7 @@ pub struct Learned {
 
 /// Checks a rate or duration argument: finite and positive.
 pub fn check_positive(source: &str, field: &str, v: f64) -> Result<()> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(Error::invalid_found(
-            source,
-            field,
-            "a finite positive number",
-            v,
-        ))
-    }
+    crate::error::check_positive(source, field, "a finite positive number", v)
 }
 
 /// Largest number of samples a rollout or a sampled task may have (a guard against absurd rates).
