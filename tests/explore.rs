@@ -29,11 +29,18 @@ fn params(mode: SearchMode) -> ExploreParams {
     }
 }
 
+fn paper(mode: SearchMode) -> ExploreParams {
+    ExploreParams {
+        mode,
+        ..ExploreParams::paper()
+    }
+}
+
 #[test]
 fn finds_normals_and_mu_on_a_box() {
     for mode in [SearchMode::Parallel, SearchMode::Sequential] {
         let mut h = PlaneHand::tilted([0.0, 10.0, 0.0], 0.5);
-        let ex = run(&mut h, &params(mode)).unwrap();
+        let ex = run(&mut h, &paper(mode)).unwrap();
         let m = &ex.model;
         let e = m.errors.as_ref().unwrap();
         eprintln!(
@@ -64,6 +71,79 @@ fn finds_normals_and_mu_on_a_box() {
         assert_eq!(m.trials, if mode == SearchMode::Parallel { 6 } else { 11 });
         assert!(m.object_displacement.max_m < 1e-12, "fixed object");
     }
+}
+
+#[test]
+fn probe_finds_the_normal_of_a_finger_that_did_not_slip() {
+    for mode in [SearchMode::Parallel, SearchMode::Sequential] {
+        let mut h = PlaneHand::tilted([0.0, 10.0, 0.0], 0.5);
+        let ex = run(&mut h, &params(mode)).unwrap();
+        let m = &ex.model;
+        let e = m.errors.as_ref().unwrap();
+        eprintln!(
+            "{mode:?} probe: normal err deg {:?}, mu {:?}, {} trials, probes {:.2} s",
+            e.normal_deg, m.mu, m.trials, m.duration.probe_s
+        );
+        let slipped: Vec<bool> = m.fingers.iter().map(|f| f.slipped_stage1).collect();
+        assert_eq!(slipped, vec![true, false, true, false]);
+        // the middle did not slip (10 deg inside a 26.6 deg cone); its probe gives the normal exactly
+        let mid = &m.fingers[1];
+        let pr = mid.probe.expect("middle probed");
+        assert!(e.normal_deg[1] < 1.0, "{:?}", e.normal_deg);
+        assert!(
+            pr.tilt > 0.5f64.atan(),
+            "the tilt exceeds the cone: {}",
+            pr.tilt
+        );
+        // and it is searched like the stage-1 fingers, with a cone angle above the truth
+        assert_eq!(mid.search.len(), 5);
+        let alpha = mid.alpha_mu.unwrap();
+        assert!(
+            alpha > 0.5f64.atan() - 0.01 && alpha < 0.5f64.atan() + 0.06,
+            "{alpha}"
+        );
+        // the thumb is not probed by default; the others are not probed at all
+        assert!(m.fingers[3].probe.is_none() && m.fingers[0].probe.is_none());
+        assert!(e.mu_abs.unwrap() <= 0.05, "mu {:?}", m.mu);
+        assert!(m.duration.probe_s > 0.0);
+        // offline re-estimation reproduces the model exactly
+        assert_eq!(&estimate(&ex.trace, &params(mode).judge(), "t").unwrap(), m);
+    }
+}
+
+#[test]
+fn probe_of_the_thumb_is_judged_against_the_other_fingers() {
+    let mut h = PlaneHand::tilted([0.0, 10.0, 0.0], 0.5);
+    // the thumb's facet turned 12 deg: it does not slip under the centre-bound force
+    let n = nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), 12f64.to_radians())
+        * -Vector3::y();
+    h.facets[3].normal = n;
+    let p = ExploreParams {
+        probe_thumb: true,
+        ..params(SearchMode::Parallel)
+    };
+    let ex = run(&mut h, &p).unwrap();
+    let m = &ex.model;
+    let e = m.errors.as_ref().unwrap();
+    eprintln!(
+        "thumb probe: normal err deg {:?}, mu {:?}",
+        e.normal_deg, m.mu
+    );
+    assert!(!m.fingers[3].slipped_stage1);
+    assert!(m.fingers[3].probe.is_some());
+    assert!(e.normal_deg[3] < 1.0, "{:?}", e.normal_deg);
+    let probe_starts: Vec<&EventRecord> = ex
+        .trace
+        .events
+        .iter()
+        .filter(|e| e.stage == "probe" && e.kind == "trial_start")
+        .collect();
+    let thumb_probe = probe_starts
+        .iter()
+        .find(|e| e.data["searched"] == serde_json::json!([3]))
+        .expect("a thumb probe");
+    assert_eq!(thumb_probe.data["anchors"], serde_json::json!([0, 1, 2]));
+    assert_eq!(&estimate(&ex.trace, &p.judge(), "t").unwrap(), m);
 }
 
 #[test]
@@ -111,7 +191,7 @@ fn mobile_object_and_skewed_slips_stay_accurate() {
 #[test]
 fn no_slip_means_no_search_and_unknown_mu() {
     let mut h = PlaneHand::tilted([40.0, 0.0, -40.0], 0.5);
-    let m = run(&mut h, &params(SearchMode::Parallel)).unwrap().model;
+    let m = run(&mut h, &paper(SearchMode::Parallel)).unwrap().model;
     assert!(m
         .fingers
         .iter()
@@ -538,5 +618,109 @@ fn simulated_campaign() {
                 if times.is_empty() { f64::NAN } else { median(times.clone()) },
             );
         }
+    }
+}
+
+/// A simulated hand that records, each period, every contact's true position in the object frame and
+/// the object's true rotation since the start: the diagnostic of false slips (run with `--ignored`).
+struct Watched {
+    hand: hx::sim::SimHand,
+    /// (t, contact points in the object frame, object rotation angle since the start, rad)
+    log: Vec<(f64, Vec<nalgebra::Point3<f64>>, f64)>,
+    x0: nalgebra::Isometry3<f64>,
+}
+
+impl hx::hand::HandSensors for Watched {
+    fn layout(&self) -> &hx::hand::HandLayout {
+        self.hand.layout()
+    }
+    fn observe(&self) -> hx::hand::Observation {
+        self.hand.observe()
+    }
+    fn advance(&mut self) -> hx::Result<bool> {
+        let r = self.hand.advance()?;
+        let x = self.hand.true_object_pose();
+        let o = self.hand.observe();
+        let pts = o.tips.iter().map(|p| x.inverse() * p).collect();
+        self.log
+            .push((o.t, pts, self.x0.rotation.angle_to(&x.rotation)));
+        Ok(r)
+    }
+}
+impl hx::hand::Hand for Watched {
+    fn command(&mut self, c: &hx::hand::Command) -> hx::Result<()> {
+        self.hand.command(c)
+    }
+}
+
+#[test]
+#[ignore]
+fn diagnose_false_slips() {
+    use hx::hand::HandSensors;
+    let object = std::env::var("HX_OBJECT").unwrap_or_else(|_| "obj1".into());
+    let seed: u64 = std::env::var("HX_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1);
+    let spec = hx::sim::variation::vary(&hx::sim::ObjectSpec::load(&object).unwrap(), seed);
+    let mut hand = hx::sim::SimHand::new(spec, hx::sim::Fidelity::Fingertips, seed).unwrap();
+    hand.pregrasp().unwrap();
+    let x0 = hand.true_object_pose();
+    let mut w = Watched {
+        hand,
+        log: vec![],
+        x0,
+    };
+    let o0 = w.observe();
+    let p0: Vec<_> = o0.tips.iter().map(|p| x0.inverse() * p).collect();
+    let mut trace = Trace::default();
+    let r = explore_into(
+        &mut w,
+        &params(SearchMode::Parallel),
+        &object,
+        None,
+        &mut trace,
+        &mut |p| eprintln!("[{}] {}", p.stage, p.message),
+    );
+    if let Err(e) = &r {
+        eprintln!("stopped: {e}");
+    }
+    for e in &trace.events {
+        if e.kind != "regrasp_start" {
+            eprintln!(
+                "{:.3} {} {} {:?} {}",
+                e.t, e.stage, e.kind, e.finger, e.data
+            );
+        }
+    }
+    // every 10th period: true slip (object frame) per finger (mm) and object rotation (deg)
+    let thumb = w.layout().thumb;
+    for (k, (t, pts, rot)) in w.log.iter().enumerate() {
+        if k % 10 != 0 {
+            continue;
+        }
+        let s: Vec<String> = pts
+            .iter()
+            .zip(&p0)
+            .map(|(p, q)| format!("{:5.2}", (p - q).norm() * 1e3))
+            .collect();
+        let tr = trace.tips.iter().find(|x| x.t >= *t);
+        let rel: Vec<String> = match tr {
+            Some(x) => (0..pts.len())
+                .map(|i| {
+                    let v = |a: &[f64; 3]| nalgebra::Vector3::new(a[0], a[1], a[2]);
+                    let d = (v(&x.position[i]) - v(&x.position[thumb]))
+                        - (v(&trace.tips[0].position[i]) - v(&trace.tips[0].position[thumb]));
+                    format!("{:5.2}", d.norm() * 1e3)
+                })
+                .collect(),
+            None => vec![],
+        };
+        eprintln!(
+            "t {t:.3} true slip mm [{}] thumb-rel mm [{}] rot {:.2} deg",
+            s.join(" "),
+            rel.join(" "),
+            rot.to_degrees()
+        );
     }
 }

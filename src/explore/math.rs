@@ -22,6 +22,69 @@ pub fn relative_displacements(
         .collect()
 }
 
+/// Displacement of `finger` not explained by a rigid motion of the object fitted to the `anchors` (eq. 5
+/// with a rigid reference; an extension of the paper's thumb reference).
+///
+/// The object's small motion from `reference` to `current` is fitted to the anchors' displacements,
+/// `p'_j - p_j = t + w x (p_j - c)` (`c` their centroid), by linear least squares with the minimum-norm
+/// solution (one anchor: a pure translation, the paper's thumb-relative displacement; two: the rotation
+/// about their line is not observed and taken as zero). The finger's displacement minus the fitted motion
+/// at its point is returned. A rotation of the object (which the thumb reference takes for a slip of the
+/// far fingers: 1.3 mm at 70 mm is 1.1 deg) is thus not a slip. The linearisation error is
+/// `|w|^2 r / 2` (0.03 mm for 2 deg at 70 mm). Anchors equal to `finger` or out of range are ignored;
+/// without any anchor the plain displacement is returned.
+pub fn rigid_residual(
+    reference: &[Point3<f64>],
+    current: &[Point3<f64>],
+    finger: usize,
+    anchors: &[usize],
+) -> Vector3<f64> {
+    let refs: Vec<usize> = anchors
+        .iter()
+        .copied()
+        .filter(|&j| j != finger && j < reference.len() && j < current.len())
+        .collect();
+    let d_i = current[finger] - reference[finger];
+    match refs.len() {
+        0 => d_i,
+        1 => {
+            let j = refs[0];
+            d_i - (current[j] - reference[j])
+        }
+        m => {
+            let c = refs
+                .iter()
+                .fold(Vector3::zeros(), |a, &j| a + reference[j].coords)
+                / m as f64;
+            // rows: d_j = t + w x r_j = t - [r_j]x w
+            let mut a = nalgebra::DMatrix::<f64>::zeros(3 * m, 6);
+            let mut b = nalgebra::DVector::<f64>::zeros(3 * m);
+            for (k, &j) in refs.iter().enumerate() {
+                let r = reference[j].coords - c;
+                let d = current[j] - reference[j];
+                let sk = r.cross_matrix();
+                for row in 0..3 {
+                    a[(3 * k + row, row)] = 1.0;
+                    for col in 0..3 {
+                        a[(3 * k + row, 3 + col)] = -sk[(row, col)];
+                    }
+                    b[3 * k + row] = d[row];
+                }
+            }
+            let svd = a.svd(true, true);
+            let smax = svd.singular_values.max();
+            let x = match svd.solve(&b, smax * 1e-9) {
+                Ok(x) => x,
+                Err(_) => return d_i - (current[refs[0]] - reference[refs[0]]),
+            };
+            let t = Vector3::new(x[0], x[1], x[2]);
+            let w = Vector3::new(x[3], x[4], x[5]);
+            let r_i = reference[finger].coords - c;
+            d_i - (t + w.cross(&r_i))
+        }
+    }
+}
+
 /// Slip test of eq. 5: `H(||v|| > a_slip)` on a thumb-relative displacement.
 pub fn is_slip(displacement: &Vector3<f64>, a_slip: f64) -> bool {
     displacement.norm() > a_slip
@@ -124,6 +187,39 @@ mod tests {
         let d = relative_displacements(&p0, &p2, 2);
         assert!(is_slip(&d[1], 0.0013));
         assert!(!is_slip(&d[0], 0.0013));
+    }
+
+    #[test]
+    fn object_rotation_is_not_a_slip_with_a_rigid_reference() {
+        // four contacts 60-70 mm apart; the object turns 2 deg about a vertical axis and shifts 1 mm
+        let p0 = vec![
+            Point3::new(0.035, 0.028, 0.0),
+            Point3::new(0.036, 0.0, 0.0),
+            Point3::new(0.027, -0.028, 0.0),
+            Point3::new(-0.035, 0.0, 0.0),
+        ];
+        let rot = Rotation3::from_axis_angle(&Vector3::z_axis(), 2f64.to_radians());
+        let shift = Vector3::new(0.001, -0.0005, 0.0002);
+        let c = Point3::new(0.01, 0.0, 0.0);
+        let p1: Vec<_> = p0.iter().map(|p| c + rot * (p - c) + shift).collect();
+        // the thumb reference sees a slip of the index (about 2.2 mm)
+        let thumb_rel = rigid_residual(&p0, &p1, 0, &[3]);
+        assert!(is_slip(&thumb_rel, 0.0013), "{}", thumb_rel.norm());
+        // two or three anchors in the plane of the rotation explain it
+        for anchors in [vec![2, 3], vec![1, 2, 3], vec![1, 3]] {
+            let r = rigid_residual(&p0, &p1, 0, &anchors);
+            assert!(r.norm() < 1e-4, "{anchors:?}: {}", r.norm());
+        }
+        // a true slip of the index on top of the rotation is seen in full
+        let mut p2 = p1.clone();
+        let slip = Vector3::new(0.0, -0.0015, 0.0005);
+        p2[0] += slip;
+        let r = rigid_residual(&p0, &p2, 0, &[1, 2, 3]);
+        assert!((r - slip).norm() < 1e-4, "{r:?}");
+        // one anchor is the thumb-relative displacement of eq. 5; the finger itself is no anchor
+        let d = relative_displacements(&p0, &p2, 3);
+        assert!((rigid_residual(&p0, &p2, 0, &[3]) - d[0]).norm() < 1e-15);
+        assert!((rigid_residual(&p0, &p2, 0, &[0, 3]) - d[0]).norm() < 1e-15);
     }
 
     #[test]

@@ -63,6 +63,18 @@ pub struct FramePose {
     pub orientation: [f64; 4],
 }
 
+/// The probe that slipped a finger that did not slip in stage 1.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProbeModel {
+    /// The tilted force direction that slipped (unit, palm frame); the reference of the stage-2 search.
+    pub direction: [f64; 3],
+    /// Its angle from the centre-bound direction (rad).
+    pub tilt: f64,
+    /// The slip vector, relative to the probe's anchors (m, palm frame).
+    pub slip_vector: [f64; 3],
+}
+
 /// One stage-2 visit: the force/normal angle tried and whether the finger slipped.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -94,6 +106,10 @@ pub struct FingerModel {
     pub normal: [f64; 3],
     /// The same normal in the object frame.
     pub normal_object: [f64; 3],
+    /// The probe that gave the normal of a finger that did not slip in stage 1 (an extension of the
+    /// paper, see docs/explore.md); absent when the finger was not probed or its probes did not slip.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub probe: Option<ProbeModel>,
     /// Stage-2 search history, in order.
     pub search: Vec<SearchStep>,
     /// Minimum slipping angle (rad): the smallest slipping force/normal angle, the stage-1 one included.
@@ -128,6 +144,9 @@ pub struct Durations {
     pub stage1_s: f64,
     /// Stage 2 (search trials, their regrasps, the final regrasp).
     pub stage2_s: f64,
+    /// Probes of the fingers that did not slip in stage 1, with their regrasps (0 without probes).
+    #[serde(default)]
+    pub probe_s: f64,
 }
 
 /// Object motion during the exploration, relative to its pose at the start.
@@ -389,6 +408,18 @@ impl ContactModel {
             if let Some(s) = &f.slip_vector {
                 check_finite(src, &p("slip_vector"), s)?;
             }
+            if let Some(pr) = &f.probe {
+                unit_check(src, &p("probe.direction"), &pr.direction)?;
+                check_finite(src, &p("probe.slip_vector"), &pr.slip_vector)?;
+                if !(0.0..=std::f64::consts::PI).contains(&pr.tilt) {
+                    return Err(Error::invalid_found(
+                        src,
+                        p("probe.tilt"),
+                        "an angle in [0, pi] rad",
+                        pr.tilt,
+                    ));
+                }
+            }
             for (k, s) in f.search.iter().enumerate() {
                 check_finite(src, &p(&format!("search[{k}].angle")), &[s.angle])?;
                 if !(0.0..=std::f64::consts::PI).contains(&s.angle) {
@@ -437,7 +468,11 @@ impl ContactModel {
             ));
         }
         let d = &self.duration;
-        check_finite(src, "duration", &[d.total_s, d.stage1_s, d.stage2_s])?;
+        check_finite(
+            src,
+            "duration",
+            &[d.total_s, d.stage1_s, d.stage2_s, d.probe_s],
+        )?;
         let o = &self.object_displacement;
         check_finite(
             src,

@@ -88,6 +88,27 @@ pub struct ExploreParams {
     pub touch_grace_s: f64,
     /// Stage-2 search mode.
     pub mode: SearchMode,
+    /// Stage 1 in rounds (extension): a round ends at the first slip, the slipped fingers are switched to
+    /// their normals and regrasped, and a new round judges the others (false: one trial, the paper).
+    pub stage1_rounds: bool,
+    /// Judge slips relative to the rigid motion of the trial's anchors (extension: the fingers not judged
+    /// in the trial, which press inside their cones) instead of the thumb alone (false: the paper).
+    pub rigid_reference: bool,
+    /// Probe the fingers that did not slip in stage 1, the thumb included (extension): a force tilted from
+    /// the centre-bound direction until the finger slips gives its normal by eq. 2 (false: the paper).
+    pub probe: bool,
+    /// Probe the thumb too (judged relative to the other fingers).
+    pub probe_thumb: bool,
+    /// Largest probe tilt from the centre-bound direction (rad); the tilt is
+    /// `min(probe_tilt_factor * smallest stage-1 slip angle, probe_tilt_max)`.
+    pub probe_tilt_max: f64,
+    /// Probe tilt in units of the smallest stage-1 slip angle (> 0). That angle exceeds the cone's
+    /// half-angle, so with a factor >= 1 one of two opposite azimuths slips for sure (the force is then at
+    /// least the tilt from the normal); a factor >= 2 slips at any azimuth but pushes the object harder.
+    pub probe_tilt_factor: f64,
+    /// Probe azimuths tried (one trial each, in the order 0, 180, 90, 270, 45, 225, 135, 315 deg about the
+    /// centre-bound direction) until the finger slips; 1..=8.
+    pub probe_azimuths: usize,
 }
 
 impl Default for ExploreParams {
@@ -107,11 +128,29 @@ impl Default for ExploreParams {
             max_object_displacement: 10e-3,
             touch_grace_s: 0.05,
             mode: SearchMode::Parallel,
+            stage1_rounds: false,
+            rigid_reference: true,
+            probe: true,
+            probe_thumb: false,
+            probe_tilt_max: 60f64.to_radians(),
+            probe_tilt_factor: 1.0,
+            probe_azimuths: 4,
         }
     }
 }
 
 impl ExploreParams {
+    /// The paper's procedure (Alg. 1-2) without hx's extensions: one stage-1 trial, slips relative to the
+    /// thumb, no probes (the fingers that do not slip in stage 1 keep their centre-bound direction).
+    pub fn paper() -> ExploreParams {
+        ExploreParams {
+            stage1_rounds: false,
+            rigid_reference: false,
+            probe: false,
+            ..Default::default()
+        }
+    }
+
     /// The parameters that decide the model from the observations.
     pub fn judge(&self) -> JudgeParams {
         JudgeParams {
@@ -133,6 +172,7 @@ impl ExploreParams {
             ("regrasp_timeout_s", self.regrasp_timeout_s),
             ("regrasp_speed", self.regrasp_speed),
             ("max_object_displacement", self.max_object_displacement),
+            ("probe_tilt_factor", self.probe_tilt_factor),
         ];
         for (f, v) in pos {
             if !(v.is_finite() && v > 0.0) {
@@ -163,6 +203,25 @@ impl ExploreParams {
                 self.search_steps,
             ));
         }
+        if !(self.probe_tilt_max.is_finite()
+            && self.probe_tilt_max > 0.0
+            && self.probe_tilt_max < std::f64::consts::FRAC_PI_2)
+        {
+            return Err(Error::invalid_found(
+                src,
+                "probe_tilt_max",
+                "an angle in (0, pi/2) rad",
+                self.probe_tilt_max,
+            ));
+        }
+        if self.probe_azimuths == 0 || self.probe_azimuths > PROBE_AZIMUTHS.len() {
+            return Err(Error::invalid_found(
+                src,
+                "probe_azimuths",
+                "1..=8",
+                self.probe_azimuths,
+            ));
+        }
         if self.settle_s >= self.trial_hold_s {
             return Err(Error::invalid_found(
                 src,
@@ -173,6 +232,24 @@ impl ExploreParams {
         }
         Ok(())
     }
+}
+
+/// The probe azimuths about the centre-bound direction (deg), in the order tried: opposite pairs first.
+const PROBE_AZIMUTHS: [f64; 8] = [0.0, 180.0, 90.0, 270.0, 45.0, 225.0, 135.0, 315.0];
+
+/// The probe direction: `f_c` tilted by `tilt` toward the azimuth `azimuth` about it (rad). The azimuth is
+/// measured from `e1 = f_c x a`, `a` the palm axis least aligned with `f_c`, toward `e2 = f_c x e1`.
+pub fn probe_direction(f_c: &Vector3<f64>, tilt: f64, azimuth: f64) -> Vector3<f64> {
+    let f = f_c.normalize();
+    let axes = [Vector3::x(), Vector3::y(), Vector3::z()];
+    let a = axes
+        .iter()
+        .min_by(|p, q| f.dot(p).abs().total_cmp(&f.dot(q).abs()))
+        .copied()
+        .unwrap_or_else(Vector3::x);
+    let e1 = f.cross(&a).normalize();
+    let e2 = f.cross(&e1);
+    (f * tilt.cos() + (e1 * azimuth.cos() + e2 * azimuth.sin()) * tilt.sin()).normalize()
 }
 
 /// Parses a distance: a number in metres (`0.0015`) or a number with a unit `m`, `cm` or `mm`
@@ -312,6 +389,9 @@ pub fn explore_into<H: Hand + ?Sized>(
             search_steps: params.search_steps,
             slip_threshold: Some(params.slip_threshold),
             settle_s: Some(params.settle_s),
+            stage1_rounds: Some(params.stage1_rounds),
+            rigid_reference: Some(params.rigid_reference),
+            probe: Some(params.probe),
         })
         .map_err(|e| Error::failed(format!("start event: {e}")))?,
     );
@@ -335,7 +415,8 @@ pub fn explore_into<H: Hand + ?Sized>(
     // The online decisions and the model come from the same function: a mismatch is a bug.
     for (i, f) in model.fingers.iter().enumerate() {
         let got: Vec<bool> = f.search.iter().map(|s| s.slipped).collect();
-        if f.slipped_stage1 != online[i].0 || got != online[i].1 {
+        if f.slipped_stage1 != online[i].0 || f.probe.is_some() != online[i].1 || got != online[i].2
+        {
             return Err(Error::failed(format!(
                 "internal: online slip decisions of {} differ from the estimate",
                 f.name
@@ -345,9 +426,10 @@ pub fn explore_into<H: Hand + ?Sized>(
     (ex.progress)(&Progress {
         stage: "explore".into(),
         message: format!(
-            "done in {:.2} s sim time (stage 1 {:.2} s, stage 2 {:.2} s, {} trials), mu = {}",
+            "done in {:.2} s sim time (stage 1 {:.2} s, probes {:.2} s, stage 2 {:.2} s, {} trials), mu = {}",
             model.duration.total_s,
             model.duration.stage1_s,
+            model.duration.probe_s,
             model.duration.stage2_s,
             model.trials,
             model
@@ -379,8 +461,8 @@ fn centre_of(tips: &[Point3<f64>]) -> Result<Point3<f64>> {
     Ok(Point3::from(f.translation.vector))
 }
 
-/// Per finger: (slipped in stage 1, stage-2 slip outcomes).
-type Online = Vec<(bool, Vec<bool>)>;
+/// Per finger: (slipped in stage 1, a probe slipped, stage-2 slip outcomes).
+type Online = Vec<(bool, bool, Vec<bool>)>;
 
 impl<H: Hand + ?Sized> Explorer<'_, H> {
     fn event(&mut self, stage: &str, kind: &str, finger: Option<usize>, data: serde_json::Value) {
@@ -486,16 +568,35 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
         Ok(b.forces)
     }
 
-    /// Position control back to the initial contacts (relative to the thumb, which holds still), pressing
-    /// along `dirs` with balanced forces.
-    fn regrasp(&mut self, stage: &str, dirs: &[Vector3<f64>]) -> Result<()> {
+    /// Position control back to the initial contacts, relative to the mean displacement of `refs` since
+    /// the start (the thumb, which holds still, unless it was the finger moved), pressing along `dirs`
+    /// with balanced forces.
+    fn regrasp(&mut self, stage: &str, dirs: &[Vector3<f64>], refs: &[usize]) -> Result<()> {
+        let base = self.init.clone();
+        self.regrasp_to(stage, dirs, refs, &base)
+    }
+
+    /// [`Self::regrasp`] to the contacts `base` (moved by the mean displacement of `refs` since `base`).
+    fn regrasp_to(
+        &mut self,
+        stage: &str,
+        dirs: &[Vector3<f64>],
+        refs: &[usize],
+        base: &[Point3<f64>],
+    ) -> Result<()> {
         self.event(stage, "regrasp_start", None, json!({}));
         let t0 = self.obs.t;
         let forces = self.balanced(dirs)?;
-        let th = self.obs.tips[self.thumb];
-        let goals: Vec<Point3<f64>> = (0..self.n)
-            .map(|i| th + (self.init[i] - self.init[self.thumb]))
-            .collect();
+        let refs: Vec<usize> = if refs.is_empty() {
+            vec![self.thumb]
+        } else {
+            refs.to_vec()
+        };
+        let shift = refs
+            .iter()
+            .fold(Vector3::zeros(), |a, &j| a + (self.obs.tips[j] - base[j]))
+            / refs.len() as f64;
+        let goals: Vec<Point3<f64>> = (0..self.n).map(|i| base[i] + shift).collect();
         // rate-limited set points, from where the contacts are to the goals
         let mut set = self.obs.tips.clone();
         let max_step = self.p.regrasp_speed * self.hand.layout().dt;
@@ -543,13 +644,16 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
     /// One force trial: `dirs` for every finger, balanced; the `searched` fingers are judged for slip and
     /// a slipping one is switched to `safe(i, slip)`. Ends when every searched finger slipped or after
     /// `hold` s. Returns the slip vector of each finger (None: no slip).
+    #[allow(clippy::too_many_arguments)]
     fn trial(
         &mut self,
         stage: &str,
         index: usize,
         mut dirs: Vec<Vector3<f64>>,
         searched: &[usize],
+        anchors: &[usize],
         hold: f64,
+        end_on_first: bool,
         safe: &dyn Fn(usize, &Vector3<f64>) -> Vector3<f64>,
     ) -> Result<Vec<Option<Vector3<f64>>>> {
         let t_start = self.obs.t;
@@ -560,6 +664,7 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
             json!({
                 "trial": index,
                 "searched": searched,
+                "anchors": anchors,
                 "directions": dirs.iter().map(arr).collect::<Vec<_>>(),
             }),
         );
@@ -580,7 +685,7 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                             continue;
                         }
                         if let Some(d) =
-                            slip_at(r, &self.sample, i, self.thumb, self.p.slip_threshold)
+                            slip_relative(r, &self.sample, i, anchors, self.p.slip_threshold)
                         {
                             slips[i] = Some(d);
                             dirs[i] = safe(i, &d);
@@ -599,7 +704,11 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                 }
             }
             let all = searched.iter().all(|&i| slips[i].is_some());
-            if (all && !searched.is_empty()) || self.obs.t - t_start >= hold {
+            let any = searched.iter().any(|&i| slips[i].is_some());
+            if (all && !searched.is_empty())
+                || (end_on_first && any)
+                || self.obs.t - t_start >= hold
+            {
                 self.event(stage, "trial_end", None, json!({ "trial": index }));
                 return Ok(slips);
             }
@@ -612,10 +721,64 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
         }
     }
 
+    /// The anchors of a trial that judges `group`: every other finger with a rigid reference (they press
+    /// inside their cones), else the thumb (the paper), or the first other finger when the thumb is judged.
+    fn anchors_for(&self, group: &[usize]) -> Vec<usize> {
+        let others = (0..self.n).filter(|i| !group.contains(i));
+        if self.p.rigid_reference {
+            others.collect()
+        } else if !group.contains(&self.thumb) {
+            vec![self.thumb]
+        } else {
+            others.take(1).collect()
+        }
+    }
+
+    /// The regrasp reference after a trial: the thumb, unless it was judged (then the trial's anchors).
+    fn regrasp_refs(&self, group: &[usize], anchors: &[usize]) -> Vec<usize> {
+        if group.contains(&self.thumb) {
+            anchors.to_vec()
+        } else {
+            vec![self.thumb]
+        }
+    }
+
+    /// The stage-2 groups: one finger each (sequential); in parallel, the non-thumb fingers together and the
+    /// thumb (if it was probed) alone.
+    fn groups(&self, searched: &[usize]) -> Vec<Vec<usize>> {
+        match self.p.mode {
+            SearchMode::Sequential => searched.iter().map(|&i| vec![i]).collect(),
+            SearchMode::Parallel => {
+                let rest: Vec<usize> = searched
+                    .iter()
+                    .copied()
+                    .filter(|&i| i != self.thumb)
+                    .collect();
+                let mut g = vec![];
+                if !rest.is_empty() {
+                    g.push(rest);
+                }
+                if searched.contains(&self.thumb) {
+                    g.push(vec![self.thumb]);
+                }
+                g
+            }
+        }
+    }
+
     fn run(&mut self) -> Result<Online> {
         let n = self.n;
         let thumb = self.thumb;
         let names = self.hand.layout().fingers.clone();
+        let list = |v: &[usize]| {
+            if v.is_empty() {
+                return "none".to_string();
+            }
+            v.iter()
+                .map(|&i| names[i].as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
         // Stage 1 (Alg. 1): centre-bound forces toward the virtual frame origin.
         let centre = centre_of(&self.init)?;
         let mut f_c = Vec::with_capacity(n);
@@ -625,78 +788,173 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
             })?;
             f_c.push(d);
         }
-        let judged: Vec<usize> = (0..n).filter(|&i| i != thumb).collect();
-        let fc = f_c.clone();
-        let safe1 = move |i: usize, d: &Vector3<f64>| {
-            stage1_outcome(&fc[i], Some(*d))
-                .map(|o| o.1)
-                .unwrap_or(fc[i])
-        };
         self.say(
             "stage1",
             format!("centre-bound grasp, up to {:.1} s", self.p.stage1_hold_s),
         );
-        let s1 = self.trial(
-            "stage1",
-            0,
-            f_c.clone(),
-            &judged,
-            self.p.stage1_hold_s,
-            &safe1,
-        )?;
-        let outcome: Vec<Option<(Vector3<f64>, Vector3<f64>)>> =
-            (0..n).map(|i| stage1_outcome(&f_c[i], s1[i])).collect();
-        let normals: Vec<Vector3<f64>> = (0..n)
-            .map(|i| outcome[i].map(|o| o.1).unwrap_or(f_c[i]))
-            .collect();
-        let slipping: Vec<usize> = (0..n).filter(|&i| outcome[i].is_some()).collect();
-        self.regrasp("stage1", &normals)?;
-        let list = |v: &[usize]| {
-            v.iter()
-                .map(|&i| names[i].as_str())
-                .collect::<Vec<_>>()
-                .join(", ")
-        };
-        self.say(
-            "stage1",
-            format!(
-                "{} slipped: {}; normals estimated, regrasped along them",
-                slipping.len(),
-                if slipping.is_empty() {
-                    "none".into()
-                } else {
-                    list(&slipping)
+        let mut normals = f_c.clone();
+        let mut slip1 = vec![false; n];
+        let mut pending: Vec<usize> = (0..n).filter(|&i| i != thumb).collect();
+        let mut held = 0.0;
+        let mut round = 0;
+        loop {
+            let anchors = self.anchors_for(&pending);
+            let fc = f_c.clone();
+            let safe1 = move |i: usize, d: &Vector3<f64>| {
+                stage1_outcome(&fc[i], Some(*d))
+                    .map(|o| o.1)
+                    .unwrap_or(fc[i])
+            };
+            // the rounds share the stage-1 hold (each at least one stage-2 trial long)
+            let hold = if round == 0 {
+                self.p.stage1_hold_s
+            } else {
+                (self.p.stage1_hold_s - held).max(self.p.trial_hold_s)
+            };
+            let t0 = self.obs.t;
+            let s1 = self.trial(
+                "stage1",
+                round,
+                normals.clone(),
+                &pending,
+                &anchors,
+                hold,
+                self.p.stage1_rounds,
+                &safe1,
+            )?;
+            held += self.obs.t - t0;
+            let mut new = vec![];
+            for &i in &pending {
+                if let Some((_, nrm)) = stage1_outcome(&f_c[i], s1[i]) {
+                    normals[i] = nrm;
+                    slip1[i] = true;
+                    new.push(i);
                 }
-            ),
-        );
-        // Stage 2 (Alg. 2): binary search of the cone edge for each slipping finger.
-        let mut online: Online = (0..n).map(|i| (outcome[i].is_some(), vec![])).collect();
-        let groups: Vec<Vec<usize>> = match self.p.mode {
-            SearchMode::Parallel if !slipping.is_empty() => vec![slipping.clone()],
-            SearchMode::Parallel => vec![],
-            SearchMode::Sequential => slipping.iter().map(|&i| vec![i]).collect(),
-        };
+            }
+            pending.retain(|&i| !slip1[i]);
+            self.regrasp("stage1", &normals, &[thumb])?;
+            self.say(
+                "stage1",
+                format!(
+                    "round {}: slipped: {}; normals estimated, regrasped along them",
+                    round + 1,
+                    list(&new)
+                ),
+            );
+            round += 1;
+            if !self.p.stage1_rounds || new.is_empty() || pending.is_empty() {
+                break;
+            }
+        }
+        // Probes (extension): tilt the force of each finger that did not slip until it slips.
+        let mut probed = vec![false; n];
+        let mut search_ref = f_c.clone();
+        if self.p.probe {
+            let theta_min = (0..n)
+                .filter(|&i| slip1[i])
+                .map(|i| math::angle_between(&f_c[i], &normals[i]))
+                .fold(f64::INFINITY, f64::min);
+            let tilt = (self.p.probe_tilt_factor * theta_min).min(self.p.probe_tilt_max);
+            let mut targets: Vec<usize> = (0..n).filter(|&i| !slip1[i] && i != thumb).collect();
+            if self.p.probe_thumb {
+                targets.push(thumb);
+            }
+            let mut index = 0;
+            for &j in &targets {
+                let anchors = self.anchors_for(&[j]);
+                let refs = self.regrasp_refs(&[j], &anchors);
+                for az in PROBE_AZIMUTHS.iter().take(self.p.probe_azimuths) {
+                    let d = probe_direction(&f_c[j], tilt, az.to_radians());
+                    let mut dirs = normals.clone();
+                    dirs[j] = d;
+                    let fcj = f_c[j];
+                    let safe = move |_: usize, s: &Vector3<f64>| {
+                        stage1_outcome(&d, Some(*s)).map(|o| o.1).unwrap_or(fcj)
+                    };
+                    let before = self.obs.tips.clone();
+                    let s = self.trial(
+                        "probe",
+                        index,
+                        dirs,
+                        &[j],
+                        &anchors,
+                        self.p.trial_hold_s,
+                        false,
+                        &safe,
+                    )?;
+                    index += 1;
+                    let got = stage1_outcome(&d, s[j]);
+                    if let Some((_, nrm)) = got {
+                        normals[j] = nrm;
+                        probed[j] = true;
+                        search_ref[j] = d;
+                    }
+                    if j == thumb {
+                        // the thumb slid: back to its point before the probe, the others hold
+                        self.regrasp_to("probe", &normals, &refs, &before)?;
+                    } else {
+                        self.regrasp("probe", &normals, &refs)?;
+                    }
+                    self.say(
+                        "probe",
+                        format!(
+                            "{} tilted {:.1} deg at azimuth {az:.0} deg: {}",
+                            names[j],
+                            tilt.to_degrees(),
+                            if got.is_some() {
+                                "slipped, normal estimated"
+                            } else {
+                                "no slip"
+                            }
+                        ),
+                    );
+                    if got.is_some() {
+                        break;
+                    }
+                }
+            }
+        }
+        // Stage 2 (Alg. 2): binary search of the cone edge for each finger with a normal from a slip.
+        let searched: Vec<usize> = (0..n).filter(|&i| slip1[i] || probed[i]).collect();
+        let mut online: Online = (0..n).map(|i| (slip1[i], probed[i], vec![])).collect();
+        let groups = self.groups(&searched);
         let theta0: Vec<f64> = (0..n)
-            .map(|i| math::angle_between(&f_c[i], &normals[i]))
+            .map(|i| math::angle_between(&search_ref[i], &normals[i]))
             .collect();
         let nn = normals.clone();
         let safe2 = move |i: usize, _: &Vector3<f64>| nn[i];
         let mut index = 0;
         for group in &groups {
+            let anchors = self.anchors_for(group);
+            let refs = self.regrasp_refs(group, &anchors);
             for step in 0..self.p.search_steps {
                 let mut dirs = normals.clone();
                 for &i in group {
-                    let a = *math::search_angles(theta0[i], &online[i].1, self.p.search_steps)
+                    let a = *math::search_angles(theta0[i], &online[i].2, self.p.search_steps)
                         .last()
                         .ok_or_else(|| Error::failed("internal: empty search"))?;
-                    dirs[i] = math::search_direction(&normals[i], &f_c[i], a);
+                    dirs[i] = math::search_direction(&normals[i], &search_ref[i], a);
                 }
                 index += 1;
-                let s = self.trial("stage2", index, dirs, group, self.p.trial_hold_s, &safe2)?;
+                let before = self.obs.tips.clone();
+                let s = self.trial(
+                    "stage2",
+                    index,
+                    dirs,
+                    group,
+                    &anchors,
+                    self.p.trial_hold_s,
+                    false,
+                    &safe2,
+                )?;
                 for &i in group {
-                    online[i].1.push(s[i].is_some());
+                    online[i].2.push(s[i].is_some());
                 }
-                self.regrasp("stage2", &normals)?;
+                if group.contains(&thumb) {
+                    self.regrasp_to("stage2", &normals, &refs, &before)?;
+                } else {
+                    self.regrasp("stage2", &normals, &refs)?;
+                }
                 self.say(
                     "stage2",
                     format!(

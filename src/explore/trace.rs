@@ -106,6 +106,22 @@ pub fn slip_at(
     math::is_slip(&d, a_slip).then_some(d)
 }
 
+/// The per-sample slip test with a rigid reference (eq. 5 extended): `Some(displacement)` if `finger` has
+/// moved more than `a_slip` from `reference` beyond the object's rigid motion fitted to the `anchors`
+/// ([`math::rigid_residual`]; one anchor, the thumb, is the paper's thumb-relative test).
+pub fn slip_relative(
+    reference: &TipSample,
+    sample: &TipSample,
+    finger: usize,
+    anchors: &[usize],
+    a_slip: f64,
+) -> Option<Vector3<f64>> {
+    let p0: Vec<Point3<f64>> = reference.position.iter().map(pt).collect();
+    let p1: Vec<Point3<f64>> = sample.position.iter().map(pt).collect();
+    let d = math::rigid_residual(&p0, &p1, finger, anchors);
+    math::is_slip(&d, a_slip).then_some(d)
+}
+
 /// True when a sample at time `t` is the slip reference of a trial started at `t_start`.
 pub fn is_reference_time(t: f64, t_start: f64, settle_s: f64) -> bool {
     t >= t_start + settle_s
@@ -118,6 +134,8 @@ struct Trial {
     t_start: f64,
     t_end: f64,
     searched: Vec<usize>,
+    /// The fingers whose rigid motion is the slip reference (the thumb in logs without `anchors`).
+    anchors: Vec<usize>,
     directions: Vec<Vector3<f64>>,
     /// Time of the online slip event of each finger in this trial (its force was changed then).
     stops: Vec<Option<f64>>,
@@ -177,6 +195,15 @@ pub(crate) struct StartData {
     /// The online settling time (s), used by re-estimation (0 when absent).
     #[serde(default)]
     pub settle_s: Option<f64>,
+    /// Extensions used online (informative; the trial events carry what re-estimation needs).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stage1_rounds: Option<bool>,
+    /// Slips judged relative to the anchors' rigid motion.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rigid_reference: Option<bool>,
+    /// Probes of the fingers that did not slip in stage 1.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub probe: Option<bool>,
 }
 
 /// Overrides of a re-estimation; `None` keeps what the recorded exploration used.
@@ -308,11 +335,23 @@ pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactMode
             .get("searched")
             .and_then(|v| serde_json::from_value(v.clone()).ok())
             .ok_or_else(|| field_err(src, &field, "`searched`: finger indices"))?;
-        if searched.iter().any(|&i| i >= n || i == sd.thumb) {
+        let anchors: Vec<usize> = match e.data.get("anchors") {
+            None => vec![sd.thumb],
+            Some(v) => serde_json::from_value(v.clone())
+                .map_err(|_| field_err(src, &field, "`anchors`: finger indices"))?,
+        };
+        if anchors.is_empty() || anchors.iter().any(|&i| i >= n) {
             return Err(field_err(
                 src,
                 &field,
-                "searched fingers: indices below the finger count, not the thumb",
+                "anchors: at least one finger index below the finger count",
+            ));
+        }
+        if searched.iter().any(|&i| i >= n || anchors.contains(&i)) {
+            return Err(field_err(
+                src,
+                &field,
+                "searched fingers: indices below the finger count, none of them an anchor (the thumb by default)",
             ));
         }
         let directions = parse_dirs(
@@ -342,20 +381,20 @@ pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactMode
             t_start: e.t,
             t_end,
             searched,
+            anchors,
             directions,
             stops,
         });
     }
     let stage1: Vec<&Trial> = trials.iter().filter(|t| t.stage == "stage1").collect();
-    if stage1.len() != 1 {
+    if stage1.is_empty() {
         return Err(Error::invalid_found(
             src,
             "/events",
-            "exactly one `stage1` trial",
-            stage1.len(),
+            "at least one `stage1` trial",
+            0,
         ));
     }
-    let s1 = stage1[0];
     let judge = |tr: &Trial, i: usize| -> Option<Vector3<f64>> {
         let stop = tr.stops[i].unwrap_or(f64::INFINITY).min(tr.t_end);
         let mut win = trace
@@ -363,7 +402,7 @@ pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactMode
             .iter()
             .filter(|s| s.t >= tr.t_start && s.t <= stop);
         let reference = win.find(|s| is_reference_time(s.t, tr.t_start, p.settle_s))?;
-        win.find_map(|s| slip_at(reference, s, i, sd.thumb, p.slip_threshold))
+        win.find_map(|s| slip_relative(reference, s, i, &tr.anchors, p.slip_threshold))
     };
     // initial contacts: the first reading at or after the start event
     let first = trace
@@ -376,21 +415,39 @@ pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactMode
     let inv = frame.inverse();
 
     let mut fingers = vec![];
-    let mut n_trials = 1;
     #[allow(clippy::needless_range_loop)] // i indexes fingers in several parallel arrays
     for i in 0..n {
-        let f_c = s1.directions[i];
-        let slip = if s1.searched.contains(&i) {
-            judge(s1, i)
-        } else {
-            None
-        };
-        let outcome = stage1_outcome(&f_c, slip);
+        let f_c = stage1[0].directions[i];
+        // stage 1 (one trial, or rounds): the first slip of the finger
+        let mut outcome = None;
+        for tr in stage1.iter().filter(|t| t.searched.contains(&i)) {
+            if let Some(o) = stage1_outcome(&tr.directions[i], judge(tr, i)) {
+                outcome = Some(o);
+                break;
+            }
+        }
         let slipped = outcome.is_some();
-        let normal = outcome.map(|o| o.1).unwrap_or(f_c);
+        // probes of a finger that did not slip: the first probe that slipped gives the normal
+        let mut probe = None;
+        if !slipped {
+            for tr in trials
+                .iter()
+                .filter(|t| t.stage == "probe" && t.searched.contains(&i))
+            {
+                if let Some((d, nrm)) = stage1_outcome(&tr.directions[i], judge(tr, i)) {
+                    probe = Some((tr.directions[i], d, nrm));
+                    break;
+                }
+            }
+        }
+        let (normal, search_ref) = match (outcome, probe) {
+            (Some(o), _) => (o.1, f_c),
+            (None, Some((dir, _, nrm))) => (nrm, dir),
+            (None, None) => (f_c, f_c),
+        };
         let mut search = vec![];
         let mut alpha_mu = None;
-        if slipped {
+        if slipped || probe.is_some() {
             for tr in trials
                 .iter()
                 .filter(|t| t.stage == "stage2" && t.searched.contains(&i))
@@ -402,7 +459,9 @@ pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactMode
                 });
             }
             let h: Vec<(f64, bool)> = search.iter().map(|s| (s.angle, s.slipped)).collect();
-            alpha_mu = Some(math::min_slip_angle(math::angle_between(&f_c, &normal), &h));
+            let a = math::min_slip_angle(math::angle_between(&search_ref, &normal), &h);
+            // a probe's tilt can reach the cone's complement; no cone angle at or beyond pi/2
+            alpha_mu = (a < std::f64::consts::FRAC_PI_2).then_some(a);
         }
         fingers.push(FingerModel {
             name: sd.fingers[i].clone(),
@@ -413,12 +472,17 @@ pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactMode
             slip_vector: outcome.map(|o| arr(&o.0)),
             normal: arr(&normal),
             normal_object: arr(&(inv.rotation * normal)),
+            probe: probe.map(|(dir, d, _)| ProbeModel {
+                direction: arr(&dir),
+                tilt: math::angle_between(&dir, &f_c),
+                slip_vector: arr(&d),
+            }),
             search,
             alpha_mu,
             mu: alpha_mu.map(math::mu_of_angle),
         });
     }
-    n_trials += trials.iter().filter(|t| t.stage == "stage2").count();
+    let n_trials = trials.len();
     let mu = overall_mu(&fingers);
 
     let stage_span = |stage: &str| {
@@ -474,6 +538,7 @@ pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactMode
             total_s: end.t - start.t,
             stage1_s: stage_span("stage1"),
             stage2_s: stage_span("stage2"),
+            probe_s: stage_span("probe"),
         },
         trials: n_trials,
         object_displacement,

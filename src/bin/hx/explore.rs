@@ -27,6 +27,21 @@ pub struct Args {
     /// Simulator fidelity: fingertips or articulated.
     #[arg(long, default_value = "fingertips")]
     fidelity: String,
+    /// The paper's procedure without hx's extensions (one stage-1 trial, thumb reference, no probes).
+    #[arg(long)]
+    paper: bool,
+    /// No probes of the fingers that did not slip in stage 1.
+    #[arg(long)]
+    no_probe: bool,
+    /// Probe the thumb too (relative to the other fingers; off by default: it pushes the object).
+    #[arg(long)]
+    probe_thumb: bool,
+    /// Stage 1 in rounds (a round ends at the first slip; off by default: see docs/explore.md).
+    #[arg(long)]
+    rounds: bool,
+    /// Slips relative to the thumb alone (no rigid reference of the anchors).
+    #[arg(long)]
+    thumb_reference: bool,
     /// Where to write the contact model (JSON); without it only the summary is printed.
     #[arg(short = 'o', long)]
     output: Option<PathBuf>,
@@ -41,10 +56,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .transpose()?;
     let model = match &args.object {
         Some(object) => {
+            let base = if args.paper {
+                hx::explore::ExploreParams::paper()
+            } else {
+                hx::explore::ExploreParams::default()
+            };
             let mut params = hx::explore::ExploreParams {
                 mode: hx::explore::SearchMode::parse(&args.mode)?,
-                ..Default::default()
+                ..base
             };
+            params.probe &= !args.no_probe;
+            params.probe_thumb = args.probe_thumb && params.probe;
+            params.stage1_rounds |= args.rounds;
+            params.rigid_reference &= !args.thumb_reference;
             if let Some(a) = slip_threshold {
                 params.slip_threshold = a;
             }
