@@ -146,6 +146,113 @@ fn probe_of_the_thumb_is_judged_against_the_other_fingers() {
     assert_eq!(&estimate(&ex.trace, &p.judge(), "t").unwrap(), m);
 }
 
+fn tips(t: f64, pts: &[[f64; 3]], touch: [bool; 4]) -> TipSample {
+    TipSample {
+        t,
+        position: pts.to_vec(),
+        force: vec![[0.0; 3]; 4],
+        touch: touch.to_vec(),
+    }
+}
+
+/// Four contacts of an obj1-like grasp, turned by `deg` about the vertical through `(0.01, 0, 0)`.
+fn turned(deg: f64) -> Vec<[f64; 3]> {
+    let p0 = [
+        [0.035, 0.028, 0.0],
+        [0.036, 0.0, 0.0],
+        [0.027, -0.028, 0.0],
+        [-0.035, 0.0, 0.0],
+    ];
+    let r = nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), deg.to_radians());
+    let c = Vector3::new(0.01, 0.0, 0.0);
+    p0.iter()
+        .map(|p| {
+            let q = r * (Vector3::new(p[0], p[1], p[2]) - c) + c;
+            [q.x, q.y, q.z]
+        })
+        .collect()
+}
+
+#[test]
+fn object_rotation_after_a_slip_is_not_a_slip_of_the_fingers_still_holding() {
+    // the index (0) slips 2 mm, then the object turns 2 deg: relative to the thumb the middle (1) and the
+    // ring (2) move about 1.2-2 mm; relative to the fingers still holding they do not
+    let r = tips(0.0, &turned(0.0), [true; 4]);
+    let mut p = turned(2.0);
+    p[0][1] += 0.002;
+    let s = tips(0.1, &p, [true; 4]);
+    let searched = [0, 1, 2];
+    let none = [false; 4];
+    let all = |_: usize| true;
+    let paper = reading_slips(&r, &s, &searched, &[3], false, &none, &all, 1.3e-3);
+    assert!(paper.iter().any(|(i, _)| *i == 1 || *i == 2), "{paper:?}");
+    // with the holding confirmation, once the index is known to slip, only the index slips
+    let after_index = [true, false, false, false];
+    let hold = reading_slips(&r, &s, &searched, &[3], true, &after_index, &all, 1.3e-3);
+    assert!(hold.is_empty(), "{hold:?}");
+    // a finger already slipped or no longer judged is not reported again
+    let first = reading_slips(&r, &s, &searched, &[3], true, &none, &|i| i == 0, 1.3e-3);
+    assert_eq!(first.iter().map(|x| x.0).collect::<Vec<_>>(), vec![0]);
+}
+
+#[test]
+fn a_reading_without_touch_is_no_slip() {
+    // a finger losing touch reports its tip centre, a tip radius (here 14 mm) off its contact point
+    let r = tips(0.0, &turned(0.0), [true; 4]);
+    let mut p = turned(0.0);
+    p[3][0] -= 0.014;
+    let off = tips(0.1, &p, [true, true, true, false]);
+    for i in 0..3 {
+        assert!(slip_at(&r, &off, i, 3, 1.3e-3).is_none());
+        assert!(slip_relative(&r, &off, i, &[1, 2, 3], 1.3e-3).is_none());
+    }
+    assert!(slip_relative(&r, &off, 3, &[0, 1, 2], 1.3e-3).is_none());
+    let on = tips(0.1, &p, [true; 4]);
+    assert!(slip_at(&r, &on, 0, 3, 1.3e-3).is_some());
+    assert!(!is_reference(&off, 0.0, 0.0) && is_reference(&on, 0.0, 0.0));
+}
+
+#[test]
+fn extensions_reestimate_exactly_and_the_paper_is_unchanged() {
+    for p in [
+        ExploreParams {
+            holding_reference: true,
+            regrasp_local: true,
+            probe_thumb: true,
+            stage1_rounds: true,
+            ..params(SearchMode::Parallel)
+        },
+        paper(SearchMode::Sequential),
+    ] {
+        let mut h = PlaneHand::tilted([0.0, 10.0, 5.0], 0.5);
+        h.mobility = 0.001;
+        h.table_friction = 0.3;
+        let ex = run(&mut h, &p).unwrap();
+        let back = estimate(&ex.trace, &p.judge(), "t").unwrap();
+        assert_eq!(back, ex.model);
+        // through the log too
+        let dir = tempfile::tempdir().unwrap();
+        let log = dir.path().join("x.mcap");
+        write_log(&log, &ex.trace, &hx::log::RunInfo::new("test")).unwrap();
+        assert_eq!(
+            reestimate(&log, &ReestimateParams::default()).unwrap(),
+            ex.model
+        );
+        let probed = ex
+            .model
+            .fingers
+            .iter()
+            .filter(|f| f.probe.is_some())
+            .count();
+        if p.probe {
+            assert!(probed >= 1);
+        } else {
+            assert_eq!(probed, 0);
+            assert!(ex.trace.events.iter().all(|e| e.stage != "probe"));
+        }
+    }
+}
+
 #[test]
 fn parallel_is_faster_with_the_same_decisions() {
     let mut a = PlaneHand::tilted([-15.0, 5.0, 20.0], 0.4);
@@ -674,14 +781,23 @@ fn diagnose_false_slips() {
     let o0 = w.observe();
     let p0: Vec<_> = o0.tips.iter().map(|p| x0.inverse() * p).collect();
     let mut trace = Trace::default();
-    let r = explore_into(
-        &mut w,
-        &params(SearchMode::Parallel),
-        &object,
-        None,
-        &mut trace,
-        &mut |p| eprintln!("[{}] {}", p.stage, p.message),
-    );
+    let flag = |k: &str| std::env::var(k).is_ok_and(|v| v == "1");
+    let p = ExploreParams {
+        probe_thumb: flag("HX_PROBE_THUMB"),
+        stage1_rounds: flag("HX_ROUNDS"),
+        ..params(SearchMode::Parallel)
+    };
+    let t_from: f64 = std::env::var("HX_FROM")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0.0);
+    let t_to: f64 = std::env::var("HX_TO")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1e9);
+    let r = explore_into(&mut w, &p, &object, None, &mut trace, &mut |p| {
+        eprintln!("[{}] {}", p.stage, p.message)
+    });
     if let Err(e) = &r {
         eprintln!("stopped: {e}");
     }
@@ -696,7 +812,7 @@ fn diagnose_false_slips() {
     // every 10th period: true slip (object frame) per finger (mm) and object rotation (deg)
     let thumb = w.layout().thumb;
     for (k, (t, pts, rot)) in w.log.iter().enumerate() {
-        if k % 10 != 0 {
+        if k % 5 != 0 || *t < t_from || *t > t_to {
             continue;
         }
         let s: Vec<String> = pts

@@ -22,13 +22,17 @@ pub fn relative_displacements(
         .collect()
 }
 
+/// Smallest lever arm (m) over which [`rigid_residual`] fits a rotation of the anchors.
+pub const MIN_LEVER: f64 = 5e-3;
+
 /// Displacement of `finger` not explained by a rigid motion of the object fitted to the `anchors` (eq. 5
 /// with a rigid reference; an extension of the paper's thumb reference).
 ///
 /// The object's small motion from `reference` to `current` is fitted to the anchors' displacements,
 /// `p'_j - p_j = t + w x (p_j - c)` (`c` their centroid), by linear least squares with the minimum-norm
-/// solution (one anchor: a pure translation, the paper's thumb-relative displacement; two: the rotation
-/// about their line is not observed and taken as zero). The finger's displacement minus the fitted motion
+/// solution (one anchor: a pure translation, the paper's thumb-relative displacement; two, or collinear
+/// ones: the rotation about their line is not observed and taken as zero; rotations seen over lever arms
+/// below [`MIN_LEVER`] are not fitted). The finger's displacement minus the fitted motion
 /// at its point is returned. A rotation of the object (which the thumb reference takes for a slip of the
 /// far fingers: 1.3 mm at 70 mm is 1.1 deg) is thus not a slip. The linearisation error is
 /// `|w|^2 r / 2` (0.03 mm for 2 deg at 70 mm). Anchors equal to `finger` or out of range are ignored;
@@ -71,9 +75,10 @@ pub fn rigid_residual(
                     b[3 * k + row] = d[row];
                 }
             }
+            // a rotation seen only over lever arms below MIN_LEVER (e.g. about the line of collinear
+            // anchors) is not fitted: it would turn sensor noise into large motions far from the anchors
             let svd = a.svd(true, true);
-            let smax = svd.singular_values.max();
-            let x = match svd.solve(&b, smax * 1e-9) {
+            let x = match svd.solve(&b, MIN_LEVER * (m as f64).sqrt()) {
                 Ok(x) => x,
                 Err(_) => return d_i - (current[refs[0]] - reference[refs[0]]),
             };
@@ -216,6 +221,22 @@ mod tests {
         p2[0] += slip;
         let r = rigid_residual(&p0, &p2, 0, &[1, 2, 3]);
         assert!((r - slip).norm() < 1e-4, "{r:?}");
+        // three (nearly) collinear anchors: sensor noise is not turned into a roll about their line
+        let row = vec![
+            Point3::new(0.0287, 0.016, -0.008),
+            Point3::new(0.0287, 0.0, -0.0081),
+            Point3::new(0.0288, -0.016, -0.008),
+            Point3::new(-0.028, 0.0, -0.006),
+        ];
+        let mut noisy = row.clone();
+        noisy[0] += Vector3::new(0.0, 0.0, 5e-5);
+        noisy[2] += Vector3::new(-5e-5, 0.0, -5e-5);
+        let r = rigid_residual(&row, &noisy, 3, &[0, 1, 2]);
+        assert!(
+            r.norm() < 3e-4,
+            "thumb 'slip' from noise: {} mm",
+            r.norm() * 1e3
+        );
         // one anchor is the thumb-relative displacement of eq. 5; the finger itself is no anchor
         let d = relative_displacements(&p0, &p2, 3);
         assert!((rigid_residual(&p0, &p2, 0, &[3]) - d[0]).norm() < 1e-15);

@@ -23,11 +23,12 @@ mod trace;
 pub use logio::{read_log, reestimate, write_log};
 pub use model::*;
 pub use run::{
-    explore, explore_into, parse_distance, Exploration, ExploreParams, Progress, SearchMode,
-    DEFAULT_SLIP_THRESHOLD,
+    explore, explore_into, parse_distance, probe_direction, Exploration, ExploreParams, Progress,
+    SearchMode, DEFAULT_SLIP_THRESHOLD,
 };
 pub use simulated::{explore_simulated, SimExploration, SimExploreOptions};
 pub use trace::{
-    estimate, overall_mu, reestimate_trace, slip_at, stage1_outcome, CommandSample, EventRecord,
-    JudgeParams, MarkerSample, ReestimateParams, TipSample, Trace,
+    estimate, is_reference, overall_mu, reading_slips, reestimate_trace, slip_at, slip_relative,
+    stage1_outcome, CommandSample, EventRecord, JudgeParams, MarkerSample, ReestimateParams,
+    TipSample, Trace,
 };

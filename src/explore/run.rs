@@ -97,6 +97,12 @@ pub struct ExploreParams {
     /// Probe the fingers that did not slip in stage 1, the thumb included (extension): a force tilted from
     /// the centre-bound direction until the finger slips gives its normal by eq. 2 (false: the paper).
     pub probe: bool,
+    /// Confirm each slip against the rigid motion of the fingers still holding in the trial (extension
+    /// against false slips from object rotation, see [`reading_slips`]; false: the paper).
+    pub holding_reference: bool,
+    /// Regrasp after a probe or stage-2 trial to the contacts before the trial, moved with the trial's
+    /// anchors (true), instead of to the initial contacts relative to the thumb (false, the paper).
+    pub regrasp_local: bool,
     /// Probe the thumb too (judged relative to the other fingers).
     pub probe_thumb: bool,
     /// Largest probe tilt from the centre-bound direction (rad); the tilt is
@@ -132,6 +138,8 @@ impl Default for ExploreParams {
             rigid_reference: true,
             probe: true,
             probe_thumb: false,
+            holding_reference: false,
+            regrasp_local: false,
             probe_tilt_max: 60f64.to_radians(),
             probe_tilt_factor: 1.0,
             probe_azimuths: 4,
@@ -147,6 +155,8 @@ impl ExploreParams {
             stage1_rounds: false,
             rigid_reference: false,
             probe: false,
+            holding_reference: false,
+            regrasp_local: false,
             ..Default::default()
         }
     }
@@ -657,6 +667,9 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
         safe: &dyn Fn(usize, &Vector3<f64>) -> Vector3<f64>,
     ) -> Result<Vec<Option<Vector3<f64>>>> {
         let t_start = self.obs.t;
+        // the holding confirmation in stage 1 only: there a false slip gives a wrong normal; in stage 2 it
+        // would delay true slips (the finger slides further before it is switched to its normal)
+        let holding = self.p.holding_reference && stage == "stage1";
         self.event(
             stage,
             "trial_start",
@@ -665,6 +678,7 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                 "trial": index,
                 "searched": searched,
                 "anchors": anchors,
+                "holding": holding,
                 "directions": dirs.iter().map(arr).collect::<Vec<_>>(),
             }),
         );
@@ -674,18 +688,24 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
         loop {
             match &reference {
                 None => {
-                    if is_reference_time(self.obs.t, t_start, self.p.settle_s) {
+                    if is_reference(&self.sample, t_start, self.p.settle_s) {
                         reference = Some(self.sample.clone());
                     }
                 }
                 Some(r) => {
                     let mut changed = false;
-                    for &i in searched {
-                        if slips[i].is_some() {
-                            continue;
-                        }
-                        if let Some(d) =
-                            slip_relative(r, &self.sample, i, anchors, self.p.slip_threshold)
+                    let slipped: Vec<bool> = slips.iter().map(|x| x.is_some()).collect();
+                    let found = reading_slips(
+                        r,
+                        &self.sample,
+                        searched,
+                        anchors,
+                        holding,
+                        &slipped,
+                        &|_| true,
+                        self.p.slip_threshold,
+                    );
+                    for (i, d) in found {
                         {
                             slips[i] = Some(d);
                             dirs[i] = safe(i, &d);
@@ -889,9 +909,9 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                         probed[j] = true;
                         search_ref[j] = d;
                     }
-                    if j == thumb {
+                    if j == thumb || self.p.regrasp_local {
                         // the thumb slid: back to its point before the probe, the others hold
-                        self.regrasp_to("probe", &normals, &refs, &before)?;
+                        self.regrasp_to("probe", &normals, &anchors, &before)?;
                     } else {
                         self.regrasp("probe", &normals, &refs)?;
                     }
@@ -950,8 +970,8 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                 for &i in group {
                     online[i].2.push(s[i].is_some());
                 }
-                if group.contains(&thumb) {
-                    self.regrasp_to("stage2", &normals, &refs, &before)?;
+                if group.contains(&thumb) || self.p.regrasp_local {
+                    self.regrasp_to("stage2", &normals, &anchors, &before)?;
                 } else {
                     self.regrasp("stage2", &normals, &refs)?;
                 }

@@ -101,9 +101,7 @@ pub fn slip_at(
     thumb: usize,
     a_slip: f64,
 ) -> Option<Vector3<f64>> {
-    let d = (pt(&sample.position[finger]) - pt(&sample.position[thumb]))
-        - (pt(&reference.position[finger]) - pt(&reference.position[thumb]));
-    math::is_slip(&d, a_slip).then_some(d)
+    slip_relative(reference, sample, finger, &[thumb], a_slip)
 }
 
 /// The per-sample slip test with a rigid reference (eq. 5 extended): `Some(displacement)` if `finger` has
@@ -116,15 +114,77 @@ pub fn slip_relative(
     anchors: &[usize],
     a_slip: f64,
 ) -> Option<Vector3<f64>> {
+    // a reading without touch has no contact point (the hand reports the tip centre, a tip radius off):
+    // no slip is judged on it
+    let touching = |s: &TipSample, j: usize| s.touch.get(j).copied().unwrap_or(false);
+    if !touching(sample, finger)
+        || !touching(reference, finger)
+        || anchors
+            .iter()
+            .any(|&j| !touching(sample, j) || !touching(reference, j))
+    {
+        return None;
+    }
     let p0: Vec<Point3<f64>> = reference.position.iter().map(pt).collect();
     let p1: Vec<Point3<f64>> = sample.position.iter().map(pt).collect();
     let d = math::rigid_residual(&p0, &p1, finger, anchors);
     math::is_slip(&d, a_slip).then_some(d)
 }
 
+/// The slips of one reading of a trial (shared by the online procedure and [`estimate`]): for each judged
+/// finger not yet slipped (`slipped[i]` false) and still judged (`judged(i)`), its displacement relative
+/// to the anchors ([`slip_relative`]) if it slipped. With `holding` (an extension against false slips),
+/// a slip must also show relative to the rigid motion of the anchors and of the other judged fingers
+/// that have not slipped so far in the trial (they hold the object too): a rotation of the object after
+/// one finger's slip moves the far fingers relative to the thumb, not relative to the fingers still
+/// holding. The decisions use the slipped set as it was before this reading (order-independent).
+#[allow(clippy::too_many_arguments)]
+pub fn reading_slips(
+    reference: &TipSample,
+    sample: &TipSample,
+    searched: &[usize],
+    anchors: &[usize],
+    holding: bool,
+    slipped: &[bool],
+    judged: &dyn Fn(usize) -> bool,
+    a_slip: f64,
+) -> Vec<(usize, Vector3<f64>)> {
+    let still: Vec<usize> = searched
+        .iter()
+        .copied()
+        .filter(|&j| !slipped.get(j).copied().unwrap_or(true))
+        .collect();
+    let mut out = vec![];
+    for &i in &still {
+        if !judged(i) {
+            continue;
+        }
+        let Some(d) = slip_relative(reference, sample, i, anchors, a_slip) else {
+            continue;
+        };
+        if holding {
+            let mut all: Vec<usize> = anchors.to_vec();
+            all.extend(still.iter().copied().filter(|&j| j != i));
+            if all.len() > anchors.len()
+                && slip_relative(reference, sample, i, &all, a_slip).is_none()
+            {
+                continue;
+            }
+        }
+        out.push((i, d));
+    }
+    out
+}
+
 /// True when a sample at time `t` is the slip reference of a trial started at `t_start`.
 pub fn is_reference_time(t: f64, t_start: f64, settle_s: f64) -> bool {
     t >= t_start + settle_s
+}
+
+/// True when `s` can be the slip reference of a trial started at `t_start`: at or after the settling
+/// time, with every finger in touch (a reading without touch reports a tip centre, not a contact point).
+pub fn is_reference(s: &TipSample, t_start: f64, settle_s: f64) -> bool {
+    is_reference_time(s.t, t_start, settle_s) && s.touch.iter().all(|&t| t)
 }
 
 /// A force trial as the events describe it.
@@ -136,6 +196,8 @@ struct Trial {
     searched: Vec<usize>,
     /// The fingers whose rigid motion is the slip reference (the thumb in logs without `anchors`).
     anchors: Vec<usize>,
+    /// Slips confirmed against the fingers still holding ([`reading_slips`]; false when absent).
+    holding: bool,
     directions: Vec<Vector3<f64>>,
     /// Time of the online slip event of each finger in this trial (its force was changed then).
     stops: Vec<Option<f64>>,
@@ -382,6 +444,11 @@ pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactMode
             t_end,
             searched,
             anchors,
+            holding: e
+                .data
+                .get("holding")
+                .and_then(|v| v.as_bool())
+                .unwrap_or(false),
             directions,
             stops,
         });
@@ -395,14 +462,40 @@ pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactMode
             0,
         ));
     }
+    // every trial's slips, replayed reading by reading as online
+    let judged_trials: Vec<Vec<Option<Vector3<f64>>>> = trials
+        .iter()
+        .map(|tr| {
+            let mut slips: Vec<Option<Vector3<f64>>> = vec![None; n];
+            let mut win = trace
+                .tips
+                .iter()
+                .filter(|s| s.t >= tr.t_start && s.t <= tr.t_end);
+            let Some(reference) = win.find(|s| is_reference(s, tr.t_start, p.settle_s)) else {
+                return slips;
+            };
+            for s in win {
+                let slipped: Vec<bool> = slips.iter().map(|x| x.is_some()).collect();
+                let judged = |i: usize| s.t <= tr.stops[i].unwrap_or(f64::INFINITY);
+                for (i, d) in reading_slips(
+                    reference,
+                    s,
+                    &tr.searched,
+                    &tr.anchors,
+                    tr.holding,
+                    &slipped,
+                    &judged,
+                    p.slip_threshold,
+                ) {
+                    slips[i] = Some(d);
+                }
+            }
+            slips
+        })
+        .collect();
     let judge = |tr: &Trial, i: usize| -> Option<Vector3<f64>> {
-        let stop = tr.stops[i].unwrap_or(f64::INFINITY).min(tr.t_end);
-        let mut win = trace
-            .tips
-            .iter()
-            .filter(|s| s.t >= tr.t_start && s.t <= stop);
-        let reference = win.find(|s| is_reference_time(s.t, tr.t_start, p.settle_s))?;
-        win.find_map(|s| slip_relative(reference, s, i, &tr.anchors, p.slip_threshold))
+        let k = trials.iter().position(|x| std::ptr::eq(x, tr))?;
+        judged_trials[k][i]
     };
     // initial contacts: the first reading at or after the start event
     let first = trace

@@ -36,6 +36,12 @@ pub struct Args {
     /// Probe the thumb too (relative to the other fingers; off by default: it pushes the object).
     #[arg(long)]
     probe_thumb: bool,
+    /// Stage-1 slips confirmed against the fingers still holding (off by default: see docs/explore.md).
+    #[arg(long)]
+    holding: bool,
+    /// Regrasp after probes and stage-2 trials to the contacts before the trial (off by default).
+    #[arg(long)]
+    regrasp_local: bool,
     /// Stage 1 in rounds (a round ends at the first slip; off by default: see docs/explore.md).
     #[arg(long)]
     rounds: bool,
@@ -68,6 +74,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             params.probe &= !args.no_probe;
             params.probe_thumb = args.probe_thumb && params.probe;
             params.stage1_rounds |= args.rounds;
+            params.holding_reference |= args.holding;
+            params.regrasp_local |= args.regrasp_local;
             params.rigid_reference &= !args.thumb_reference;
             if let Some(a) = slip_threshold {
                 params.slip_threshold = a;
