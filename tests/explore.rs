@@ -196,6 +196,54 @@ fn object_rotation_after_a_slip_is_not_a_slip_of_the_fingers_still_holding() {
 }
 
 #[test]
+fn refined_slip_averages_the_noise_of_the_slide() {
+    // the index slides 1.8 mm along u over 20 readings; 0.05 mm of noise per axis on every reading
+    let u = Vector3::new(0.3, -0.9, 0.2).normalize();
+    let base = turned(0.0);
+    let anchors = [1, 2, 3];
+    let (mut raw, mut fit) = (vec![], vec![]);
+    for seed in 1..=20u64 {
+        let mut state = seed;
+        let mut noisy = |v: f64| v + (splitmix(&mut state) - 0.5) * 2.0 * 0.05e-3 * 3f64.sqrt();
+        let mut samples = vec![];
+        for k in 0..=20 {
+            let mut p = base.clone();
+            for q in p.iter_mut() {
+                for c in q.iter_mut() {
+                    *c = noisy(*c);
+                }
+            }
+            let s = u * (1.8e-3 * k as f64 / 20.0);
+            for (c, ds) in p[0].iter_mut().zip(s.iter()) {
+                *c += ds;
+            }
+            samples.push(tips(k as f64 * 1e-3, &p, [true; 4]));
+        }
+        let last = samples.len() - 1;
+        let d = slip_relative(&samples[0], &samples[last], 0, &anchors, 1.3e-3).expect("a slip");
+        let r = refined_slip(&samples, 0.0, samples[last].t, 0, &anchors, &d);
+        assert!(
+            (r.norm() - d.norm()).abs() < 1e-12,
+            "the magnitude is the detected one"
+        );
+        raw.push(math::angle_between(&d, &u).to_degrees());
+        fit.push(math::angle_between(&r, &u).to_degrees());
+        if seed == 1 {
+            // too few readings: the detected displacement
+            let two = [samples[0].clone(), samples[last].clone()];
+            assert_eq!(refined_slip(&two, 0.0, samples[last].t, 0, &anchors, &d), d);
+        }
+    }
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    eprintln!(
+        "slip direction error: raw {:.2} deg, refined {:.2} deg (mean of 20)",
+        mean(&raw),
+        mean(&fit)
+    );
+    assert!(mean(&fit) < 0.7 * mean(&raw) && mean(&fit) < 3.5);
+}
+
+#[test]
 fn a_reading_without_touch_is_no_slip() {
     // a finger losing touch reports its tip centre, a tip radius (here 14 mm) off its contact point
     let r = tips(0.0, &turned(0.0), [true; 4]);

@@ -100,6 +100,9 @@ pub struct ExploreParams {
     /// Confirm each slip against the rigid motion of the fingers still holding in the trial (extension
     /// against false slips from object rotation, see [`reading_slips`]; false: the paper).
     pub holding_reference: bool,
+    /// Refine each slip vector over the whole slide before eq. 2 (extension, see [`refined_slip`];
+    /// false: the displacement at the detecting reading, the paper).
+    pub refine_slip: bool,
     /// Regrasp after a probe or stage-2 trial to the contacts before the trial, moved with the trial's
     /// anchors (true), instead of to the initial contacts relative to the thumb (false, the paper).
     pub regrasp_local: bool,
@@ -140,6 +143,7 @@ impl Default for ExploreParams {
             probe_thumb: false,
             holding_reference: false,
             regrasp_local: false,
+            refine_slip: true,
             probe_tilt_max: 60f64.to_radians(),
             probe_tilt_factor: 1.0,
             probe_azimuths: 4,
@@ -157,6 +161,7 @@ impl ExploreParams {
             probe: false,
             holding_reference: false,
             regrasp_local: false,
+            refine_slip: false,
             ..Default::default()
         }
     }
@@ -679,11 +684,13 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                 "searched": searched,
                 "anchors": anchors,
                 "holding": holding,
+                "refine": self.p.refine_slip,
                 "directions": dirs.iter().map(arr).collect::<Vec<_>>(),
             }),
         );
         let mut reference: Option<TipSample> = None;
         let mut slips: Vec<Option<Vector3<f64>>> = vec![None; self.n];
+        let mut when = vec![0.0; self.n];
         let mut forces = self.balanced(&dirs)?;
         loop {
             match &reference {
@@ -708,6 +715,7 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                     for (i, d) in found {
                         {
                             slips[i] = Some(d);
+                            when[i] = self.obs.t;
                             dirs[i] = safe(i, &d);
                             changed = true;
                             self.event(
@@ -730,6 +738,22 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                 || self.obs.t - t_start >= hold
             {
                 self.event(stage, "trial_end", None, json!({ "trial": index }));
+                if self.p.refine_slip {
+                    if let Some(r) = &reference {
+                        for i in 0..self.n {
+                            if let Some(d) = slips[i] {
+                                slips[i] = Some(refined_slip(
+                                    &self.trace.tips,
+                                    r.t,
+                                    when[i],
+                                    i,
+                                    anchors,
+                                    &d,
+                                ));
+                            }
+                        }
+                    }
+                }
                 return Ok(slips);
             }
             let cmd = Command {

@@ -176,6 +176,65 @@ pub fn reading_slips(
     out
 }
 
+/// The slip vector refined over the slide (an extension against sensor noise): the direction of the
+/// principal axis of the finger's displacements relative to the anchors ([`math::rigid_residual`]) over
+/// the touching readings from the trial's reference (`t_ref`) to the reading that passed the threshold
+/// (`t_slip`), signed and scaled as the detected displacement `d`. A slip vector from two readings has the
+/// tip noise of both over 1.3 mm (a few degrees); the fit averages the whole slide. Falls back to `d` with
+/// fewer than 3 readings or no clear axis. The slip decisions are not changed, only eq. 2's input.
+pub fn refined_slip(
+    tips: &[TipSample],
+    t_ref: f64,
+    t_slip: f64,
+    finger: usize,
+    anchors: &[usize],
+    d: &Vector3<f64>,
+) -> Vector3<f64> {
+    let win: Vec<&TipSample> = tips
+        .iter()
+        .filter(|s| s.t >= t_ref && s.t <= t_slip)
+        .collect();
+    let Some(reference) = win.first() else {
+        return *d;
+    };
+    let p0: Vec<Point3<f64>> = reference.position.iter().map(pt).collect();
+    let pts: Vec<Vector3<f64>> = win
+        .iter()
+        .filter(|s| {
+            s.touch.get(finger).copied().unwrap_or(false)
+                && anchors
+                    .iter()
+                    .all(|&j| s.touch.get(j).copied().unwrap_or(false))
+        })
+        .map(|s| {
+            let p1: Vec<Point3<f64>> = s.position.iter().map(pt).collect();
+            math::rigid_residual(&p0, &p1, finger, anchors)
+        })
+        .collect();
+    if pts.len() < 3 {
+        return *d;
+    }
+    let mean = pts.iter().fold(Vector3::zeros(), |a, p| a + p) / pts.len() as f64;
+    let mut c = nalgebra::Matrix3::zeros();
+    for p in &pts {
+        let q = p - mean;
+        c += q * q.transpose();
+    }
+    let e = nalgebra::SymmetricEigen::new(c);
+    let mut k = 0;
+    for j in 1..3 {
+        if e.eigenvalues[j] > e.eigenvalues[k] {
+            k = j;
+        }
+    }
+    let u: Vector3<f64> = e.eigenvectors.column(k).into_owned();
+    let sign = if u.dot(d) < 0.0 { -1.0 } else { 1.0 };
+    match (u * sign).try_normalize(1e-12) {
+        Some(u) if u.dot(d) > 0.0 => u * d.norm(),
+        _ => *d,
+    }
+}
+
 /// True when a sample at time `t` is the slip reference of a trial started at `t_start`.
 pub fn is_reference_time(t: f64, t_start: f64, settle_s: f64) -> bool {
     t >= t_start + settle_s
@@ -198,6 +257,8 @@ struct Trial {
     anchors: Vec<usize>,
     /// Slips confirmed against the fingers still holding ([`reading_slips`]; false when absent).
     holding: bool,
+    /// Slip vectors refined over the slide ([`refined_slip`]; false when absent).
+    refine: bool,
     directions: Vec<Vector3<f64>>,
     /// Time of the online slip event of each finger in this trial (its force was changed then).
     stops: Vec<Option<f64>>,
@@ -449,6 +510,11 @@ pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactMode
                 .get("holding")
                 .and_then(|v| v.as_bool())
                 .unwrap_or(false),
+            refine: e
+                .data
+                .get("refine")
+                .and_then(|v| v.as_bool())
+                .unwrap_or(false),
             directions,
             stops,
         });
@@ -467,6 +533,7 @@ pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactMode
         .iter()
         .map(|tr| {
             let mut slips: Vec<Option<Vector3<f64>>> = vec![None; n];
+            let mut when = vec![0.0; n];
             let mut win = trace
                 .tips
                 .iter()
@@ -488,6 +555,21 @@ pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactMode
                     p.slip_threshold,
                 ) {
                     slips[i] = Some(d);
+                    when[i] = s.t;
+                }
+            }
+            if tr.refine {
+                for i in 0..n {
+                    if let Some(d) = slips[i] {
+                        slips[i] = Some(refined_slip(
+                            &trace.tips,
+                            reference.t,
+                            when[i],
+                            i,
+                            &tr.anchors,
+                            &d,
+                        ));
+                    }
                 }
             }
             slips
