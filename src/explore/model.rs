@@ -284,9 +284,15 @@ impl ContactModel {
             let n = f.normal;
             let _ = writeln!(
                 s,
-                "  {:<8} slipped in stage 1: {:<3}  normal [{:+.3}, {:+.3}, {:+.3}]  alpha_mu {}  mu {}{}",
+                "  {:<8} slipped in stage 1: {:<10}  normal [{:+.3}, {:+.3}, {:+.3}]  alpha_mu {}  mu {}{}",
                 f.name,
-                if f.slipped_stage1 { "yes" } else { "no" },
+                if f.slipped_stage1 {
+                    "yes"
+                } else if f.probe.is_some() {
+                    "no, probed"
+                } else {
+                    "no"
+                },
                 n[0],
                 n[1],
                 n[2],
@@ -312,9 +318,10 @@ impl ContactModel {
         );
         let _ = writeln!(
             s,
-            "  time {:.2} s (stage 1 {:.2} s, stage 2 {:.2} s), {} trials; object moved up to {:.2} mm ({})",
+            "  time {:.2} s (stage 1 {:.2} s, probes {:.2} s, stage 2 {:.2} s), {} trials; object moved up to {:.2} mm ({})",
             self.duration.total_s,
             self.duration.stage1_s,
+            self.duration.probe_s,
             self.duration.stage2_s,
             self.trials,
             self.object_displacement.max_m * 1e3,
