@@ -132,6 +132,9 @@ fn probe_of_the_thumb_is_judged_against_the_other_fingers() {
     assert!(!m.fingers[3].slipped_stage1);
     assert!(m.fingers[3].probe.is_some());
     assert!(e.normal_deg[3] < 1.0, "{:?}", e.normal_deg);
+    // the probed thumb gets a normal, no search and no cone estimate (it presses along f_c again)
+    assert!(m.fingers[3].search.is_empty() && m.fingers[3].alpha_mu.is_none());
+    assert!(m.fingers[3].mu.is_none() && m.mu.is_some());
     let probe_starts: Vec<&EventRecord> = ex
         .trace
         .events

@@ -934,8 +934,11 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                         search_ref[j] = d;
                     }
                     if j == thumb || self.p.regrasp_local {
-                        // the thumb slid: back to its point before the probe, the others hold
-                        self.regrasp_to("probe", &normals, &anchors, &before)?;
+                        // the thumb slid: back to its point before the probe, the others hold; it
+                        // presses along f_c again (see below)
+                        let mut press = normals.clone();
+                        press[thumb] = f_c[thumb];
+                        self.regrasp_to("probe", &press, &anchors, &before)?;
                     } else {
                         self.regrasp("probe", &normals, &refs)?;
                     }
@@ -958,21 +961,29 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                 }
             }
         }
+        // A probed thumb presses along its centre-bound direction again (inside its cone, as the paper's
+        // grasp) and is not searched: its probe gives its normal; tilting it pushes the object.
+        let mut press = normals.clone();
+        if probed[thumb] {
+            press[thumb] = f_c[thumb];
+        }
         // Stage 2 (Alg. 2): binary search of the cone edge for each finger with a normal from a slip.
-        let searched: Vec<usize> = (0..n).filter(|&i| slip1[i] || probed[i]).collect();
+        let searched: Vec<usize> = (0..n)
+            .filter(|&i| slip1[i] || (probed[i] && i != thumb))
+            .collect();
         let mut online: Online = (0..n).map(|i| (slip1[i], probed[i], vec![])).collect();
         let groups = self.groups(&searched);
         let theta0: Vec<f64> = (0..n)
             .map(|i| math::angle_between(&search_ref[i], &normals[i]))
             .collect();
-        let nn = normals.clone();
+        let nn = press.clone();
         let safe2 = move |i: usize, _: &Vector3<f64>| nn[i];
         let mut index = 0;
         for group in &groups {
             let anchors = self.anchors_for(group);
             let refs = self.regrasp_refs(group, &anchors);
             for step in 0..self.p.search_steps {
-                let mut dirs = normals.clone();
+                let mut dirs = press.clone();
                 for &i in group {
                     let a = *math::search_angles(theta0[i], &online[i].2, self.p.search_steps)
                         .last()
@@ -995,9 +1006,9 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                     online[i].2.push(s[i].is_some());
                 }
                 if group.contains(&thumb) || self.p.regrasp_local {
-                    self.regrasp_to("stage2", &normals, &anchors, &before)?;
+                    self.regrasp_to("stage2", &press, &anchors, &before)?;
                 } else {
-                    self.regrasp("stage2", &normals, &refs)?;
+                    self.regrasp("stage2", &press, &refs)?;
                 }
                 self.say(
                     "stage2",

@@ -635,8 +635,10 @@ pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactMode
             }
             let h: Vec<(f64, bool)> = search.iter().map(|s| (s.angle, s.slipped)).collect();
             let a = math::min_slip_angle(math::angle_between(&search_ref, &normal), &h);
-            // a probe's tilt can reach the cone's complement; no cone angle at or beyond pi/2
-            alpha_mu = (a < std::f64::consts::FRAC_PI_2).then_some(a);
+            // a probe's tilt can reach the cone's complement; no cone angle at or beyond pi/2; a probed
+            // finger that was not searched (the thumb) has a normal but no cone estimate
+            alpha_mu =
+                (a < std::f64::consts::FRAC_PI_2 && (slipped || !search.is_empty())).then_some(a);
         }
         fingers.push(FingerModel {
             name: sd.fingers[i].clone(),
