@@ -29,11 +29,18 @@ fn params(mode: SearchMode) -> ExploreParams {
     }
 }
 
+fn paper(mode: SearchMode) -> ExploreParams {
+    ExploreParams {
+        mode,
+        ..ExploreParams::paper()
+    }
+}
+
 #[test]
 fn finds_normals_and_mu_on_a_box() {
     for mode in [SearchMode::Parallel, SearchMode::Sequential] {
         let mut h = PlaneHand::tilted([0.0, 10.0, 0.0], 0.5);
-        let ex = run(&mut h, &params(mode)).unwrap();
+        let ex = run(&mut h, &paper(mode)).unwrap();
         let m = &ex.model;
         let e = m.errors.as_ref().unwrap();
         eprintln!(
@@ -63,6 +70,237 @@ fn finds_normals_and_mu_on_a_box() {
         }
         assert_eq!(m.trials, if mode == SearchMode::Parallel { 6 } else { 11 });
         assert!(m.object_displacement.max_m < 1e-12, "fixed object");
+    }
+}
+
+#[test]
+fn probe_finds_the_normal_of_a_finger_that_did_not_slip() {
+    for mode in [SearchMode::Parallel, SearchMode::Sequential] {
+        let mut h = PlaneHand::tilted([0.0, 10.0, 0.0], 0.5);
+        let ex = run(&mut h, &params(mode)).unwrap();
+        let m = &ex.model;
+        let e = m.errors.as_ref().unwrap();
+        eprintln!(
+            "{mode:?} probe: normal err deg {:?}, mu {:?}, {} trials, probes {:.2} s",
+            e.normal_deg, m.mu, m.trials, m.duration.probe_s
+        );
+        let slipped: Vec<bool> = m.fingers.iter().map(|f| f.slipped_stage1).collect();
+        assert_eq!(slipped, vec![true, false, true, false]);
+        // the middle did not slip (10 deg inside a 26.6 deg cone); its probe gives the normal exactly
+        let mid = &m.fingers[1];
+        let pr = mid.probe.expect("middle probed");
+        assert!(e.normal_deg[1] < 1.0, "{:?}", e.normal_deg);
+        assert!(
+            pr.tilt > 0.5f64.atan(),
+            "the tilt exceeds the cone: {}",
+            pr.tilt
+        );
+        // and it is searched like the stage-1 fingers, with a cone angle above the truth
+        assert_eq!(mid.search.len(), 5);
+        let alpha = mid.alpha_mu.unwrap();
+        assert!(
+            alpha > 0.5f64.atan() - 0.01 && alpha < 0.5f64.atan() + 0.06,
+            "{alpha}"
+        );
+        // the thumb is not probed by default; the others are not probed at all
+        assert!(m.fingers[3].probe.is_none() && m.fingers[0].probe.is_none());
+        assert!(e.mu_abs.unwrap() <= 0.05, "mu {:?}", m.mu);
+        assert!(m.duration.probe_s > 0.0);
+        // offline re-estimation reproduces the model exactly
+        assert_eq!(&estimate(&ex.trace, &params(mode).judge(), "t").unwrap(), m);
+    }
+}
+
+#[test]
+fn probe_of_the_thumb_is_judged_against_the_other_fingers() {
+    let mut h = PlaneHand::tilted([0.0, 10.0, 0.0], 0.5);
+    // the thumb's facet turned 12 deg: it does not slip under the centre-bound force
+    let n = nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), 12f64.to_radians())
+        * -Vector3::y();
+    h.facets[3].normal = n;
+    let p = ExploreParams {
+        probe_thumb: true,
+        ..params(SearchMode::Parallel)
+    };
+    let ex = run(&mut h, &p).unwrap();
+    let m = &ex.model;
+    let e = m.errors.as_ref().unwrap();
+    eprintln!(
+        "thumb probe: normal err deg {:?}, mu {:?}",
+        e.normal_deg, m.mu
+    );
+    assert!(!m.fingers[3].slipped_stage1);
+    assert!(m.fingers[3].probe.is_some());
+    assert!(e.normal_deg[3] < 1.0, "{:?}", e.normal_deg);
+    // the probed thumb gets a normal, no search and no cone estimate (it presses along f_c again)
+    assert!(m.fingers[3].search.is_empty() && m.fingers[3].alpha_mu.is_none());
+    assert!(m.fingers[3].mu.is_none() && m.mu.is_some());
+    let probe_starts: Vec<&EventRecord> = ex
+        .trace
+        .events
+        .iter()
+        .filter(|e| e.stage == "probe" && e.kind == "trial_start")
+        .collect();
+    let thumb_probe = probe_starts
+        .iter()
+        .find(|e| e.data["searched"] == serde_json::json!([3]))
+        .expect("a thumb probe");
+    assert_eq!(thumb_probe.data["anchors"], serde_json::json!([0, 1, 2]));
+    assert_eq!(&estimate(&ex.trace, &p.judge(), "t").unwrap(), m);
+}
+
+fn tips(t: f64, pts: &[[f64; 3]], touch: [bool; 4]) -> TipSample {
+    TipSample {
+        t,
+        position: pts.to_vec(),
+        force: vec![[0.0; 3]; 4],
+        touch: touch.to_vec(),
+    }
+}
+
+/// Four contacts of an obj1-like grasp, turned by `deg` about the vertical through `(0.01, 0, 0)`.
+fn turned(deg: f64) -> Vec<[f64; 3]> {
+    let p0 = [
+        [0.035, 0.028, 0.0],
+        [0.036, 0.0, 0.0],
+        [0.027, -0.028, 0.0],
+        [-0.035, 0.0, 0.0],
+    ];
+    let r = nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), deg.to_radians());
+    let c = Vector3::new(0.01, 0.0, 0.0);
+    p0.iter()
+        .map(|p| {
+            let q = r * (Vector3::new(p[0], p[1], p[2]) - c) + c;
+            [q.x, q.y, q.z]
+        })
+        .collect()
+}
+
+#[test]
+fn object_rotation_after_a_slip_is_not_a_slip_of_the_fingers_still_holding() {
+    // the index (0) slips 2 mm, then the object turns 2 deg: relative to the thumb the middle (1) and the
+    // ring (2) move about 1.2-2 mm; relative to the fingers still holding they do not
+    let r = tips(0.0, &turned(0.0), [true; 4]);
+    let mut p = turned(2.0);
+    p[0][1] += 0.002;
+    let s = tips(0.1, &p, [true; 4]);
+    let searched = [0, 1, 2];
+    let none = [false; 4];
+    let all = |_: usize| true;
+    let paper = reading_slips(&r, &s, &searched, &[3], false, &none, &all, 1.3e-3);
+    assert!(paper.iter().any(|(i, _)| *i == 1 || *i == 2), "{paper:?}");
+    // with the holding confirmation, once the index is known to slip, only the index slips
+    let after_index = [true, false, false, false];
+    let hold = reading_slips(&r, &s, &searched, &[3], true, &after_index, &all, 1.3e-3);
+    assert!(hold.is_empty(), "{hold:?}");
+    // a finger already slipped or no longer judged is not reported again
+    let first = reading_slips(&r, &s, &searched, &[3], true, &none, &|i| i == 0, 1.3e-3);
+    assert_eq!(first.iter().map(|x| x.0).collect::<Vec<_>>(), vec![0]);
+}
+
+#[test]
+fn refined_slip_averages_the_noise_of_the_slide() {
+    // the index slides 1.8 mm along u over 20 readings; 0.05 mm of noise per axis on every reading
+    let u = Vector3::new(0.3, -0.9, 0.2).normalize();
+    let base = turned(0.0);
+    let anchors = [1, 2, 3];
+    let (mut raw, mut fit) = (vec![], vec![]);
+    for seed in 1..=20u64 {
+        let mut state = seed;
+        let mut noisy = |v: f64| v + (splitmix(&mut state) - 0.5) * 2.0 * 0.05e-3 * 3f64.sqrt();
+        let mut samples = vec![];
+        for k in 0..=20 {
+            let mut p = base.clone();
+            for q in p.iter_mut() {
+                for c in q.iter_mut() {
+                    *c = noisy(*c);
+                }
+            }
+            let s = u * (1.8e-3 * k as f64 / 20.0);
+            for (c, ds) in p[0].iter_mut().zip(s.iter()) {
+                *c += ds;
+            }
+            samples.push(tips(k as f64 * 1e-3, &p, [true; 4]));
+        }
+        let last = samples.len() - 1;
+        let d = slip_relative(&samples[0], &samples[last], 0, &anchors, 1.3e-3).expect("a slip");
+        let r = refined_slip(&samples, 0.0, samples[last].t, 0, &anchors, &d);
+        assert!(
+            (r.norm() - d.norm()).abs() < 1e-12,
+            "the magnitude is the detected one"
+        );
+        raw.push(math::angle_between(&d, &u).to_degrees());
+        fit.push(math::angle_between(&r, &u).to_degrees());
+        if seed == 1 {
+            // too few readings: the detected displacement
+            let two = [samples[0].clone(), samples[last].clone()];
+            assert_eq!(refined_slip(&two, 0.0, samples[last].t, 0, &anchors, &d), d);
+        }
+    }
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    eprintln!(
+        "slip direction error: raw {:.2} deg, refined {:.2} deg (mean of 20)",
+        mean(&raw),
+        mean(&fit)
+    );
+    assert!(mean(&fit) < 0.7 * mean(&raw) && mean(&fit) < 3.5);
+}
+
+#[test]
+fn a_reading_without_touch_is_no_slip() {
+    // a finger losing touch reports its tip centre, a tip radius (here 14 mm) off its contact point
+    let r = tips(0.0, &turned(0.0), [true; 4]);
+    let mut p = turned(0.0);
+    p[3][0] -= 0.014;
+    let off = tips(0.1, &p, [true, true, true, false]);
+    for i in 0..3 {
+        assert!(slip_at(&r, &off, i, 3, 1.3e-3).is_none());
+        assert!(slip_relative(&r, &off, i, &[1, 2, 3], 1.3e-3).is_none());
+    }
+    assert!(slip_relative(&r, &off, 3, &[0, 1, 2], 1.3e-3).is_none());
+    let on = tips(0.1, &p, [true; 4]);
+    assert!(slip_at(&r, &on, 0, 3, 1.3e-3).is_some());
+    assert!(!is_reference(&off, 0.0, 0.0) && is_reference(&on, 0.0, 0.0));
+}
+
+#[test]
+fn extensions_reestimate_exactly_and_the_paper_is_unchanged() {
+    for p in [
+        ExploreParams {
+            holding_reference: true,
+            regrasp_local: true,
+            probe_thumb: true,
+            stage1_rounds: true,
+            ..params(SearchMode::Parallel)
+        },
+        paper(SearchMode::Sequential),
+    ] {
+        let mut h = PlaneHand::tilted([0.0, 10.0, 5.0], 0.5);
+        h.mobility = 0.001;
+        h.table_friction = 0.3;
+        let ex = run(&mut h, &p).unwrap();
+        let back = estimate(&ex.trace, &p.judge(), "t").unwrap();
+        assert_eq!(back, ex.model);
+        // through the log too
+        let dir = tempfile::tempdir().unwrap();
+        let log = dir.path().join("x.mcap");
+        write_log(&log, &ex.trace, &hx::log::RunInfo::new("test")).unwrap();
+        assert_eq!(
+            reestimate(&log, &ReestimateParams::default()).unwrap(),
+            ex.model
+        );
+        let probed = ex
+            .model
+            .fingers
+            .iter()
+            .filter(|f| f.probe.is_some())
+            .count();
+        if p.probe {
+            assert!(probed >= 1);
+        } else {
+            assert_eq!(probed, 0);
+            assert!(ex.trace.events.iter().all(|e| e.stage != "probe"));
+        }
     }
 }
 
@@ -111,7 +349,7 @@ fn mobile_object_and_skewed_slips_stay_accurate() {
 #[test]
 fn no_slip_means_no_search_and_unknown_mu() {
     let mut h = PlaneHand::tilted([40.0, 0.0, -40.0], 0.5);
-    let m = run(&mut h, &params(SearchMode::Parallel)).unwrap().model;
+    let m = run(&mut h, &paper(SearchMode::Parallel)).unwrap().model;
     assert!(m
         .fingers
         .iter()
@@ -538,5 +776,118 @@ fn simulated_campaign() {
                 if times.is_empty() { f64::NAN } else { median(times.clone()) },
             );
         }
+    }
+}
+
+/// A simulated hand that records, each period, every contact's true position in the object frame and
+/// the object's true rotation since the start: the diagnostic of false slips (run with `--ignored`).
+struct Watched {
+    hand: hx::sim::SimHand,
+    /// (t, contact points in the object frame, object rotation angle since the start, rad)
+    log: Vec<(f64, Vec<nalgebra::Point3<f64>>, f64)>,
+    x0: nalgebra::Isometry3<f64>,
+}
+
+impl hx::hand::HandSensors for Watched {
+    fn layout(&self) -> &hx::hand::HandLayout {
+        self.hand.layout()
+    }
+    fn observe(&self) -> hx::hand::Observation {
+        self.hand.observe()
+    }
+    fn advance(&mut self) -> hx::Result<bool> {
+        let r = self.hand.advance()?;
+        let x = self.hand.true_object_pose();
+        let o = self.hand.observe();
+        let pts = o.tips.iter().map(|p| x.inverse() * p).collect();
+        self.log
+            .push((o.t, pts, self.x0.rotation.angle_to(&x.rotation)));
+        Ok(r)
+    }
+}
+impl hx::hand::Hand for Watched {
+    fn command(&mut self, c: &hx::hand::Command) -> hx::Result<()> {
+        self.hand.command(c)
+    }
+}
+
+#[test]
+#[ignore]
+fn diagnose_false_slips() {
+    use hx::hand::HandSensors;
+    let object = std::env::var("HX_OBJECT").unwrap_or_else(|_| "obj1".into());
+    let seed: u64 = std::env::var("HX_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1);
+    let spec = hx::sim::variation::vary(&hx::sim::ObjectSpec::load(&object).unwrap(), seed);
+    let mut hand = hx::sim::SimHand::new(spec, hx::sim::Fidelity::Fingertips, seed).unwrap();
+    hand.pregrasp().unwrap();
+    let x0 = hand.true_object_pose();
+    let mut w = Watched {
+        hand,
+        log: vec![],
+        x0,
+    };
+    let o0 = w.observe();
+    let p0: Vec<_> = o0.tips.iter().map(|p| x0.inverse() * p).collect();
+    let mut trace = Trace::default();
+    let flag = |k: &str| std::env::var(k).is_ok_and(|v| v == "1");
+    let p = ExploreParams {
+        probe_thumb: flag("HX_PROBE_THUMB"),
+        stage1_rounds: flag("HX_ROUNDS"),
+        ..params(SearchMode::Parallel)
+    };
+    let t_from: f64 = std::env::var("HX_FROM")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0.0);
+    let t_to: f64 = std::env::var("HX_TO")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1e9);
+    let r = explore_into(&mut w, &p, &object, None, &mut trace, &mut |p| {
+        eprintln!("[{}] {}", p.stage, p.message)
+    });
+    if let Err(e) = &r {
+        eprintln!("stopped: {e}");
+    }
+    for e in &trace.events {
+        if e.kind != "regrasp_start" {
+            eprintln!(
+                "{:.3} {} {} {:?} {}",
+                e.t, e.stage, e.kind, e.finger, e.data
+            );
+        }
+    }
+    // every 10th period: true slip (object frame) per finger (mm) and object rotation (deg)
+    let thumb = w.layout().thumb;
+    for (k, (t, pts, rot)) in w.log.iter().enumerate() {
+        if k % 5 != 0 || *t < t_from || *t > t_to {
+            continue;
+        }
+        let s: Vec<String> = pts
+            .iter()
+            .zip(&p0)
+            .map(|(p, q)| format!("{:5.2}", (p - q).norm() * 1e3))
+            .collect();
+        let tr = trace.tips.iter().find(|x| x.t >= *t);
+        let rel: Vec<String> = match tr {
+            Some(x) => (0..pts.len())
+                .map(|i| {
+                    let v = |a: &[f64; 3]| nalgebra::Vector3::new(a[0], a[1], a[2]);
+                    let d = (v(&x.position[i]) - v(&x.position[thumb]))
+                        - (v(&trace.tips[0].position[i]) - v(&trace.tips[0].position[thumb]));
+                    format!("{:5.2}", d.norm() * 1e3)
+                })
+                .collect(),
+            None => vec![],
+        };
+        eprintln!(
+            "t {t:.3} true slip mm [{}] thumb-rel mm [{}] rot {:.2} deg",
+            s.join(" "),
+            rel.join(" "),
+            rot.to_degrees()
+        );
     }
 }

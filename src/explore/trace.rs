@@ -101,14 +101,149 @@ pub fn slip_at(
     thumb: usize,
     a_slip: f64,
 ) -> Option<Vector3<f64>> {
-    let d = (pt(&sample.position[finger]) - pt(&sample.position[thumb]))
-        - (pt(&reference.position[finger]) - pt(&reference.position[thumb]));
+    slip_relative(reference, sample, finger, &[thumb], a_slip)
+}
+
+/// The per-sample slip test with a rigid reference (eq. 5 extended): `Some(displacement)` if `finger` has
+/// moved more than `a_slip` from `reference` beyond the object's rigid motion fitted to the `anchors`
+/// ([`math::rigid_residual`]; one anchor, the thumb, is the paper's thumb-relative test).
+pub fn slip_relative(
+    reference: &TipSample,
+    sample: &TipSample,
+    finger: usize,
+    anchors: &[usize],
+    a_slip: f64,
+) -> Option<Vector3<f64>> {
+    // a reading without touch has no contact point (the hand reports the tip centre, a tip radius off):
+    // no slip is judged on it
+    let touching = |s: &TipSample, j: usize| s.touch.get(j).copied().unwrap_or(false);
+    if !touching(sample, finger)
+        || !touching(reference, finger)
+        || anchors
+            .iter()
+            .any(|&j| !touching(sample, j) || !touching(reference, j))
+    {
+        return None;
+    }
+    let p0: Vec<Point3<f64>> = reference.position.iter().map(pt).collect();
+    let p1: Vec<Point3<f64>> = sample.position.iter().map(pt).collect();
+    let d = math::rigid_residual(&p0, &p1, finger, anchors);
     math::is_slip(&d, a_slip).then_some(d)
+}
+
+/// The slips of one reading of a trial (shared by the online procedure and [`estimate`]): for each judged
+/// finger not yet slipped (`slipped[i]` false) and still judged (`judged(i)`), its displacement relative
+/// to the anchors ([`slip_relative`]) if it slipped. With `holding` (an extension against false slips),
+/// a slip must also show relative to the rigid motion of the anchors and of the other judged fingers
+/// that have not slipped so far in the trial (they hold the object too): a rotation of the object after
+/// one finger's slip moves the far fingers relative to the thumb, not relative to the fingers still
+/// holding. The decisions use the slipped set as it was before this reading (order-independent).
+#[allow(clippy::too_many_arguments)]
+pub fn reading_slips(
+    reference: &TipSample,
+    sample: &TipSample,
+    searched: &[usize],
+    anchors: &[usize],
+    holding: bool,
+    slipped: &[bool],
+    judged: &dyn Fn(usize) -> bool,
+    a_slip: f64,
+) -> Vec<(usize, Vector3<f64>)> {
+    let still: Vec<usize> = searched
+        .iter()
+        .copied()
+        .filter(|&j| !slipped.get(j).copied().unwrap_or(true))
+        .collect();
+    let mut out = vec![];
+    for &i in &still {
+        if !judged(i) {
+            continue;
+        }
+        let Some(d) = slip_relative(reference, sample, i, anchors, a_slip) else {
+            continue;
+        };
+        if holding {
+            let mut all: Vec<usize> = anchors.to_vec();
+            all.extend(still.iter().copied().filter(|&j| j != i));
+            if all.len() > anchors.len()
+                && slip_relative(reference, sample, i, &all, a_slip).is_none()
+            {
+                continue;
+            }
+        }
+        out.push((i, d));
+    }
+    out
+}
+
+/// The slip vector refined over the slide (an extension against sensor noise): the direction of the
+/// principal axis of the finger's displacements relative to the anchors ([`math::rigid_residual`]) over
+/// the touching readings from the trial's reference (`t_ref`) to the reading that passed the threshold
+/// (`t_slip`), signed and scaled as the detected displacement `d`. A slip vector from two readings has the
+/// tip noise of both over 1.3 mm (a few degrees); the fit averages the whole slide. Falls back to `d` with
+/// fewer than 3 readings or no clear axis. The slip decisions are not changed, only eq. 2's input.
+pub fn refined_slip(
+    tips: &[TipSample],
+    t_ref: f64,
+    t_slip: f64,
+    finger: usize,
+    anchors: &[usize],
+    d: &Vector3<f64>,
+) -> Vector3<f64> {
+    let win: Vec<&TipSample> = tips
+        .iter()
+        .filter(|s| s.t >= t_ref && s.t <= t_slip)
+        .collect();
+    let Some(reference) = win.first() else {
+        return *d;
+    };
+    let p0: Vec<Point3<f64>> = reference.position.iter().map(pt).collect();
+    let pts: Vec<Vector3<f64>> = win
+        .iter()
+        .filter(|s| {
+            s.touch.get(finger).copied().unwrap_or(false)
+                && anchors
+                    .iter()
+                    .all(|&j| s.touch.get(j).copied().unwrap_or(false))
+        })
+        .map(|s| {
+            let p1: Vec<Point3<f64>> = s.position.iter().map(pt).collect();
+            math::rigid_residual(&p0, &p1, finger, anchors)
+        })
+        .collect();
+    if pts.len() < 3 {
+        return *d;
+    }
+    let mean = pts.iter().fold(Vector3::zeros(), |a, p| a + p) / pts.len() as f64;
+    let mut c = nalgebra::Matrix3::zeros();
+    for p in &pts {
+        let q = p - mean;
+        c += q * q.transpose();
+    }
+    let e = nalgebra::SymmetricEigen::new(c);
+    let mut k = 0;
+    for j in 1..3 {
+        if e.eigenvalues[j] > e.eigenvalues[k] {
+            k = j;
+        }
+    }
+    let u: Vector3<f64> = e.eigenvectors.column(k).into_owned();
+    let sign = if u.dot(d) < 0.0 { -1.0 } else { 1.0 };
+    match (u * sign).try_normalize(1e-12) {
+        Some(u) if u.dot(d) > 0.0 => u * d.norm(),
+        _ => *d,
+    }
 }
 
 /// True when a sample at time `t` is the slip reference of a trial started at `t_start`.
 pub fn is_reference_time(t: f64, t_start: f64, settle_s: f64) -> bool {
     t >= t_start + settle_s
+}
+
+/// True when `s` can be the slip reference of a trial started at `t_start`: at or after the settling
+/// time, with every finger in touch (a reading without touch reports a tip centre, not a contact point).
+pub fn is_reference(s: &TipSample, t_start: f64, settle_s: f64) -> bool {
+    is_reference_time(s.t, t_start, settle_s) && s.touch.iter().all(|&t| t)
 }
 
 /// A force trial as the events describe it.
@@ -118,6 +253,12 @@ struct Trial {
     t_start: f64,
     t_end: f64,
     searched: Vec<usize>,
+    /// The fingers whose rigid motion is the slip reference (the thumb in logs without `anchors`).
+    anchors: Vec<usize>,
+    /// Slips confirmed against the fingers still holding ([`reading_slips`]; false when absent).
+    holding: bool,
+    /// Slip vectors refined over the slide ([`refined_slip`]; false when absent).
+    refine: bool,
     directions: Vec<Vector3<f64>>,
     /// Time of the online slip event of each finger in this trial (its force was changed then).
     stops: Vec<Option<f64>>,
@@ -177,6 +318,15 @@ pub(crate) struct StartData {
     /// The online settling time (s), used by re-estimation (0 when absent).
     #[serde(default)]
     pub settle_s: Option<f64>,
+    /// Extensions used online (informative; the trial events carry what re-estimation needs).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stage1_rounds: Option<bool>,
+    /// Slips judged relative to the anchors' rigid motion.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rigid_reference: Option<bool>,
+    /// Probes of the fingers that did not slip in stage 1.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub probe: Option<bool>,
 }
 
 /// Overrides of a re-estimation; `None` keeps what the recorded exploration used.
@@ -308,11 +458,23 @@ pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactMode
             .get("searched")
             .and_then(|v| serde_json::from_value(v.clone()).ok())
             .ok_or_else(|| field_err(src, &field, "`searched`: finger indices"))?;
-        if searched.iter().any(|&i| i >= n || i == sd.thumb) {
+        let anchors: Vec<usize> = match e.data.get("anchors") {
+            None => vec![sd.thumb],
+            Some(v) => serde_json::from_value(v.clone())
+                .map_err(|_| field_err(src, &field, "`anchors`: finger indices"))?,
+        };
+        if anchors.is_empty() || anchors.iter().any(|&i| i >= n) {
             return Err(field_err(
                 src,
                 &field,
-                "searched fingers: indices below the finger count, not the thumb",
+                "anchors: at least one finger index below the finger count",
+            ));
+        }
+        if searched.iter().any(|&i| i >= n || anchors.contains(&i)) {
+            return Err(field_err(
+                src,
+                &field,
+                "searched fingers: indices below the finger count, none of them an anchor (the thumb by default)",
             ));
         }
         let directions = parse_dirs(
@@ -342,28 +504,80 @@ pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactMode
             t_start: e.t,
             t_end,
             searched,
+            anchors,
+            holding: e
+                .data
+                .get("holding")
+                .and_then(|v| v.as_bool())
+                .unwrap_or(false),
+            refine: e
+                .data
+                .get("refine")
+                .and_then(|v| v.as_bool())
+                .unwrap_or(false),
             directions,
             stops,
         });
     }
     let stage1: Vec<&Trial> = trials.iter().filter(|t| t.stage == "stage1").collect();
-    if stage1.len() != 1 {
+    if stage1.is_empty() {
         return Err(Error::invalid_found(
             src,
             "/events",
-            "exactly one `stage1` trial",
-            stage1.len(),
+            "at least one `stage1` trial",
+            0,
         ));
     }
-    let s1 = stage1[0];
+    // every trial's slips, replayed reading by reading as online
+    let judged_trials: Vec<Vec<Option<Vector3<f64>>>> = trials
+        .iter()
+        .map(|tr| {
+            let mut slips: Vec<Option<Vector3<f64>>> = vec![None; n];
+            let mut when = vec![0.0; n];
+            let mut win = trace
+                .tips
+                .iter()
+                .filter(|s| s.t >= tr.t_start && s.t <= tr.t_end);
+            let Some(reference) = win.find(|s| is_reference(s, tr.t_start, p.settle_s)) else {
+                return slips;
+            };
+            for s in win {
+                let slipped: Vec<bool> = slips.iter().map(|x| x.is_some()).collect();
+                let judged = |i: usize| s.t <= tr.stops[i].unwrap_or(f64::INFINITY);
+                for (i, d) in reading_slips(
+                    reference,
+                    s,
+                    &tr.searched,
+                    &tr.anchors,
+                    tr.holding,
+                    &slipped,
+                    &judged,
+                    p.slip_threshold,
+                ) {
+                    slips[i] = Some(d);
+                    when[i] = s.t;
+                }
+            }
+            if tr.refine {
+                for i in 0..n {
+                    if let Some(d) = slips[i] {
+                        slips[i] = Some(refined_slip(
+                            &trace.tips,
+                            reference.t,
+                            when[i],
+                            i,
+                            &tr.anchors,
+                            &d,
+                        ));
+                    }
+                }
+            }
+            slips
+        })
+        .collect();
     let judge = |tr: &Trial, i: usize| -> Option<Vector3<f64>> {
-        let stop = tr.stops[i].unwrap_or(f64::INFINITY).min(tr.t_end);
-        let mut win = trace
-            .tips
-            .iter()
-            .filter(|s| s.t >= tr.t_start && s.t <= stop);
-        let reference = win.find(|s| is_reference_time(s.t, tr.t_start, p.settle_s))?;
-        win.find_map(|s| slip_at(reference, s, i, sd.thumb, p.slip_threshold))
+        let k = trials.iter().position(|x| std::ptr::eq(x, tr))?;
+        judged_trials[k][i]
     };
     // initial contacts: the first reading at or after the start event
     let first = trace
@@ -376,21 +590,39 @@ pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactMode
     let inv = frame.inverse();
 
     let mut fingers = vec![];
-    let mut n_trials = 1;
     #[allow(clippy::needless_range_loop)] // i indexes fingers in several parallel arrays
     for i in 0..n {
-        let f_c = s1.directions[i];
-        let slip = if s1.searched.contains(&i) {
-            judge(s1, i)
-        } else {
-            None
-        };
-        let outcome = stage1_outcome(&f_c, slip);
+        let f_c = stage1[0].directions[i];
+        // stage 1 (one trial, or rounds): the first slip of the finger
+        let mut outcome = None;
+        for tr in stage1.iter().filter(|t| t.searched.contains(&i)) {
+            if let Some(o) = stage1_outcome(&tr.directions[i], judge(tr, i)) {
+                outcome = Some(o);
+                break;
+            }
+        }
         let slipped = outcome.is_some();
-        let normal = outcome.map(|o| o.1).unwrap_or(f_c);
+        // probes of a finger that did not slip: the first probe that slipped gives the normal
+        let mut probe = None;
+        if !slipped {
+            for tr in trials
+                .iter()
+                .filter(|t| t.stage == "probe" && t.searched.contains(&i))
+            {
+                if let Some((d, nrm)) = stage1_outcome(&tr.directions[i], judge(tr, i)) {
+                    probe = Some((tr.directions[i], d, nrm));
+                    break;
+                }
+            }
+        }
+        let (normal, search_ref) = match (outcome, probe) {
+            (Some(o), _) => (o.1, f_c),
+            (None, Some((dir, _, nrm))) => (nrm, dir),
+            (None, None) => (f_c, f_c),
+        };
         let mut search = vec![];
         let mut alpha_mu = None;
-        if slipped {
+        if slipped || probe.is_some() {
             for tr in trials
                 .iter()
                 .filter(|t| t.stage == "stage2" && t.searched.contains(&i))
@@ -402,7 +634,11 @@ pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactMode
                 });
             }
             let h: Vec<(f64, bool)> = search.iter().map(|s| (s.angle, s.slipped)).collect();
-            alpha_mu = Some(math::min_slip_angle(math::angle_between(&f_c, &normal), &h));
+            let a = math::min_slip_angle(math::angle_between(&search_ref, &normal), &h);
+            // a probe's tilt can reach the cone's complement; no cone angle at or beyond pi/2; a probed
+            // finger that was not searched (the thumb) has a normal but no cone estimate
+            alpha_mu =
+                (a < std::f64::consts::FRAC_PI_2 && (slipped || !search.is_empty())).then_some(a);
         }
         fingers.push(FingerModel {
             name: sd.fingers[i].clone(),
@@ -413,12 +649,17 @@ pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactMode
             slip_vector: outcome.map(|o| arr(&o.0)),
             normal: arr(&normal),
             normal_object: arr(&(inv.rotation * normal)),
+            probe: probe.map(|(dir, d, _)| ProbeModel {
+                direction: arr(&dir),
+                tilt: math::angle_between(&dir, &f_c),
+                slip_vector: arr(&d),
+            }),
             search,
             alpha_mu,
             mu: alpha_mu.map(math::mu_of_angle),
         });
     }
-    n_trials += trials.iter().filter(|t| t.stage == "stage2").count();
+    let n_trials = trials.len();
     let mu = overall_mu(&fingers);
 
     let stage_span = |stage: &str| {
@@ -474,6 +715,7 @@ pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactMode
             total_s: end.t - start.t,
             stage1_s: stage_span("stage1"),
             stage2_s: stage_span("stage2"),
+            probe_s: stage_span("probe"),
         },
         trials: n_trials,
         object_displacement,
