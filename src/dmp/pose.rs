@@ -344,15 +344,21 @@ impl PoseDmp {
         let mut drift = Drift::default();
         let mut poses = Vec::with_capacity(times.len());
         let mut t = 0.0;
+        let index_rate = (nb - 1) as f64 / tau;
+        // the phase: in closed form whenever the inner step h changes (at the start, and for a shorter last
+        // interval), otherwise carried from step to step by the exact per-step factor exp(-alpha_s h / tau)
+        let mut s = 1.0;
+        let (mut last_h, mut decay) = (f64::NAN, 1.0);
         for &target_t in times {
             let span = target_t - t;
             if span > 0.0 {
                 let steps = (span / MAX_STEP - 1e-9).ceil().max(1.0) as usize;
                 let h = span / steps as f64;
-                // phase in closed form at the interval start, then multiplied by exp(-alpha_s h / tau)
-                let decay = (-c.alpha_s * h / tau).exp();
-                let mut s = dynamics::phase(c, t, tau);
-                let index_rate = (nb - 1) as f64 / tau;
+                if h != last_h {
+                    decay = (-c.alpha_s * h / tau).exp();
+                    s = dynamics::phase(c, t, tau);
+                    last_h = h;
+                }
                 for _ in 0..steps {
                     let act = self.basis.regressors_near(s, t * index_rate, &mut phi);
                     s *= decay;
