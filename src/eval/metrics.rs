@@ -138,10 +138,7 @@ pub fn rotation_error(
     desired: &[Isometry3<f64>],
     actual: &[Isometry3<f64>],
 ) -> Option<f64> {
-    weighted_mean(
-        &hold_weights(t),
-        actual.iter().zip(desired).map(|(a, d)| x_axis_angle(a, d)),
-    )
+    time_average(t, desired, actual, x_axis_angle)
 }
 
 /// e_pos, eq. 11: time average of [`position_distance`] over samples at `t` (m). `None` without samples.
@@ -150,12 +147,19 @@ pub fn position_error(
     desired: &[Isometry3<f64>],
     actual: &[Isometry3<f64>],
 ) -> Option<f64> {
+    time_average(t, desired, actual, position_distance)
+}
+
+/// Time average (eq. 11) of `error(actual, desired)` over the samples at `t`, each held until the next.
+fn time_average(
+    t: &[f64],
+    desired: &[Isometry3<f64>],
+    actual: &[Isometry3<f64>],
+    error: fn(&Isometry3<f64>, &Isometry3<f64>) -> f64,
+) -> Option<f64> {
     weighted_mean(
         &hold_weights(t),
-        actual
-            .iter()
-            .zip(desired)
-            .map(|(a, d)| position_distance(a, d)),
+        actual.iter().zip(desired).map(|(a, d)| error(a, d)),
     )
 }
 
