@@ -160,6 +160,10 @@ proptest! {
         let r = GfoSolver::new(n).unwrap().solve(&cs, &bd, &Vector6::zeros()).unwrap();
         prop_assert_eq!(r.status, GfoStatus::Infeasible, "{:?}", r);
         prop_assert!(r.fallback);
+        // The least-violation fallback: inside every cone and bound, only the balance given up.
+        prop_assert_eq!(r.fallback_kind, Some(hx::grasp::GfoFallback::LeastViolation));
+        prop_assert!(r.residuals.cone <= 1e-6 && r.residuals.lower <= 1e-6 && r.residuals.upper <= 1e-6, "{:?}", r.residuals);
+        prop_assert!(r.residuals.wrench > 1e-3, "{:?}", r.residuals);
     }
 
     /// A solver reused over a sequence of problems gives exactly what a fresh solver gives, and is set up
@@ -369,6 +373,7 @@ fn cli_infeasible_exits_1_and_says_so() {
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["status"], "infeasible");
     assert_eq!(v["fallback"], true);
+    assert_eq!(v["fallback_kind"], "least-violation");
 }
 
 #[test]

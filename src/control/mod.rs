@@ -15,7 +15,7 @@ pub mod run;
 
 use crate::error::{Error, Result};
 use crate::explore::ContactModel;
-use crate::grasp::{Contact, GfoBounds, GfoSolver, GfoStatus, VirtualSprings};
+use crate::grasp::{Contact, GfoBounds, GfoFallback, GfoSolver, GfoStatus, VirtualSprings};
 use nalgebra::{Isometry3, Point3, Rotation3, Vector3, Vector6};
 
 /// Fingertip targets that keep the contacts fixed on the object (no slip, no roll): each contact keeps its
@@ -50,7 +50,8 @@ pub fn weight_wrench(mass: f64, gravity_palm: &Vector3<f64>) -> Vector6<f64> {
 pub struct TickForces {
     /// Force per finger on the object (N, palm frame).
     pub forces: Vec<Vector3<f64>>,
-    /// `solved`, `infeasible-fallback`, `failed-fallback` (GFO) or `vsf`.
+    /// `solved`, `infeasible-relaxed`, `failed-relaxed` (least-violation fallback), `infeasible-fallback`,
+    /// `failed-fallback` (centre-bound fallback; see `hx::grasp::GfoFallback`) or `vsf`.
     pub status: &'static str,
     /// Solver time (s), 0 for the VSF.
     pub solve_time_s: f64,
@@ -142,10 +143,14 @@ impl GraspForces {
                     .map(|(p, (n, m))| Contact::new(p.coords - origin, *n, *m))
                     .collect();
                 let res = solver.solve(&contacts, bounds, w_ext)?;
-                let status = match res.status {
-                    GfoStatus::Solved => "solved",
-                    GfoStatus::Infeasible => "infeasible-fallback",
-                    GfoStatus::Failed => "failed-fallback",
+                let status = match (res.status, res.fallback_kind) {
+                    (GfoStatus::Solved, _) => "solved",
+                    (GfoStatus::Infeasible, Some(GfoFallback::LeastViolation)) => {
+                        "infeasible-relaxed"
+                    }
+                    (GfoStatus::Infeasible, _) => "infeasible-fallback",
+                    (GfoStatus::Failed, Some(GfoFallback::LeastViolation)) => "failed-relaxed",
+                    (GfoStatus::Failed, _) => "failed-fallback",
                 };
                 Ok(TickForces {
                     forces: res.forces,

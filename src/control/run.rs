@@ -77,7 +77,8 @@ pub struct Outcome {
     pub ticks: usize,
     /// Simulated (or real) time at the end (s).
     pub end_time: f64,
-    /// Ticks per force status (`solved`, `infeasible-fallback`, `failed-fallback`, `vsf`).
+    /// Ticks per force status (`solved`, `infeasible-relaxed`, `failed-relaxed`, `infeasible-fallback`,
+    /// `failed-fallback`, `vsf`).
     pub statuses: BTreeMap<String, usize>,
     /// Mean and largest solver time (s).
     pub solve_time_mean_s: f64,

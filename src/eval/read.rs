@@ -24,7 +24,7 @@ pub fn read_run(path: &Path) -> Result<RunData> {
     let bytes = crate::output::read_file(path)?;
     // The log layer scans (and validates) the whole file once; the messages are then read in one more
     // pass (see `read_messages`).
-    let r = LogReader::from_bytes(path, bytes.clone())?;
+    let r = LogReader::from_bytes(path, bytes)?;
     let info = r.info()?.ok_or_else(|| {
         Error::invalid(
             &source,
@@ -88,7 +88,7 @@ pub fn read_run(path: &Path) -> Result<RunData> {
             }
         }
     }
-    let (mut desired, mut marker, mut tips) = read_messages(path, &r, &bytes)?;
+    let (mut desired, mut marker, mut tips) = read_messages(path, &r, r.bytes())?;
     sort_by_t(&source, msg::OBJECT_DESIRED, &mut desired, |p| p.t)?;
     sort_by_t(&source, msg::OBJECT_MARKER, &mut marker, |p| p.t)?;
     sort_by_t(&source, msg::TIPS, &mut tips, |m| m.t)?;

@@ -42,9 +42,25 @@
 //! [`GfoStatus::Infeasible`]; anything else (iteration limit, numerical trouble, residuals too large) gives
 //! [`GfoStatus::Failed`]. Each call first solves without clarabel's iterative refinement of the KKT solves
 //! (a third faster); any outcome other than a checked solution is retried once with refinement on, and the
-//! retry's outcome is the one reported. When not solved the result carries the flagged fallback (`fallback: true`): forces
-//! pointing from each contact toward the object frame origin ("centre-bound", along `n_i` for a contact at
-//! the origin), their magnitudes balanced by [`super::balance`] within `[b_low, b_up]`. The residuals
+//! retry's outcome is the one reported.
+//!
+//! **Fallback.** When not solved the result carries flagged fallback forces (`fallback: true`, never the
+//! optimum), normally the *least-violation* forces ([`GfoFallback::LeastViolation`]): the same cones and
+//! bounds, with eq. 7b moved into the objective,
+//!
+//! ```text
+//! minimise  ||G h + w_ext|| + eps sum_i ||f_i||   subject to 7c, 7d      (eps = 1e-3, scaled units)
+//! ```
+//!
+//! (`(t, G R y + w_ext)` a 7-D second-order cone, objective `t + eps sum s_i`). It is always feasible when
+//! `f_min <= f_max`, so the forces stay inside the estimated friction cones and bounds and balance the wrench
+//! as well as those allow; as the residual is an exact penalty, a feasible problem would give eq. 7's optimum
+//! back, so the forces change continuously across the feasibility boundary. This is what the paper's solver
+//! did (Sec. V-B: ALGLIB's augmented Lagrangian "may allow some violation of constraints"), made explicit:
+//! hx gives up the balance, never the cones. Only if that solve fails too are the forces the *centre-bound*
+//! ones ([`GfoFallback::CentreBound`]): pointing from each contact toward the object frame origin (along
+//! `n_i` for a contact at the origin), their magnitudes balanced by [`super::balance`] within
+//! `[b_low, b_up]`. The residuals
 //! reported are always those of the forces returned.
 
 use super::balance::balance;
@@ -108,6 +124,26 @@ impl std::fmt::Display for GfoStatus {
     }
 }
 
+/// The forces returned when eq. 7 is not solved (module doc).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum GfoFallback {
+    /// Inside every friction cone and force bound, with the smallest net wrench those allow.
+    LeastViolation,
+    /// Centre-bound directions, magnitudes balanced within the bounds (when the least-violation solve
+    /// fails too).
+    CentreBound,
+}
+
+impl std::fmt::Display for GfoFallback {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            GfoFallback::LeastViolation => "least-violation",
+            GfoFallback::CentreBound => "centre-bound",
+        })
+    }
+}
+
 /// Constraint violations of a set of forces (all >= 0; 0 means satisfied).
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
 pub struct GfoResiduals {
@@ -135,6 +171,8 @@ pub struct GfoResult {
     pub status: GfoStatus,
     /// True when `forces` are the fallback forces (status not solved), never the optimum.
     pub fallback: bool,
+    /// Which fallback `forces` are (None when solved).
+    pub fallback_kind: Option<GfoFallback>,
     /// One force per contact (N), applied on the object.
     pub forces: Vec<Vector3<f64>>,
     /// `sum ||f_i||` of `forces` (N).
@@ -176,6 +214,15 @@ pub fn gfo_residuals(
 /// GFO solver for a fixed number of contacts, reusing clarabel's structure between calls (module doc).
 pub struct GfoSolver {
     n: usize,
+    /// Eq. 7 as stated.
+    exact: Core,
+    /// The least-violation problem of the fallback (module doc), set up at the first fallback.
+    relaxed: Core,
+}
+
+/// One clarabel problem of fixed structure: the exact GFO or its least-violation relaxation.
+struct Core {
+    relaxed: bool,
     solver: Option<DefaultSolver<f64>>,
     colptr: Vec<usize>,
     rowval: Vec<usize>,
@@ -188,10 +235,16 @@ impl std::fmt::Debug for GfoSolver {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("GfoSolver")
             .field("contacts", &self.n)
-            .field("setups", &self.setups)
+            .field("setups", &self.exact.setups)
+            .field("relaxed_setups", &self.relaxed.setups)
             .finish()
     }
 }
+
+/// Weight of `sum ||f_i||` against the wrench residual in the least-violation problem: small enough that the
+/// residual is an exact penalty (a feasible problem gives back eq. 7's optimum), large enough to pick the
+/// smallest forces among equally good compromises.
+const RELAXED_FORCE_WEIGHT: f64 = 1e-3;
 
 impl GfoSolver {
     /// A solver for `n >= 1` contacts. The clarabel problem is set up at the first call of
@@ -200,16 +253,10 @@ impl GfoSolver {
         if n == 0 {
             return Err(Error::invalid("GFO", "contacts", "at least one contact"));
         }
-        let (colptr, rowval) = pattern(n);
-        let nnz = rowval.len();
         Ok(GfoSolver {
             n,
-            solver: None,
-            colptr,
-            rowval,
-            a_vals: vec![0.0; nnz],
-            b: vec![0.0; rows(n)],
-            setups: 0,
+            exact: Core::new(n, false),
+            relaxed: Core::new(n, true),
         })
     }
 
@@ -218,9 +265,9 @@ impl GfoSolver {
         self.n
     }
 
-    /// How many times the clarabel problem was set up (1 after any number of successful calls).
+    /// How many times the clarabel problem of eq. 7 was set up (1 after any number of successful calls).
     pub fn setups(&self) -> u32 {
-        self.setups
+        self.exact.setups
     }
 
     /// Solves the GFO (eq. 7, see the module doc) for `contacts` (exactly [`GfoSolver::contacts`] of them),
@@ -253,23 +300,16 @@ impl GfoSolver {
         } else {
             bounds.f_max
         };
-        self.fill(contacts, &bases, ls);
-        let b = &mut self.b;
-        for k in 0..3 {
-            b[k] = -w_ext[k] / fs;
-            b[3 + k] = -w_ext[3 + k] / (fs * ls);
-        }
-        for i in 0..n {
-            b[6 + i] = -bounds.f_min / fs;
-            b[6 + n + i] = bounds.f_max / fs;
-        }
+        self.exact.fill(contacts, &bases, ls, w_ext, bounds, fs);
 
         // Fast attempt without iterative refinement; anything but a checked solution is retried once
         // with refinement on, so that "infeasible" and "failed" come from the careful solve.
         let mut iterations = 0;
         let mut attempt = None;
         for refine in [false, true] {
-            let a = self.attempt(refine, contacts, bounds, w_ext, &bases, fs);
+            let a = self
+                .exact
+                .attempt(refine, contacts, bounds, w_ext, &bases, fs);
             iterations += a.iterations;
             let done = a.status == GfoStatus::Solved;
             attempt = Some(a);
@@ -284,15 +324,30 @@ impl GfoSolver {
             mut residuals,
             ..
         } = attempt.unwrap_or_else(Attempt::setup_failed);
-        let fallback = status != GfoStatus::Solved;
-        if fallback {
-            forces = fallback_forces(contacts, &normals, bounds)?;
-            residuals = gfo_residuals(contacts, bounds, w_ext, &forces);
+        let mut fallback_kind = None;
+        if status != GfoStatus::Solved {
+            // The least-violation forces: inside every cone and bound, the wrench balanced as well as
+            // they allow (module doc); the centre-bound forces only if that solve fails too.
+            self.relaxed.fill(contacts, &bases, ls, w_ext, bounds, fs);
+            let r = self
+                .relaxed
+                .attempt(true, contacts, bounds, w_ext, &bases, fs);
+            iterations += r.iterations;
+            if r.status == GfoStatus::Solved {
+                forces = r.forces;
+                residuals = r.residuals;
+                fallback_kind = Some(GfoFallback::LeastViolation);
+            } else {
+                forces = fallback_forces(contacts, &normals, bounds)?;
+                residuals = gfo_residuals(contacts, bounds, w_ext, &forces);
+                fallback_kind = Some(GfoFallback::CentreBound);
+            }
         }
         let objective = forces.iter().map(|f| f.norm()).sum();
         Ok(GfoResult {
             status,
-            fallback,
+            fallback: fallback_kind.is_some(),
+            fallback_kind,
             forces,
             objective,
             residuals,
@@ -301,8 +356,26 @@ impl GfoSolver {
             solver_status,
         })
     }
+}
 
-    /// One clarabel solve (refinement on or off) with the status mapping and the residual check.
+impl Core {
+    fn new(n: usize, relaxed: bool) -> Self {
+        let (colptr, rowval) = pattern(n, relaxed);
+        let nnz = rowval.len();
+        Core {
+            relaxed,
+            solver: None,
+            colptr,
+            rowval,
+            a_vals: vec![0.0; nnz],
+            b: vec![0.0; rows(n, relaxed)],
+            setups: 0,
+        }
+    }
+
+    /// One clarabel solve (refinement on or off) with the status mapping and the residual check. For the
+    /// least-violation problem "solved" means its optimum meets the cones and bounds (the wrench residual
+    /// is what it minimises, not a constraint).
     fn attempt(
         &mut self,
         refine: bool,
@@ -312,7 +385,8 @@ impl GfoSolver {
         bases: &[Matrix3<f64>],
         fs: f64,
     ) -> Attempt {
-        let n = self.n;
+        let n = bases.len();
+        let relaxed = self.relaxed;
         let Some(solver) = self.run(refine) else {
             return Attempt::setup_failed();
         };
@@ -337,27 +411,45 @@ impl GfoSolver {
                 .collect();
             a.residuals = gfo_residuals(contacts, bounds, w_ext, &a.forces);
             let finite = a.forces.iter().all(|f| f.iter().all(|v| v.is_finite()));
-            if !finite || a.residuals.max() > GFO_TOLERANCE {
+            let r = &a.residuals;
+            let worst = if relaxed {
+                r.cone.max(r.lower).max(r.upper)
+            } else {
+                r.max()
+            };
+            if !finite || worst > GFO_TOLERANCE {
                 a.status = GfoStatus::Failed;
             }
         }
         a
     }
 
-    /// Writes the values of the constraint matrix (same order as [`pattern`]).
-    fn fill(&mut self, contacts: &[Contact], bases: &[Matrix3<f64>], ls: f64) {
-        let n = self.n;
+    /// Writes the values of the constraint matrix (same order as [`pattern`]) and the right-hand side.
+    fn fill(
+        &mut self,
+        contacts: &[Contact],
+        bases: &[Matrix3<f64>],
+        ls: f64,
+        w_ext: &Vector6<f64>,
+        bounds: &GfoBounds,
+        fs: f64,
+    ) {
+        let n = bases.len();
+        // Exact: zero cone `G R y = -w`. Relaxed: second-order cone `(t, G R y + w)`, whose slack is
+        // `b - A x`, hence the opposite signs.
+        let sign = if self.relaxed { -1.0 } else { 1.0 };
+        let off = usize::from(self.relaxed);
         let v = &mut self.a_vals;
         let mut k = 0;
         for (c, r) in contacts.iter().zip(bases) {
             let tr = skew(&(c.p / ls)) * r;
             for col in 0..3 {
                 for row in 0..3 {
-                    v[k] = r[(row, col)];
+                    v[k] = sign * r[(row, col)];
                     k += 1;
                 }
                 for row in 0..3 {
-                    v[k] = tr[(row, col)];
+                    v[k] = sign * tr[(row, col)];
                     k += 1;
                 }
                 if col == 0 {
@@ -377,13 +469,30 @@ impl GfoSolver {
             v[k + 1] = -1.0; // epigraph cone head
             k += 2;
         }
+        if self.relaxed {
+            v[k] = -1.0; // the residual cone's head: t
+            k += 1;
+        }
         debug_assert_eq!(k, v.len());
+        let b = &mut self.b;
+        if self.relaxed {
+            b[0] = 0.0;
+        }
+        for k in 0..3 {
+            b[off + k] = -sign * w_ext[k] / fs;
+            b[off + 3 + k] = -sign * w_ext[3 + k] / (fs * ls);
+        }
+        for i in 0..n {
+            b[off + 6 + i] = -bounds.f_min / fs;
+            b[off + 6 + n + i] = bounds.f_max / fs;
+        }
     }
 
     /// Sets up clarabel (first call) or updates its data, then solves with iterative refinement on or
     /// off. None if setup failed.
     fn run(&mut self, refine: bool) -> Option<&DefaultSolver<f64>> {
-        let n = self.n;
+        let n = (self.colptr.len() - 1 - usize::from(self.relaxed)) / 4;
+        let cols = self.colptr.len() - 1;
         let mut ok = false;
         if let Some(s) = self.solver.as_mut() {
             ok = s.update_A(&self.a_vals).is_ok() && s.update_b(&self.b).is_ok();
@@ -393,19 +502,29 @@ impl GfoSolver {
         }
         if !ok {
             let a = CscMatrix::new(
-                rows(n),
-                4 * n,
+                rows(n, self.relaxed),
+                cols,
                 self.colptr.clone(),
                 self.rowval.clone(),
                 self.a_vals.clone(),
             );
-            let p = CscMatrix::zeros((4 * n, 4 * n));
-            let mut q = vec![0.0; 4 * n];
-            q[3 * n..].iter_mut().for_each(|v| *v = 1.0);
-            let mut cones = vec![
-                SupportedConeT::ZeroConeT(6),
-                SupportedConeT::NonnegativeConeT(2 * n),
-            ];
+            let p = CscMatrix::zeros((cols, cols));
+            let mut q = vec![0.0; cols];
+            let w = if self.relaxed {
+                RELAXED_FORCE_WEIGHT
+            } else {
+                1.0
+            };
+            q[3 * n..4 * n].iter_mut().for_each(|v| *v = w);
+            let mut cones = vec![if self.relaxed {
+                SupportedConeT::SecondOrderConeT(7)
+            } else {
+                SupportedConeT::ZeroConeT(6)
+            }];
+            if self.relaxed {
+                q[4 * n] = 1.0;
+            }
+            cones.push(SupportedConeT::NonnegativeConeT(2 * n));
             cones.extend((0..n).map(|_| SupportedConeT::SecondOrderConeT(3)));
             cones.extend((0..n).map(|_| SupportedConeT::SecondOrderConeT(4)));
             self.solver = DefaultSolver::new(&p, &q, &a, &self.b, &cones, settings(refine)).ok();
@@ -455,22 +574,25 @@ impl Attempt {
     }
 }
 
-/// Number of constraint rows: 6 (wrench) + 2n (bounds) + 3n (friction cones) + 4n (epigraph cones).
-fn rows(n: usize) -> usize {
-    6 + 9 * n
+/// Number of constraint rows: 6 (wrench; 7 with the residual's head when relaxed) + 2n (bounds) + 3n
+/// (friction cones) + 4n (epigraph cones).
+fn rows(n: usize, relaxed: bool) -> usize {
+    6 + usize::from(relaxed) + 9 * n
 }
 
-/// CSC pattern of the constraint matrix (columns `y_i0..y_i2` per contact, then `s_i`), zeros included.
-fn pattern(n: usize) -> (Vec<usize>, Vec<usize>) {
-    let fric = 6 + 2 * n;
+/// CSC pattern of the constraint matrix (columns `y_i0..y_i2` per contact, then `s_i`, then `t` when
+/// relaxed), zeros included.
+fn pattern(n: usize, relaxed: bool) -> (Vec<usize>, Vec<usize>) {
+    let off = usize::from(relaxed);
+    let fric = off + 6 + 2 * n;
     let epi = fric + 3 * n;
     let mut colptr = vec![0];
     let mut rowval = Vec::new();
     for i in 0..n {
         for k in 0..3 {
-            rowval.extend(0..6);
+            rowval.extend(off..off + 6);
             if k == 0 {
-                rowval.push(6 + i);
+                rowval.push(off + 6 + i);
             }
             rowval.push(fric + 3 * i + k);
             rowval.push(epi + 4 * i + 1 + k);
@@ -478,8 +600,12 @@ fn pattern(n: usize) -> (Vec<usize>, Vec<usize>) {
         }
     }
     for i in 0..n {
-        rowval.push(6 + n + i);
+        rowval.push(off + 6 + n + i);
         rowval.push(epi + 4 * i);
+        colptr.push(rowval.len());
+    }
+    if relaxed {
+        rowval.push(0);
         colptr.push(rowval.len());
     }
     (colptr, rowval)
@@ -646,10 +772,49 @@ mod tests {
         let r = s.solve(&cs, &b, &Vector6::zeros()).unwrap();
         assert_eq!(r.status, GfoStatus::Infeasible, "{r:?}");
         assert!(r.fallback);
+        assert_eq!(r.fallback_kind, Some(GfoFallback::LeastViolation));
         assert_eq!(r.forces.len(), 2);
-        // The fallback is centre-bound and balanced (the pair cancels exactly) but violates the cones.
-        assert!(r.residuals.wrench < 1e-6);
-        assert!(r.residuals.cone > 0.0);
+        // The least-violation fallback keeps the cones and bounds and gives up the balance: each force is
+        // at the edge of its cone with f_n = f_min (the smallest net force), the pair's tangential parts
+        // cancel and their normal parts add up to 2 f_min sin(25 deg) upward, less what friction removes.
+        assert!(r.residuals.cone <= GFO_TOLERANCE, "{r:?}");
+        assert!(r.residuals.lower <= GFO_TOLERANCE && r.residuals.upper <= GFO_TOLERANCE);
+        let (c, sn) = (t.cos(), t.sin());
+        let up = 2.0 * (sn - 0.05 * c); // f_n = 1 N, friction along the surface pulling down
+        assert!(
+            (r.residuals.wrench - up).abs() < 1e-6,
+            "{} vs {up}",
+            r.residuals.wrench
+        );
+        assert!(r
+            .forces
+            .iter()
+            .all(|f| (f.norm() - (1.0f64 + 0.05 * 0.05).sqrt()).abs() < 1e-6));
+    }
+
+    #[test]
+    fn least_violation_of_a_feasible_problem_is_the_optimum() {
+        // The residual is an exact penalty: on a feasible problem the relaxed core returns eq. 7's optimum.
+        let (mu, w) = (0.4, 6.0);
+        let b = GfoBounds {
+            f_min: 1.0,
+            f_max: 20.0,
+        };
+        let wext = Vector6::new(0.0, 0.0, -w, 0.0, 0.0, 0.0);
+        let cs = opposed(mu);
+        let mut s = GfoSolver::new(2).unwrap();
+        let exact = s.solve(&cs, &b, &wext).unwrap();
+        assert_eq!(exact.status, GfoStatus::Solved);
+        let normals: Vec<Vector3<f64>> = cs.iter().map(|c| c.n.normalize()).collect();
+        let bases: Vec<Matrix3<f64>> = normals.iter().map(normal_basis).collect();
+        let (ls, fs) = (0.04, w / 2.0);
+        s.relaxed.fill(&cs, &bases, ls, &wext, &b, fs);
+        let r = s.relaxed.attempt(true, &cs, &b, &wext, &bases, fs);
+        assert_eq!(r.status, GfoStatus::Solved);
+        assert!(r.residuals.max() < 1e-6, "{:?}", r.residuals);
+        for (a, e) in r.forces.iter().zip(&exact.forces) {
+            assert!((a - e).norm() < 1e-5, "{a} vs {e}");
+        }
     }
 
     #[test]

@@ -14,7 +14,7 @@
 //! wrench `[fx, fy, fz, tx, ty, tz]` (N, N m) on the object that the contacts resist (default zero).
 //! At least 2 contacts, pairwise at least 1 micrometre apart. Unknown fields are rejected.
 
-use super::gfo::{Contact, GfoBounds, GfoResiduals, GfoResult, GfoSolver, GfoStatus};
+use super::gfo::{Contact, GfoBounds, GfoFallback, GfoResiduals, GfoResult, GfoSolver, GfoStatus};
 use super::matrix::normal_tangential;
 use crate::error::{check_finite, Error, Result};
 use nalgebra::{Vector3, Vector6};
@@ -242,6 +242,8 @@ pub struct GfoReport {
     pub status: GfoStatus,
     /// True when the forces are the fallback, not an optimum.
     pub fallback: bool,
+    /// Which fallback (`least-violation` or `centre-bound`), null when solved.
+    pub fallback_kind: Option<GfoFallback>,
     /// Clarabel's status word.
     pub solver_status: String,
     /// `sum ||f_i||` (N).
@@ -283,6 +285,7 @@ pub fn report(problem: &GfoProblem, result: &GfoResult) -> GfoReport {
         version: PROBLEM_VERSION,
         status: result.status,
         fallback: result.fallback,
+        fallback_kind: result.fallback_kind,
         solver_status: result.solver_status.clone(),
         objective: result.objective,
         residuals: result.residuals,
@@ -303,10 +306,12 @@ impl GfoReport {
             s,
             "status: {}{} (clarabel: {}, {} iterations, {:.1} us)",
             self.status,
-            if self.fallback {
-                " -- FALLBACK forces (centre-bound, balanced), not an optimum"
-            } else {
-                ""
+            match self.fallback_kind {
+                Some(GfoFallback::LeastViolation) =>
+                    " -- FALLBACK forces (least violation: inside the cones and bounds, wrench not balanced), not an optimum",
+                Some(GfoFallback::CentreBound) =>
+                    " -- FALLBACK forces (centre-bound, balanced), not an optimum",
+                None => "",
             },
             self.solver_status,
             self.iterations,

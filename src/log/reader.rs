@@ -296,6 +296,11 @@ impl LogReader {
         })
     }
 
+    /// The whole file's bytes, as read.
+    pub fn bytes(&self) -> &[u8] {
+        &self.bytes
+    }
+
     /// The file this reader reads.
     pub fn path(&self) -> &Path {
         &self.path
