@@ -313,6 +313,58 @@ fn groups_exclude_failed_runs_and_mark_the_better_side() {
     assert_eq!((col("failures_baseline"), col("n_baseline")), ("1", "4"));
 }
 
+/// A baseline that fails every run has no t-test, but the failure counts are compared (Fisher's exact test,
+/// 0/10 vs 10/10: p = 2 / C(20, 10)) in every output.
+#[test]
+fn failure_counts_are_tested_where_no_t_test_is_defined() {
+    let mut runs = Vec::new();
+    for seed in 0..10u64 {
+        runs.push(record(&synthetic(
+            "exploration",
+            seed,
+            2.0,
+            2.0 + 0.1 * seed as f64,
+            0.002,
+            &[],
+            2.0,
+        )));
+        let mut b = synthetic("baseline", seed, 2.0, 9.0, 0.002, &[0], 2.0);
+        b.failed = true;
+        runs.push(record(&b));
+    }
+    let ev = build_evaluation(runs, Vec::new(), 0.5);
+    assert!(ev.comparisons.iter().all(|c| c.welch.is_none()));
+    let f = &ev.failure_tests[0];
+    assert_eq!((f.exploration, f.baseline), ((0, 10), (10, 10)));
+    close(f.p.unwrap(), 2.0 / 184_756.0, 1e-15);
+    assert_eq!(f.better.as_deref(), Some("exploration"));
+    let md = ev.to_markdown();
+    assert!(
+        md.contains("| obj1 | task2 | 10/10 | 0/10 | 1.08e-5 | * (exploration better) |"),
+        "{md}"
+    );
+    let json = ev.to_json();
+    assert_eq!(json["failure_tests"][0]["better"], "exploration");
+    assert_eq!(json["failure_tests"][0]["baseline_failed"], 10);
+    let csv = ev.to_csv();
+    let head: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let row: Vec<&str> = csv.lines().nth(1).unwrap().split(',').collect();
+    let col = |name: &str| row[head.iter().position(|h| *h == name).unwrap()];
+    close(col("failures_p").parse().unwrap(), 2.0 / 184_756.0, 1e-18);
+    assert_eq!(col("failures_better"), "exploration");
+    // the same counts on both sides: p = 1, no better side
+    let same = build_evaluation(
+        vec![
+            record(&synthetic("exploration", 1, 1.0, 5.0, 0.0, &[], 2.0)),
+            record(&synthetic("baseline", 1, 1.0, 5.0, 0.0, &[], 2.0)),
+        ],
+        Vec::new(),
+        0.5,
+    );
+    close(same.failure_tests[0].p.unwrap(), 1.0, 1e-12);
+    assert!(same.failure_tests[0].better.is_none());
+}
+
 #[test]
 fn all_runs_failed_and_single_runs_give_no_statistics() {
     let mut a = synthetic("baseline", 1, 1.0, 5.0, 0.0, &[], 2.0);

@@ -1,4 +1,6 @@
-//! Descriptive statistics and Welch's unequal-variances t-test (the paper's significance test, Sec. V-E).
+//! Descriptive statistics, Welch's unequal-variances t-test (the paper's significance test, Sec. V-E) and
+//! Fisher's exact test of failure counts (beyond the paper: it compares methods where one of them fails so
+//! often that no t-test is defined).
 
 use serde::{Deserialize, Serialize};
 use statrs::distribution::{ContinuousCDF, StudentsT};
@@ -88,9 +90,51 @@ pub fn welch_from_moments(a: (f64, f64, usize), b: (f64, f64, usize)) -> Option<
     (t.is_finite() && df.is_finite() && p.is_finite()).then_some(WelchTest { t, df, p })
 }
 
+/// Fisher's exact test (two-sided) of failure counts: `a_failed` of `a_runs` against `b_failed` of
+/// `b_runs`. The p-value is the total hypergeometric probability (margins fixed) of every 2 x 2 table at most
+/// as probable as the observed one (relative tolerance 1e-7, as R's `fisher.test`). `None` when a count
+/// exceeds its runs or either side has no runs.
+pub fn fisher_exact(a_failed: usize, a_runs: usize, b_failed: usize, b_runs: usize) -> Option<f64> {
+    if a_runs == 0 || b_runs == 0 || a_failed > a_runs || b_failed > b_runs {
+        return None;
+    }
+    let failed = a_failed + b_failed;
+    let total = a_runs + b_runs;
+    let ln_choose = |n: usize, k: usize| -> f64 {
+        statrs::function::factorial::ln_binomial(n as u64, k as u64)
+    };
+    // P(X = x): x failures among the a_runs of side a.
+    let ln_p = |x: usize| -> f64 {
+        ln_choose(a_runs, x) + ln_choose(b_runs, failed - x) - ln_choose(total, failed)
+    };
+    let lo = failed.saturating_sub(b_runs);
+    let hi = failed.min(a_runs);
+    let observed = ln_p(a_failed);
+    let p: f64 = (lo..=hi)
+        .map(ln_p)
+        .filter(|&l| l <= observed + 1e-7_f64.ln_1p())
+        .map(f64::exp)
+        .sum();
+    Some(p.clamp(0.0, 1.0))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn fisher_exact_matches_published_values() {
+        // Fisher's tea tasting (3 of 4 cups right each way): two-sided p = 34/70 (R: 0.4857).
+        assert!((fisher_exact(3, 4, 1, 4).unwrap() - 34.0 / 70.0).abs() < 1e-12);
+        // 0 of 10 against 10 of 10: p = 2 / C(20, 10) (R: 1.083e-05).
+        assert!((fisher_exact(0, 10, 10, 10).unwrap() - 2.0 / 184_756.0).abs() < 1e-15);
+        // R: fisher.test(matrix(c(1, 9, 11, 3), 2)) p-value = 0.002759 (the classic textbook table).
+        assert!((fisher_exact(1, 10, 11, 14).unwrap() - 0.002_759_456).abs() < 1e-8);
+        // Identical counts: nothing is less probable than the observed table's complement; p = 1.
+        assert!((fisher_exact(2, 10, 2, 10).unwrap() - 1.0).abs() < 1e-12);
+        assert!(fisher_exact(0, 0, 1, 2).is_none());
+        assert!(fisher_exact(3, 2, 1, 2).is_none());
+    }
 
     #[test]
     fn summary_edge_cases() {

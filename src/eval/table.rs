@@ -2,7 +2,7 @@
 //! CSV and JSON.
 
 use super::metrics::{relative_rotation_vectors, RunData, RunMetrics};
-use super::stats::{summarize, welch_t_test, Summary, WelchTest, ALPHA};
+use super::stats::{fisher_exact, summarize, welch_t_test, Summary, WelchTest, ALPHA};
 use crate::error::Result;
 use nalgebra::Vector3;
 use serde_json::{json, Value};
@@ -188,6 +188,23 @@ pub struct Comparison {
     pub better: Option<String>,
 }
 
+/// Exploration vs baseline on the failure counts of one object x task case (Fisher's exact test).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FailureTest {
+    /// Object name.
+    pub object: String,
+    /// Task name.
+    pub task: String,
+    /// Failed and total runs with exploration.
+    pub exploration: (usize, usize),
+    /// Failed and total runs of the baseline.
+    pub baseline: (usize, usize),
+    /// Two-sided p-value; `None` when a side has no runs.
+    pub p: Option<f64>,
+    /// The method with significantly fewer failures, when p < .05.
+    pub better: Option<String>,
+}
+
 /// A log that could not be evaluated.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Skipped {
@@ -210,6 +227,8 @@ pub struct Evaluation {
     pub groups: Vec<GroupStats>,
     /// Comparisons sorted by object, task, metric.
     pub comparisons: Vec<Comparison>,
+    /// Failure-count tests sorted by object, task.
+    pub failure_tests: Vec<FailureTest>,
 }
 
 /// Groups the runs, summarises successful runs and compares exploration against baseline.
@@ -243,9 +262,34 @@ pub fn build_evaluation(
         })
         .collect();
     let mut comparisons = Vec::new();
+    let mut failure_tests = Vec::new();
     for (object, task) in cases(&groups) {
         let e = by_group.get(&(object.as_str(), task.as_str(), "exploration"));
         let b = by_group.get(&(object.as_str(), task.as_str(), "baseline"));
+        let counts = |g: Option<&Vec<&RunRecord>>| {
+            g.map_or((0, 0), |rs| {
+                (rs.iter().filter(|r| r.failed).count(), rs.len())
+            })
+        };
+        let (ce, cb) = (counts(e), counts(b));
+        let p = fisher_exact(ce.0, ce.1, cb.0, cb.1);
+        let better = p.filter(|&p| p < ALPHA).map(|_| {
+            // fewer failures in proportion: fe / ne < fb / nb
+            if ce.0 * cb.1 < cb.0 * ce.1 {
+                "exploration"
+            } else {
+                "baseline"
+            }
+            .to_string()
+        });
+        failure_tests.push(FailureTest {
+            object: object.clone(),
+            task: task.clone(),
+            exploration: ce,
+            baseline: cb,
+            p,
+            better,
+        });
         for m in Metric::ALL {
             let welch = match (e, b) {
                 (Some(e), Some(b)) => welch_t_test(&values(e, m), &values(b, m)),
@@ -269,6 +313,7 @@ pub fn build_evaluation(
         skipped,
         groups,
         comparisons,
+        failure_tests,
     }
 }
 
@@ -373,6 +418,32 @@ impl Evaluation {
                 c.metric.key()
             );
         }
+        let _ = writeln!(
+            s,
+            "\n## Failures: Fisher's exact test (two-sided, exploration vs baseline)\n\n\
+             Defined also where one method fails so often that no t-test is.\n"
+        );
+        let _ = writeln!(
+            s,
+            "| obj. | task | failed/runs base. | failed/runs expl. | p | p < .05 |\n|---|---|---:|---:|---:|---|"
+        );
+        for f in &self.failure_tests {
+            let sig = match (&f.p, &f.better) {
+                (Some(_), Some(b)) => format!("* ({b} better)"),
+                _ => String::new(),
+            };
+            let _ = writeln!(
+                s,
+                "| {} | {} | {}/{} | {}/{} | {} | {sig} |",
+                md_escape(&f.object),
+                md_escape(&f.task),
+                f.baseline.0,
+                f.baseline.1,
+                f.exploration.0,
+                f.exploration.1,
+                f.p.map_or("-".to_string(), fmt_p),
+            );
+        }
         if !self.skipped.is_empty() {
             let _ = writeln!(s, "\n## Unreadable logs (skipped)\n");
             for k in &self.skipped {
@@ -405,6 +476,8 @@ impl Evaluation {
             "failures_exploration",
             "n_baseline",
             "n_exploration",
+            "failures_p",
+            "failures_better",
         ] {
             cols.push(k.to_string());
         }
@@ -437,6 +510,12 @@ impl Evaluation {
             ] {
                 row.push(v.map_or(String::new(), |v| v.to_string()));
             }
+            let f = self
+                .failure_tests
+                .iter()
+                .find(|f| f.object == object && f.task == task);
+            row.push(num(f.and_then(|f| f.p)));
+            row.push(f.and_then(|f| f.better.clone()).unwrap_or_default());
             s.push_str(&row.join(","));
             s.push('\n');
         }
@@ -482,6 +561,18 @@ impl Evaluation {
                 })
             })
             .collect();
+        let failure_tests: Vec<Value> = self
+            .failure_tests
+            .iter()
+            .map(|f| {
+                json!({
+                    "object": f.object, "task": f.task, "test": "fisher_exact_two_sided",
+                    "exploration_failed": f.exploration.0, "exploration_runs": f.exploration.1,
+                    "baseline_failed": f.baseline.0, "baseline_runs": f.baseline.1,
+                    "p": f.p, "significant": f.p.is_some_and(|p| p < ALPHA), "better": f.better,
+                })
+            })
+            .collect();
         let runs: Vec<Value> = self
             .runs
             .iter()
@@ -519,6 +610,7 @@ impl Evaluation {
             "units": units,
             "groups": groups,
             "comparisons": comparisons,
+            "failure_tests": failure_tests,
             "runs": runs,
             "skipped": skipped,
         })
