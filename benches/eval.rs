@@ -6,7 +6,7 @@
 //! `time hx evaluate /tmp/logs/*.mcap --out /tmp/results`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use hx::eval::RunData;
+use hx::eval::{RunData, RunLabel};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use std::path::PathBuf;
 
@@ -57,13 +57,15 @@ fn run(object: usize, task: usize, method: &str, seed: u64) -> RunData {
         })
         .collect();
     RunData {
-        source: String::new(),
-        object: format!("obj{object}"),
-        task: format!("task{task}"),
-        method: method.to_string(),
-        seed: Some(seed),
-        failed: false,
-        failure_reason: None,
+        label: RunLabel {
+            source: String::new(),
+            object: format!("obj{object}"),
+            task: format!("task{task}"),
+            method: method.to_string(),
+            seed: Some(seed),
+            failed: false,
+            failure_reason: None,
+        },
         t,
         desired,
         actual,

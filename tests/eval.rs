@@ -1,7 +1,7 @@
 //! Tests of the evaluation: metrics on synthetic runs with known values, Welch's t-test against independent
 //! references, edge cases, the outputs, and `hx evaluate` over synthetic run logs.
 
-use hx::eval::metrics::{contact_loss, RunData};
+use hx::eval::metrics::{contact_loss, RunData, RunLabel};
 use hx::eval::{build_evaluation, welch_from_moments, welch_t_test, Evaluation, Metric, RunRecord};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
@@ -54,13 +54,15 @@ fn synthetic(
         })
         .collect();
     RunData {
-        source: format!("{method}-{seed}.mcap"),
-        object: "obj1".into(),
-        task: "task2".into(),
-        method: method.into(),
-        seed: Some(seed),
-        failed: false,
-        failure_reason: None,
+        label: RunLabel {
+            source: format!("{method}-{seed}.mcap"),
+            object: "obj1".into(),
+            task: "task2".into(),
+            method: method.into(),
+            seed: Some(seed),
+            failed: false,
+            failure_reason: None,
+        },
         t,
         desired,
         actual,
@@ -139,7 +141,7 @@ fn invalid_runs_name_the_field() {
         "{e}"
     );
     let mut run = synthetic("vsf", 1, 1.0, 0.0, 0.0, &[], 2.0);
-    run.method = "vsf".into();
+    run.label.method = "vsf".into();
     assert!(run.metrics(0.5).unwrap_err().to_string().contains("method"));
     let mut run = synthetic("baseline", 1, 1.0, 0.0, 0.0, &[], 2.0);
     run.actual.pop();
@@ -251,8 +253,8 @@ fn small_experiment() -> Evaluation {
         runs.push(record(&b));
     }
     let mut failed = synthetic("baseline", 9, 2.0, 40.0, 0.05, &[0, 1, 2], 2.0);
-    failed.failed = true;
-    failed.failure_reason = Some("object dropped".into());
+    failed.label.failed = true;
+    failed.label.failure_reason = Some("object dropped".into());
     runs.push(record(&failed));
     build_evaluation(runs, Vec::new(), 0.5)
 }
@@ -329,7 +331,7 @@ fn failure_counts_are_tested_where_no_t_test_is_defined() {
             2.0,
         )));
         let mut b = synthetic("baseline", seed, 2.0, 9.0, 0.002, &[0], 2.0);
-        b.failed = true;
+        b.label.failed = true;
         runs.push(record(&b));
     }
     let ev = build_evaluation(runs, Vec::new(), 0.5);
@@ -368,7 +370,7 @@ fn failure_counts_are_tested_where_no_t_test_is_defined() {
 #[test]
 fn all_runs_failed_and_single_runs_give_no_statistics() {
     let mut a = synthetic("baseline", 1, 1.0, 5.0, 0.0, &[], 2.0);
-    a.failed = true;
+    a.label.failed = true;
     let b = synthetic("exploration", 1, 1.0, 5.0, 0.0, &[], 2.0);
     let ev = build_evaluation(vec![record(&a), record(&b)], Vec::new(), 0.5);
     let g = ev.group("obj1", "task2", "baseline").unwrap();
@@ -427,14 +429,14 @@ fn run_log_round_trip_gives_the_same_metrics() {
     let back = hx::eval::read_run(&p).unwrap();
     assert_eq!(
         (
-            back.object.as_str(),
-            back.task.as_str(),
-            back.method.as_str()
+            back.label.object.as_str(),
+            back.label.task.as_str(),
+            back.label.method.as_str()
         ),
         ("obj1", "task2", "baseline")
     );
-    assert_eq!(back.seed, Some(3));
-    assert!(!back.failed);
+    assert_eq!(back.label.seed, Some(3));
+    assert!(!back.label.failed);
     let (a, b) = (run.metrics(0.5).unwrap(), back.metrics(0.5).unwrap());
     close(b.e_rot, a.e_rot, 1e-9);
     close(b.e_pos, a.e_pos, 1e-12);
@@ -561,8 +563,8 @@ fn late_outcome_record_wins_and_failed_runs_may_lack_channels() {
     w.metadata(hx::eval::read::OUTCOME_METADATA, late).unwrap();
     w.finish().unwrap();
     let run = hx::eval::read_run(&p).unwrap();
-    assert!(run.failed);
-    assert_eq!(run.failure_reason.as_deref(), Some("object dropped"));
+    assert!(run.label.failed);
+    assert_eq!(run.label.failure_reason.as_deref(), Some("object dropped"));
     let rec = record(&run);
     assert!(rec.metrics.is_none());
     let ev = build_evaluation(vec![rec], Vec::new(), 0.5);

@@ -221,10 +221,10 @@ pub fn fig8_svg(ev: &Evaluation, object: &str, task: &str) -> Result<String> {
         ev.runs
             .iter()
             .filter(|r| {
-                r.object == object
-                    && r.task == task
-                    && r.method == me
-                    && !r.failed
+                r.label.object == object
+                    && r.label.task == task
+                    && r.label.method == me
+                    && !r.label.failed
                     && r.orientation.is_some()
             })
             .collect()

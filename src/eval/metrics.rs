@@ -24,6 +24,26 @@ pub const METHODS: [&str; 2] = ["baseline", "exploration"];
 /// The time series of one manipulation run, as the metrics need them. SI units, palm frame.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunData {
+    /// Which run this is and how it ended.
+    pub label: RunLabel,
+    /// Sample times of the desired trajectory (s since run start), non-decreasing.
+    pub t: Vec<f64>,
+    /// Desired object pose at each `t`.
+    pub desired: Vec<Isometry3<f64>>,
+    /// Actual (marker-tracked) object pose at each `t`: the latest marker sample at or before `t[k]`, or the
+    /// first marker sample while none has arrived yet (see [`sample_previous`]).
+    pub actual: Vec<Isometry3<f64>>,
+    /// Sample times of the fingertip force readings (s since run start), non-decreasing.
+    pub tip_t: Vec<f64>,
+    /// Fingertip force sensor readings (N) at each `tip_t`, one vector per finger, same finger count
+    /// throughout.
+    pub tip_forces: Vec<Vec<Vector3<f64>>>,
+}
+
+/// What identifies a run and how it ended: shared by the data read from a log ([`RunData`]) and the
+/// evaluated run ([`super::RunRecord`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunLabel {
     /// Where the run came from (the log file), for messages and the per-run table.
     pub source: String,
     /// Object name (e.g. `obj1`).
@@ -38,18 +58,6 @@ pub struct RunData {
     pub failed: bool,
     /// Why the run failed, if it did and the log says.
     pub failure_reason: Option<String>,
-    /// Sample times of the desired trajectory (s since run start), non-decreasing.
-    pub t: Vec<f64>,
-    /// Desired object pose at each `t`.
-    pub desired: Vec<Isometry3<f64>>,
-    /// Actual (marker-tracked) object pose at each `t`: the latest marker sample at or before `t[k]`, or the
-    /// first marker sample while none has arrived yet (see [`sample_previous`]).
-    pub actual: Vec<Isometry3<f64>>,
-    /// Sample times of the fingertip force readings (s since run start), non-decreasing.
-    pub tip_t: Vec<f64>,
-    /// Fingertip force sensor readings (N) at each `tip_t`, one vector per finger, same finger count
-    /// throughout.
-    pub tip_forces: Vec<Vec<Vector3<f64>>>,
 }
 
 /// The metrics of one run, SI units.
@@ -201,13 +209,13 @@ fn check_pose(source: &str, field: &str, k: usize, p: &Isometry3<f64>) -> Result
 impl RunData {
     /// Checks lengths, time order and finiteness; names `source` and the field on error.
     pub fn validate(&self) -> Result<()> {
-        let s = self.source.as_str();
-        if !METHODS.contains(&self.method.as_str()) {
+        let s = self.label.source.as_str();
+        if !METHODS.contains(&self.label.method.as_str()) {
             return Err(Error::invalid_found(
                 s,
                 "method",
                 "\"exploration\" or \"baseline\"",
-                format!("{:?}", self.method),
+                format!("{:?}", self.label.method),
             ));
         }
         check_sorted(s, "/object/desired t", &self.t)?;
@@ -260,7 +268,7 @@ impl RunData {
     /// sample inside the window.
     pub fn metrics(&self, a_f: f64) -> Result<RunMetrics> {
         self.validate()?;
-        let s = self.source.as_str();
+        let s = self.label.source.as_str();
         if self.t.is_empty() {
             return Err(Error::invalid(
                 s,

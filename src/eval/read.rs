@@ -1,6 +1,6 @@
 //! Reading run logs (the "run log" contract of `docs/eval.md`) into [`RunData`], and evaluating a batch.
 
-use super::metrics::{sample_previous, RunData};
+use super::metrics::{sample_previous, RunData, RunLabel};
 use super::table::{build_evaluation, Evaluation, RunRecord, Skipped};
 use crate::error::{Error, Result};
 use crate::log::msg::{self, Fingertips, Pose};
@@ -115,13 +115,15 @@ pub fn read_run(path: &Path) -> Result<RunData> {
         .map(|k| marker[k].isometry())
         .collect();
     Ok(RunData {
-        source,
-        object,
-        task,
-        method,
-        seed: info.seed,
-        failed,
-        failure_reason,
+        label: RunLabel {
+            source,
+            object,
+            task,
+            method,
+            seed: info.seed,
+            failed,
+            failure_reason,
+        },
         desired: desired.iter().map(Pose::isometry).collect(),
         t,
         actual,
@@ -242,16 +244,17 @@ pub fn evaluate_logs(paths: &[PathBuf], a_f: f64, progress: &(dyn Fn() + Sync)) 
 /// benchmarks and examples; the manipulation writes richer logs.
 pub fn write_run_log(path: &Path, run: &RunData) -> Result<()> {
     let mut info = RunInfo::new("hx eval write_run_log");
-    info.seed = run.seed;
+    let l = &run.label;
+    info.seed = l.seed;
     for (k, v) in [
-        ("object", run.object.as_str()),
-        ("task", run.task.as_str()),
-        ("method", run.method.as_str()),
-        ("outcome", if run.failed { "failure" } else { "success" }),
+        ("object", l.object.as_str()),
+        ("task", l.task.as_str()),
+        ("method", l.method.as_str()),
+        ("outcome", if l.failed { "failure" } else { "success" }),
     ] {
         info.extra.insert(k.to_string(), v.to_string());
     }
-    if let Some(r) = &run.failure_reason {
+    if let Some(r) = &l.failure_reason {
         info.extra.insert("failure_reason".to_string(), r.clone());
     }
     let mut w = LogWriter::create(path, &info)?;

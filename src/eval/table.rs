@@ -1,7 +1,7 @@
 //! Grouping runs by object x task x method, the method-vs-baseline comparisons, and Table I as markdown,
 //! CSV and JSON.
 
-use super::metrics::{relative_rotation_vectors, RunData, RunMetrics};
+use super::metrics::{relative_rotation_vectors, RunData, RunLabel, RunMetrics};
 use super::stats::{fisher_exact, summarize, welch_t_test, Summary, WelchTest, ALPHA};
 use crate::error::Result;
 use nalgebra::Vector3;
@@ -97,20 +97,8 @@ pub struct OrientationSeries {
 /// One evaluated run: its labels, failure and metrics (SI).
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunRecord {
-    /// The log file.
-    pub source: String,
-    /// Object name.
-    pub object: String,
-    /// Task name.
-    pub task: String,
-    /// `"exploration"` or `"baseline"`.
-    pub method: String,
-    /// Seed, if recorded.
-    pub seed: Option<u64>,
-    /// The run failed.
-    pub failed: bool,
-    /// Why it failed.
-    pub failure_reason: Option<String>,
+    /// Which run this is (its log file) and how it ended.
+    pub label: RunLabel,
     /// Metrics; always present for successful runs, present for failed runs when computable (failed runs
     /// are never averaged).
     pub metrics: Option<RunMetrics>,
@@ -124,10 +112,10 @@ impl RunRecord {
     pub fn from_run(run: &RunData, a_f: f64) -> Result<RunRecord> {
         let metrics = match run.metrics(a_f) {
             Ok(m) => Some(m),
-            Err(e) if !run.failed => return Err(e),
+            Err(e) if !run.label.failed => return Err(e),
             Err(_) => None,
         };
-        let orientation = match (run.failed, run.desired.first()) {
+        let orientation = match (run.label.failed, run.desired.first()) {
             (false, Some(d0)) => Some(OrientationSeries {
                 t: run.t.iter().map(|t| t - run.t[0]).collect(),
                 desired: relative_rotation_vectors(&run.desired, d0),
@@ -136,13 +124,7 @@ impl RunRecord {
             _ => None,
         };
         Ok(RunRecord {
-            source: run.source.clone(),
-            object: run.object.clone(),
-            task: run.task.clone(),
-            method: run.method.clone(),
-            seed: run.seed,
-            failed: run.failed,
-            failure_reason: run.failure_reason.clone(),
+            label: run.label.clone(),
             metrics,
             orientation,
         })
@@ -240,13 +222,17 @@ pub fn build_evaluation(
     let mut by_group: BTreeMap<(&str, &str, &str), Vec<&RunRecord>> = BTreeMap::new();
     for r in &runs {
         by_group
-            .entry((r.object.as_str(), r.task.as_str(), r.method.as_str()))
+            .entry((
+                r.label.object.as_str(),
+                r.label.task.as_str(),
+                r.label.method.as_str(),
+            ))
             .or_default()
             .push(r);
     }
     let values = |rs: &[&RunRecord], m: Metric| -> Vec<f64> {
         rs.iter()
-            .filter(|r| !r.failed)
+            .filter(|r| !r.label.failed)
             .filter_map(|r| r.metrics.as_ref().map(|x| m.of(x)))
             .collect()
     };
@@ -257,7 +243,7 @@ pub fn build_evaluation(
             task: t.to_string(),
             method: me.to_string(),
             n_runs: rs.len(),
-            n_failed: rs.iter().filter(|r| r.failed).count(),
+            n_failed: rs.iter().filter(|r| r.label.failed).count(),
             metrics: Metric::ALL.map(|m| summarize(&values(rs, m))),
         })
         .collect();
@@ -268,7 +254,7 @@ pub fn build_evaluation(
         let b = by_group.get(&(object.as_str(), task.as_str(), "baseline"));
         let counts = |g: Option<&Vec<&RunRecord>>| {
             g.map_or((0, 0), |rs| {
-                (rs.iter().filter(|r| r.failed).count(), rs.len())
+                (rs.iter().filter(|r| r.label.failed).count(), rs.len())
             })
         };
         let (ce, cb) = (counts(e), counts(b));
@@ -577,9 +563,10 @@ impl Evaluation {
             .runs
             .iter()
             .map(|r| {
+                let l = &r.label;
                 let mut o = json!({
-                    "file": r.source, "object": r.object, "task": r.task, "method": r.method,
-                    "seed": r.seed, "failed": r.failed, "failure_reason": r.failure_reason,
+                    "file": l.source, "object": l.object, "task": l.task, "method": l.method,
+                    "seed": l.seed, "failed": l.failed, "failure_reason": l.failure_reason,
                 });
                 for m in Metric::ALL {
                     let v = r.metrics.as_ref().map(|x| m.of(x));
