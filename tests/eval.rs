@@ -227,19 +227,24 @@ fn record(run: &RunData) -> RunRecord {
     RunRecord::from_run(run, 0.5).unwrap()
 }
 
+/// An exploration run of 2 s: rotation error 2 + 0.1 seed deg, 2 mm off, no contact lost.
+fn good_exploration(seed: u64) -> RunData {
+    synthetic(
+        "exploration",
+        seed,
+        2.0,
+        2.0 + 0.1 * seed as f64,
+        0.002,
+        &[],
+        2.0,
+    )
+}
+
 fn small_experiment() -> Evaluation {
     let mut runs = Vec::new();
     for seed in 0..4u64 {
         // exploration: small rotation error, no loss; baseline: larger error and one lost finger
-        let e = synthetic(
-            "exploration",
-            seed,
-            2.0,
-            2.0 + 0.1 * seed as f64,
-            0.002,
-            &[],
-            2.0,
-        );
+        let e = good_exploration(seed);
         let b = synthetic(
             "baseline",
             seed,
@@ -321,15 +326,7 @@ fn groups_exclude_failed_runs_and_mark_the_better_side() {
 fn failure_counts_are_tested_where_no_t_test_is_defined() {
     let mut runs = Vec::new();
     for seed in 0..10u64 {
-        runs.push(record(&synthetic(
-            "exploration",
-            seed,
-            2.0,
-            2.0 + 0.1 * seed as f64,
-            0.002,
-            &[],
-            2.0,
-        )));
+        runs.push(record(&good_exploration(seed)));
         let mut b = synthetic("baseline", seed, 2.0, 9.0, 0.002, &[0], 2.0);
         b.label.failed = true;
         runs.push(record(&b));
