@@ -187,15 +187,88 @@ fn object_rotation_after_a_slip_is_not_a_slip_of_the_fingers_still_holding() {
     let searched = [0, 1, 2];
     let none = [false; 4];
     let all = |_: usize| true;
-    let paper = reading_slips(&r, &s, &searched, &[3], false, &none, &all, 1.3e-3);
+    let paper = reading_slips(&r, &s, &searched, &[3], false, &none, &all, 1.3e-3, None);
     assert!(paper.iter().any(|(i, _)| *i == 1 || *i == 2), "{paper:?}");
     // with the holding confirmation, once the index is known to slip, only the index slips
     let after_index = [true, false, false, false];
-    let hold = reading_slips(&r, &s, &searched, &[3], true, &after_index, &all, 1.3e-3);
+    let hold = reading_slips(
+        &r,
+        &s,
+        &searched,
+        &[3],
+        true,
+        &after_index,
+        &all,
+        1.3e-3,
+        None,
+    );
     assert!(hold.is_empty(), "{hold:?}");
     // a finger already slipped or no longer judged is not reported again
-    let first = reading_slips(&r, &s, &searched, &[3], true, &none, &|i| i == 0, 1.3e-3);
+    let first = reading_slips(
+        &r,
+        &s,
+        &searched,
+        &[3],
+        true,
+        &none,
+        &|i| i == 0,
+        1.3e-3,
+        None,
+    );
     assert_eq!(first.iter().map(|x| x.0).collect::<Vec<_>>(), vec![0]);
+}
+
+#[test]
+fn an_apparent_slip_against_the_force_is_no_slip_with_the_coulomb_check() {
+    // the object turns 2 deg: relative to the thumb the middle and ring "move" > 1.3 mm along +y
+    let r = tips(0.0, &turned(0.0), [true; 4]);
+    let s = tips(0.1, &turned(2.0), [true; 4]);
+    let none = [false; 4];
+    let all = |_: usize| true;
+    let searched = [0, 1, 2];
+    let plain = reading_slips(&r, &s, &searched, &[3], false, &none, &all, 1.3e-3, None);
+    assert!(!plain.is_empty());
+    // forces whose side the apparent motions are against: no slip; along it: the same slips
+    let against: Vec<Vector3<f64>> =
+        plain
+            .iter()
+            .fold(vec![Vector3::new(-1.0, 0.0, 0.0); 4], |mut f, (i, d)| {
+                f[*i] = -d.normalize() + Vector3::new(-1.0, 0.0, 0.0) * 0.1;
+                f
+            });
+    let along: Vec<Vector3<f64>> = against.iter().map(|f| -f).collect();
+    let c = reading_slips(
+        &r,
+        &s,
+        &searched,
+        &[3],
+        false,
+        &none,
+        &all,
+        1.3e-3,
+        Some(&against),
+    );
+    assert!(c.is_empty(), "{c:?}");
+    let c = reading_slips(
+        &r,
+        &s,
+        &searched,
+        &[3],
+        false,
+        &none,
+        &all,
+        1.3e-3,
+        Some(&along),
+    );
+    assert_eq!(c.len(), plain.len());
+    assert!(coulomb_consistent(
+        &Vector3::new(0.3, 0.0, -1.0),
+        &Vector3::new(1.0, 0.0, 0.0)
+    ));
+    assert!(!coulomb_consistent(
+        &Vector3::new(0.3, 0.0, -1.0),
+        &Vector3::new(-1.0, 0.0, 0.0)
+    ));
 }
 
 #[test]
@@ -271,6 +344,13 @@ fn extensions_reestimate_exactly_and_the_paper_is_unchanged() {
             regrasp_local: true,
             probe_thumb: true,
             stage1_rounds: true,
+            ..params(SearchMode::Parallel)
+        },
+        ExploreParams {
+            force_min_normal: 0.3,
+            coulomb_check: true,
+            probe_cone_margin: Some(4f64.to_radians()),
+            stage1_after_slip_s: Some(0.3),
             ..params(SearchMode::Parallel)
         },
         paper(SearchMode::Sequential),

@@ -90,6 +90,109 @@ pub fn rigid_residual(
     }
 }
 
+/// Balanced forces (eq. 6) with a lower bound per finger: the smallest-squeeze minimiser of the net wrench
+/// `[sum f; sum p x f]` over `low_i <= c_i <= up` (as [`crate::grasp::balance`], whose uniform lower bound
+/// it generalises: `minimise 1/2 ||G F c||^2 + (eps/2) ||c - low||^2`, eps =
+/// [`crate::grasp::BALANCE_REGULARISER`] times the mean diagonal). Exact: every active set (each
+/// coefficient at its lower bound, its upper bound or free) is solved and the best feasible one kept
+/// (3^n small systems; n is the finger count, 4-5). `positions` relative to the wrench's reference point.
+///
+/// Why per finger: a finger pressing along its surface normal (after its slip) does not need the force
+/// that makes a trial direction slip (Coulomb's cone is scale-invariant), only enough to stay in touch;
+/// its force usually does not pass through the grasp centre, so with the others centre-bound its torque
+/// is a couple that no balance can cancel and that turns the object (obj1: 0.037 N m at 1 N, the object
+/// turns ~1.8 deg and the far fingers seem to slip). A lower bound for it shrinks that couple.
+pub fn balance_bounded(
+    directions: &[Vector3<f64>],
+    positions: &[Vector3<f64>],
+    low: &[f64],
+    up: f64,
+) -> Option<Vec<Vector3<f64>>> {
+    let n = directions.len();
+    if n == 0 || positions.len() != n || low.len() != n || n > 8 {
+        return None;
+    }
+    let mut cols = Vec::with_capacity(n);
+    let mut units = Vec::with_capacity(n);
+    for (d, p) in directions.iter().zip(positions) {
+        let u = d.try_normalize(1e-12)?;
+        let t = p.cross(&u);
+        cols.push(nalgebra::Vector6::new(u.x, u.y, u.z, t.x, t.y, t.z));
+        units.push(u);
+    }
+    let mut h = nalgebra::DMatrix::<f64>::zeros(n, n);
+    for i in 0..n {
+        for j in 0..n {
+            h[(i, j)] = cols[i].dot(&cols[j]);
+        }
+    }
+    let mean = (0..n).map(|i| h[(i, i)]).sum::<f64>() / n as f64;
+    h /= mean.max(f64::MIN_POSITIVE);
+    let eps = crate::grasp::BALANCE_REGULARISER;
+    for i in 0..n {
+        h[(i, i)] += eps;
+    }
+    let g: Vec<f64> = low.iter().map(|l| -eps * l).collect();
+    let objective = |c: &[f64]| {
+        let mut f = 0.0;
+        for i in 0..n {
+            let hc: f64 = (0..n).map(|j| h[(i, j)] * c[j]).sum();
+            f += 0.5 * c[i] * hc + g[i] * c[i];
+        }
+        f
+    };
+    let mut best: Option<(f64, Vec<f64>)> = None;
+    let total = 3usize.pow(n as u32);
+    for code in 0..total {
+        // state per coefficient: 0 lower bound, 1 upper bound, 2 free
+        let mut k = code;
+        let mut state = vec![0u8; n];
+        for s in state.iter_mut() {
+            *s = (k % 3) as u8;
+            k /= 3;
+        }
+        let mut c: Vec<f64> = (0..n)
+            .map(|i| if state[i] == 1 { up } else { low[i] })
+            .collect();
+        let free: Vec<usize> = (0..n).filter(|&i| state[i] == 2).collect();
+        if !free.is_empty() {
+            let m = free.len();
+            let mut a = nalgebra::DMatrix::<f64>::zeros(m, m);
+            let mut b = nalgebra::DVector::<f64>::zeros(m);
+            for (r, &i) in free.iter().enumerate() {
+                b[r] = -g[i];
+                for j in 0..n {
+                    if state[j] != 2 {
+                        b[r] -= h[(i, j)] * c[j];
+                    }
+                }
+                for (q, &j) in free.iter().enumerate() {
+                    a[(r, q)] = h[(i, j)];
+                }
+            }
+            let Some(x) = a.cholesky().map(|ch| ch.solve(&b)) else {
+                continue;
+            };
+            let mut ok = true;
+            for (r, &i) in free.iter().enumerate() {
+                if !(x[r] >= low[i] && x[r] <= up) {
+                    ok = false;
+                }
+                c[i] = x[r];
+            }
+            if !ok {
+                continue;
+            }
+        }
+        let f = objective(&c);
+        if best.as_ref().is_none_or(|(bf, _)| f < *bf) {
+            best = Some((f, c));
+        }
+    }
+    let (_, c) = best?;
+    Some(units.iter().zip(&c).map(|(u, k)| u * *k).collect())
+}
+
 /// Slip test of eq. 5: `H(||v|| > a_slip)` on a thumb-relative displacement.
 pub fn is_slip(displacement: &Vector3<f64>, a_slip: f64) -> bool {
     displacement.norm() > a_slip
@@ -241,6 +344,48 @@ mod tests {
         let d = relative_displacements(&p0, &p2, 3);
         assert!((rigid_residual(&p0, &p2, 0, &[3]) - d[0]).norm() < 1e-15);
         assert!((rigid_residual(&p0, &p2, 0, &[0, 3]) - d[0]).norm() < 1e-15);
+    }
+
+    #[test]
+    fn bounded_balance_matches_eq6_and_shrinks_the_couple_of_a_low_finger() {
+        // obj1-like grasp in the palm's y-z plane: three centre-bound fingers and one along its normal
+        let rel = vec![
+            Vector3::new(0.0, 0.034, 0.034),
+            Vector3::new(0.0, 0.001, 0.036),
+            Vector3::new(0.0, -0.034, 0.024),
+            Vector3::new(0.0, 0.001, -0.037),
+        ];
+        let mut dirs: Vec<Vector3<f64>> = rel.iter().map(|r| -r.normalize()).collect();
+        let uniform = balance_bounded(&dirs, &rel, &[1.0; 4], 4.0).unwrap();
+        let reference = crate::grasp::balance(&dirs, &rel, 1.0, 4.0).unwrap().forces;
+        for (a, b) in uniform.iter().zip(&reference) {
+            assert!((a - b).norm() < 1e-6, "{a:?} vs {b:?}");
+        }
+        dirs[0] = Vector3::new(0.0, -0.09, -1.0).normalize();
+        let couple = |f: &[Vector3<f64>]| {
+            f.iter()
+                .zip(&rel)
+                .fold(Vector3::zeros(), |a, (f, r)| a + r.cross(f))
+                .norm()
+        };
+        let one = balance_bounded(&dirs, &rel, &[1.0; 4], 4.0).unwrap();
+        let low = balance_bounded(&dirs, &rel, &[0.3, 1.0, 1.0, 1.0], 4.0).unwrap();
+        // unweighted (N m against N) the force balance wins: the low bound changes little
+        assert!(couple(&low) <= couple(&one) + 1e-9);
+        // with the torque weighed at the lever arm, the low finger's couple shrinks
+        let l = (rel.iter().map(|r| r.norm_squared()).sum::<f64>() / 4.0).sqrt();
+        let scaled: Vec<Vector3<f64>> = rel.iter().map(|r| r / l).collect();
+        let one_w = balance_bounded(&dirs, &scaled, &[1.0; 4], 4.0).unwrap();
+        let low_w = balance_bounded(&dirs, &scaled, &[0.3, 1.0, 1.0, 1.0], 4.0).unwrap();
+        // weighted: the couple is smaller than unweighted, and smaller again with the low bound
+        assert!(couple(&one_w) < 0.5 * couple(&one));
+        assert!(couple(&low_w) < 0.4 * couple(&one_w), "{}", couple(&low_w));
+        assert!((low_w[0].norm() - 0.3).abs() < 1e-9);
+        assert!(low_w
+            .iter()
+            .skip(1)
+            .all(|f| f.norm() >= 1.0 - 1e-9 && f.norm() <= 4.0 + 1e-9));
+        assert!(balance_bounded(&dirs, &rel, &[1.0; 3], 4.0).is_none());
     }
 
     #[test]

@@ -72,6 +72,16 @@ pub struct ExploreParams {
     pub force_min: f64,
     /// Upper bound of the force magnitudes of eq. 6 (N).
     pub force_max: f64,
+    /// Lower bound of eq. 6 for a finger pressing along its estimated normal (N, > 0; capped at
+    /// `force_min`, which is the default and the paper's): such a finger only has to stay in touch, and a
+    /// small force limits the couple its off-centre normal force puts on the object (see
+    /// [`math::balance_bounded`]).
+    pub force_min_normal: f64,
+    /// Weigh the torque of eq. 6 as a force at the contacts' RMS lever arm (extension; false: in N m
+    /// against N, the paper's unweighted wrench). Unweighted, a torque residual of 0.03 N m costs as much
+    /// as 0.03 N of net force, so when no exact balance exists the optimum leaves a couple that turns the
+    /// object (on obj1 about the vertical after the index's slip).
+    pub torque_lever: bool,
     /// A regrasp ends when every contact is this close to its initial point (m).
     pub regrasp_tolerance: f64,
     /// Longest regrasp (s).
@@ -108,6 +118,17 @@ pub struct ExploreParams {
     pub regrasp_local: bool,
     /// Probe the thumb too (judged relative to the other fingers).
     pub probe_thumb: bool,
+    /// Search the stage-1 slippers before the probes and tilt the probes by at most the measured cone
+    /// half-angle plus this margin (rad; extension). `None`: probes first, tilted by the stage-1 slip
+    /// angle (`probe_tilt_factor`), which on obj1 is 1.7 times the cone and pushes the object.
+    pub probe_cone_margin: Option<f64>,
+    /// Stage 1 ends this long after its first slip at the latest (s; extension, `None`: the whole
+    /// `stage1_hold_s`, the paper): the slipped finger presses along its normal, the others have been
+    /// judged under the new balance for as long as a stage-2 trial; holding longer lets the object creep.
+    pub stage1_after_slip_s: Option<f64>,
+    /// A slip must go along the side of the finger's force (extension, see
+    /// [`super::trace::coulomb_consistent`]; false: any displacement beyond a_slip, the paper).
+    pub coulomb_check: bool,
     /// Largest probe tilt from the centre-bound direction (rad); the tilt is
     /// `min(probe_tilt_factor * smallest stage-1 slip angle, probe_tilt_max)`.
     pub probe_tilt_max: f64,
@@ -130,6 +151,8 @@ impl Default for ExploreParams {
             search_steps: 5,
             force_min: 1.0,
             force_max: 4.0,
+            force_min_normal: 1.0,
+            torque_lever: false,
             regrasp_tolerance: 0.5e-3,
             regrasp_timeout_s: 0.4,
             regrasp_target_offset: 0.0,
@@ -141,6 +164,9 @@ impl Default for ExploreParams {
             rigid_reference: true,
             probe: true,
             probe_thumb: false,
+            coulomb_check: false,
+            probe_cone_margin: None,
+            stage1_after_slip_s: None,
             holding_reference: false,
             regrasp_local: false,
             refine_slip: true,
@@ -188,6 +214,7 @@ impl ExploreParams {
             ("regrasp_speed", self.regrasp_speed),
             ("max_object_displacement", self.max_object_displacement),
             ("probe_tilt_factor", self.probe_tilt_factor),
+            ("force_min_normal", self.force_min_normal),
         ];
         for (f, v) in pos {
             if !(v.is_finite() && v > 0.0) {
@@ -200,6 +227,26 @@ impl ExploreParams {
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(Error::invalid_found(src, f, "a finite number >= 0", v));
+            }
+        }
+        if let Some(v) = self.stage1_after_slip_s {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(Error::invalid_found(
+                    src,
+                    "stage1_after_slip_s",
+                    "a positive finite number",
+                    v,
+                ));
+            }
+        }
+        if let Some(v) = self.probe_cone_margin {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(Error::invalid_found(
+                    src,
+                    "probe_cone_margin",
+                    "a finite angle >= 0",
+                    v,
+                ));
             }
         }
         if self.force_max < self.force_min {
@@ -322,6 +369,8 @@ struct Explorer<'a, H: Hand + ?Sized> {
     marker0: Option<nalgebra::Isometry3<f64>>,
     thumb0: Point3<f64>,
     lost_since: Vec<Option<f64>>,
+    /// Each finger's normal estimate once it has one (from a stage-1 slip or a probe).
+    normals: Vec<Option<Vector3<f64>>>,
 }
 
 fn sample_of(o: &Observation) -> TipSample {
@@ -384,6 +433,7 @@ pub fn explore_into<H: Hand + ?Sized>(
         marker0: obs.marker,
         thumb0: obs.tips[thumb],
         lost_since: vec![None; n],
+        normals: vec![None; n],
         sample,
         obs,
         hand,
@@ -576,11 +626,40 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
         Ok(())
     }
 
-    fn balanced(&self, dirs: &[Vector3<f64>]) -> Result<Vec<Vector3<f64>>> {
+    /// True when `dir` is finger `i`'s normal estimate (it presses along it).
+    fn along_normal(&self, i: usize, dir: &Vector3<f64>) -> bool {
+        self.normals[i].is_some_and(|n| math::angle_between(&n, dir) < 1e-9)
+    }
+
+    /// Balanced forces (eq. 6) along `dirs`; a finger flagged in `low` (pressing along its normal) has
+    /// the lower bound `force_min_normal` instead of `force_min`.
+    fn balanced(&self, dirs: &[Vector3<f64>], low: &[bool]) -> Result<Vec<Vector3<f64>>> {
         let c = centre_of(&self.obs.tips)?;
-        let rel: Vec<Vector3<f64>> = self.obs.tips.iter().map(|p| p - c).collect();
-        let b = crate::grasp::balance(dirs, &rel, self.p.force_min, self.p.force_max)?;
-        Ok(b.forces)
+        let mut rel: Vec<Vector3<f64>> = self.obs.tips.iter().map(|p| p - c).collect();
+        if self.p.torque_lever {
+            // the torque in units of force at the contacts' mean lever arm (see `torque_lever`)
+            let l = (rel.iter().map(|r| r.norm_squared()).sum::<f64>() / rel.len() as f64).sqrt();
+            if l > 1e-6 {
+                for r in rel.iter_mut() {
+                    *r /= l;
+                }
+            }
+        }
+        let lows: Vec<f64> = (0..self.n)
+            .map(|i| {
+                if low.get(i).copied().unwrap_or(false) {
+                    self.p.force_min_normal.min(self.p.force_min)
+                } else {
+                    self.p.force_min
+                }
+            })
+            .collect();
+        if lows.iter().all(|&l| l == self.p.force_min) {
+            let b = crate::grasp::balance(dirs, &rel, self.p.force_min, self.p.force_max)?;
+            return Ok(b.forces);
+        }
+        math::balance_bounded(dirs, &rel, &lows, self.p.force_max)
+            .ok_or_else(|| Error::failed("internal: force balancing failed"))
     }
 
     /// Position control back to the initial contacts, relative to the mean displacement of `refs` since
@@ -601,7 +680,10 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
     ) -> Result<()> {
         self.event(stage, "regrasp_start", None, json!({}));
         let t0 = self.obs.t;
-        let forces = self.balanced(dirs)?;
+        let low: Vec<bool> = (0..self.n)
+            .map(|i| self.along_normal(i, &dirs[i]))
+            .collect();
+        let forces = self.balanced(dirs, &low)?;
         let refs: Vec<usize> = if refs.is_empty() {
             vec![self.thumb]
         } else {
@@ -685,13 +767,18 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                 "anchors": anchors,
                 "holding": holding,
                 "refine": self.p.refine_slip,
+                "coulomb": self.p.coulomb_check,
                 "directions": dirs.iter().map(arr).collect::<Vec<_>>(),
             }),
         );
+        let initial_dirs = dirs.clone();
         let mut reference: Option<TipSample> = None;
         let mut slips: Vec<Option<Vector3<f64>>> = vec![None; self.n];
         let mut when = vec![0.0; self.n];
-        let mut forces = self.balanced(&dirs)?;
+        let mut low: Vec<bool> = (0..self.n)
+            .map(|i| self.along_normal(i, &dirs[i]))
+            .collect();
+        let mut forces = self.balanced(&dirs, &low)?;
         loop {
             match &reference {
                 None => {
@@ -711,12 +798,15 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                         &slipped,
                         &|_| true,
                         self.p.slip_threshold,
+                        self.p.coulomb_check.then_some(initial_dirs.as_slice()),
                     );
                     for (i, d) in found {
                         {
                             slips[i] = Some(d);
                             when[i] = self.obs.t;
                             dirs[i] = safe(i, &d);
+                            // switched inside its cone (its normal, or f_c when no normal is told apart)
+                            low[i] = true;
                             changed = true;
                             self.event(
                                 stage,
@@ -727,15 +817,25 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                         }
                     }
                     if changed {
-                        forces = self.balanced(&dirs)?;
+                        forces = self.balanced(&dirs, &low)?;
                     }
                 }
             }
             let all = searched.iter().all(|&i| slips[i].is_some());
             let any = searched.iter().any(|&i| slips[i].is_some());
+            // after a first slip in stage 1 the others are judged one trial longer at most (extension)
+            let after = match (stage == "stage1", self.p.stage1_after_slip_s) {
+                (true, Some(a)) => searched
+                    .iter()
+                    .filter(|&&i| slips[i].is_some())
+                    .map(|&i| when[i] + a)
+                    .fold(f64::INFINITY, f64::min),
+                _ => f64::INFINITY,
+            };
             if (all && !searched.is_empty())
                 || (end_on_first && any)
                 || self.obs.t - t_start >= hold
+                || self.obs.t >= after
             {
                 self.event(stage, "trial_end", None, json!({ "trial": index }));
                 if self.p.refine_slip {
@@ -810,6 +910,85 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
         }
     }
 
+    /// Stage-2 binary searches (Alg. 2) of `groups` (each group's fingers in the same trials), pressing
+    /// along `press` otherwise; appends the outcomes to `online`, numbers the trials from `index`.
+    #[allow(clippy::too_many_arguments)]
+    fn search(
+        &mut self,
+        groups: &[Vec<usize>],
+        press: &[Vector3<f64>],
+        normals: &[Vector3<f64>],
+        search_ref: &[Vector3<f64>],
+        theta0: &[f64],
+        online: &mut Online,
+        index: &mut usize,
+    ) -> Result<()> {
+        let thumb = self.thumb;
+        let names = self.hand.layout().fingers.clone();
+        let list = |v: &[usize]| {
+            if v.is_empty() {
+                return "none".to_string();
+            }
+            v.iter()
+                .map(|&i| names[i].as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let press = press.to_vec();
+        let nn = press.clone();
+        let safe2 = move |i: usize, _: &Vector3<f64>| nn[i];
+        for group in groups {
+            let anchors = self.anchors_for(group);
+            let refs = self.regrasp_refs(group, &anchors);
+            for step in 0..self.p.search_steps {
+                let mut dirs = press.clone();
+                for &i in group {
+                    let a = *math::search_angles(theta0[i], &online[i].2, self.p.search_steps)
+                        .last()
+                        .ok_or_else(|| Error::failed("internal: empty search"))?;
+                    dirs[i] = math::search_direction(&normals[i], &search_ref[i], a);
+                }
+                *index += 1;
+                let before = self.obs.tips.clone();
+                let s = self.trial(
+                    "stage2",
+                    *index,
+                    dirs,
+                    group,
+                    &anchors,
+                    self.p.trial_hold_s,
+                    false,
+                    &safe2,
+                )?;
+                for &i in group {
+                    online[i].2.push(s[i].is_some());
+                }
+                if group.contains(&thumb) || self.p.regrasp_local {
+                    self.regrasp_to("stage2", &press, &anchors, &before)?;
+                } else {
+                    self.regrasp("stage2", &press, &refs)?;
+                }
+                self.say(
+                    "stage2",
+                    format!(
+                        "trial {index} ({}, step {}/{}): slipped: {}",
+                        list(group),
+                        step + 1,
+                        self.p.search_steps,
+                        list(
+                            &group
+                                .iter()
+                                .copied()
+                                .filter(|&i| s[i].is_some())
+                                .collect::<Vec<_>>()
+                        )
+                    ),
+                );
+            }
+        }
+        Ok(())
+    }
+
     fn run(&mut self) -> Result<Online> {
         let n = self.n;
         let thumb = self.thumb;
@@ -871,6 +1050,7 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
             for &i in &pending {
                 if let Some((_, nrm)) = stage1_outcome(&f_c[i], s1[i]) {
                     normals[i] = nrm;
+                    self.normals[i] = Some(nrm);
                     slip1[i] = true;
                     new.push(i);
                 }
@@ -890,6 +1070,31 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                 break;
             }
         }
+        let mut online: Online = (0..n).map(|i| (slip1[i], false, vec![])).collect();
+        let mut index2 = 0;
+        let mut searched_first = vec![false; n];
+        // Cone first (extension): search the stage-1 slippers before the probes, so the probes can be
+        // tilted just past the measured cone instead of by the (larger) stage-1 slip angle.
+        let cone_first = self.p.probe && self.p.probe_cone_margin.is_some();
+        if cone_first {
+            let first: Vec<usize> = (0..n).filter(|&i| slip1[i]).collect();
+            let groups = self.groups(&first);
+            let theta0: Vec<f64> = (0..n)
+                .map(|i| math::angle_between(&f_c[i], &normals[i]))
+                .collect();
+            self.search(
+                &groups,
+                &normals.clone(),
+                &normals.clone(),
+                &f_c,
+                &theta0,
+                &mut online,
+                &mut index2,
+            )?;
+            for &i in &first {
+                searched_first[i] = true;
+            }
+        }
         // Probes (extension): tilt the force of each finger that did not slip until it slips.
         let mut probed = vec![false; n];
         let mut search_ref = f_c.clone();
@@ -898,7 +1103,28 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                 .filter(|&i| slip1[i])
                 .map(|i| math::angle_between(&f_c[i], &normals[i]))
                 .fold(f64::INFINITY, f64::min);
-            let tilt = (self.p.probe_tilt_factor * theta_min).min(self.p.probe_tilt_max);
+            let mut tilt = (self.p.probe_tilt_factor * theta_min).min(self.p.probe_tilt_max);
+            if let (true, Some(margin)) = (cone_first, self.p.probe_cone_margin) {
+                // the cone measured on the searched fingers (median of their smallest slipping angles,
+                // the lower middle), which bounds the cone from above
+                let mut alphas: Vec<f64> = (0..n)
+                    .filter(|&i| searched_first[i])
+                    .map(|i| {
+                        let theta = math::angle_between(&f_c[i], &normals[i]);
+                        let angles = math::search_angles(theta, &online[i].2, self.p.search_steps);
+                        let h: Vec<(f64, bool)> = angles
+                            .iter()
+                            .copied()
+                            .zip(online[i].2.iter().copied())
+                            .collect();
+                        math::min_slip_angle(theta, &h)
+                    })
+                    .collect();
+                alphas.sort_by(f64::total_cmp);
+                if let Some(a) = alphas.get(alphas.len().saturating_sub(1) / 2) {
+                    tilt = tilt.min(a + margin);
+                }
+            }
             let mut targets: Vec<usize> = (0..n).filter(|&i| !slip1[i] && i != thumb).collect();
             if self.p.probe_thumb {
                 targets.push(thumb);
@@ -930,6 +1156,7 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                     let got = stage1_outcome(&d, s[j]);
                     if let Some((_, nrm)) = got {
                         normals[j] = nrm;
+                        self.normals[j] = Some(nrm);
                         probed[j] = true;
                         search_ref[j] = d;
                     }
@@ -969,66 +1196,25 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
         }
         // Stage 2 (Alg. 2): binary search of the cone edge for each finger with a normal from a slip.
         let searched: Vec<usize> = (0..n)
-            .filter(|&i| slip1[i] || (probed[i] && i != thumb))
+            .filter(|&i| (slip1[i] || (probed[i] && i != thumb)) && !searched_first[i])
             .collect();
-        let mut online: Online = (0..n).map(|i| (slip1[i], probed[i], vec![])).collect();
+        for (i, o) in online.iter_mut().enumerate() {
+            o.1 = probed[i];
+        }
         let groups = self.groups(&searched);
         let theta0: Vec<f64> = (0..n)
             .map(|i| math::angle_between(&search_ref[i], &normals[i]))
             .collect();
-        let nn = press.clone();
-        let safe2 = move |i: usize, _: &Vector3<f64>| nn[i];
-        let mut index = 0;
-        for group in &groups {
-            let anchors = self.anchors_for(group);
-            let refs = self.regrasp_refs(group, &anchors);
-            for step in 0..self.p.search_steps {
-                let mut dirs = press.clone();
-                for &i in group {
-                    let a = *math::search_angles(theta0[i], &online[i].2, self.p.search_steps)
-                        .last()
-                        .ok_or_else(|| Error::failed("internal: empty search"))?;
-                    dirs[i] = math::search_direction(&normals[i], &search_ref[i], a);
-                }
-                index += 1;
-                let before = self.obs.tips.clone();
-                let s = self.trial(
-                    "stage2",
-                    index,
-                    dirs,
-                    group,
-                    &anchors,
-                    self.p.trial_hold_s,
-                    false,
-                    &safe2,
-                )?;
-                for &i in group {
-                    online[i].2.push(s[i].is_some());
-                }
-                if group.contains(&thumb) || self.p.regrasp_local {
-                    self.regrasp_to("stage2", &press, &anchors, &before)?;
-                } else {
-                    self.regrasp("stage2", &press, &refs)?;
-                }
-                self.say(
-                    "stage2",
-                    format!(
-                        "trial {index} ({}, step {}/{}): slipped: {}",
-                        list(group),
-                        step + 1,
-                        self.p.search_steps,
-                        list(
-                            &group
-                                .iter()
-                                .copied()
-                                .filter(|&i| s[i].is_some())
-                                .collect::<Vec<_>>()
-                        )
-                    ),
-                );
-            }
-        }
-        if groups.is_empty() {
+        self.search(
+            &groups,
+            &press,
+            &normals,
+            &search_ref,
+            &theta0,
+            &mut online,
+            &mut index2,
+        )?;
+        if groups.is_empty() && !searched_first.iter().any(|&x| x) {
             self.say("stage2", "nothing to search (no finger slipped)".into());
         }
         Ok(online)

@@ -138,6 +138,11 @@ pub fn slip_relative(
 /// that have not slipped so far in the trial (they hold the object too): a rotation of the object after
 /// one finger's slip moves the far fingers relative to the thumb, not relative to the fingers still
 /// holding. The decisions use the slipped set as it was before this reading (order-independent).
+///
+/// With `coulomb` (an extension: each finger's force direction in the trial), a displacement is a slip
+/// only if it goes along the force's side, `d . f_i > 0` ([`coulomb_consistent`]): under Coulomb friction
+/// a finger slides along the tangential part of its force, whatever the normal; an apparent displacement
+/// against it comes from the object's motion (e.g. its rotation after another finger's slip).
 #[allow(clippy::too_many_arguments)]
 pub fn reading_slips(
     reference: &TipSample,
@@ -148,6 +153,7 @@ pub fn reading_slips(
     slipped: &[bool],
     judged: &dyn Fn(usize) -> bool,
     a_slip: f64,
+    coulomb: Option<&[Vector3<f64>]>,
 ) -> Vec<(usize, Vector3<f64>)> {
     let still: Vec<usize> = searched
         .iter()
@@ -162,6 +168,11 @@ pub fn reading_slips(
         let Some(d) = slip_relative(reference, sample, i, anchors, a_slip) else {
             continue;
         };
+        if let Some(f) = coulomb.and_then(|f| f.get(i)) {
+            if !coulomb_consistent(f, &d) {
+                continue;
+            }
+        }
         if holding {
             let mut all: Vec<usize> = anchors.to_vec();
             all.extend(still.iter().copied().filter(|&j| j != i));
@@ -174,6 +185,14 @@ pub fn reading_slips(
         out.push((i, d));
     }
     out
+}
+
+/// The Coulomb consistency of an apparent slip `d` of a finger pushing along `force`: a sliding finger
+/// moves along the tangential part `t = f - (f . n) n` of its force, and `t . f = |t|^2 > 0` for every
+/// normal `n`, so a true slip has `d . f > 0` (its angle to the force is `90 deg - angle(f, n)`). The test
+/// needs no normal; it rejects apparent slips against the force, which the object's motion produces.
+pub fn coulomb_consistent(force: &Vector3<f64>, d: &Vector3<f64>) -> bool {
+    d.dot(force) > 0.0
 }
 
 /// The slip vector refined over the slide (an extension against sensor noise): the direction of the
@@ -259,6 +278,8 @@ struct Trial {
     holding: bool,
     /// Slip vectors refined over the slide ([`refined_slip`]; false when absent).
     refine: bool,
+    /// Slips must go along the force ([`coulomb_consistent`]; false when absent).
+    coulomb: bool,
     directions: Vec<Vector3<f64>>,
     /// Time of the online slip event of each finger in this trial (its force was changed then).
     stops: Vec<Option<f64>>,
@@ -515,6 +536,11 @@ pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactMode
                 .get("refine")
                 .and_then(|v| v.as_bool())
                 .unwrap_or(false),
+            coulomb: e
+                .data
+                .get("coulomb")
+                .and_then(|v| v.as_bool())
+                .unwrap_or(false),
             directions,
             stops,
         });
@@ -553,6 +579,7 @@ pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactMode
                     &slipped,
                     &judged,
                     p.slip_threshold,
+                    tr.coulomb.then_some(tr.directions.as_slice()),
                 ) {
                     slips[i] = Some(d);
                     when[i] = s.t;

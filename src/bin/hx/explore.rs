@@ -48,6 +48,22 @@ pub struct Args {
     /// Slips relative to the thumb alone (no rigid reference of the anchors).
     #[arg(long)]
     thumb_reference: bool,
+    /// Lower force bound (N) of a finger pressing along its estimated normal (default: the 1 N of every
+    /// finger; e.g. 0.6: a smaller couple on the object after a slip, see docs/explore.md).
+    #[arg(long)]
+    force_min_normal: Option<f64>,
+    /// Balance (eq. 6) the torque as a force at the contacts' lever arm (off by default).
+    #[arg(long)]
+    torque_lever: bool,
+    /// A slip must go along the side of the finger's force (Coulomb consistency; off by default).
+    #[arg(long)]
+    coulomb: bool,
+    /// Search the stage-1 slippers before the probes, probes tilted to the measured cone + 4 deg.
+    #[arg(long)]
+    cone_first: bool,
+    /// Stage 1 ends this long (s) after its first slip at the latest (default: the whole 3 s hold).
+    #[arg(long)]
+    stage1_after_slip: Option<f64>,
     /// Where to write the contact model (JSON); without it only the summary is printed.
     #[arg(short = 'o', long)]
     output: Option<PathBuf>,
@@ -77,6 +93,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             params.holding_reference |= args.holding;
             params.regrasp_local |= args.regrasp_local;
             params.rigid_reference &= !args.thumb_reference;
+            if let Some(f) = args.force_min_normal {
+                params.force_min_normal = f;
+            }
+            params.coulomb_check |= args.coulomb;
+            params.torque_lever |= args.torque_lever;
+            if args.cone_first {
+                params.probe_cone_margin = Some(4f64.to_radians());
+            }
+            if let Some(s) = args.stage1_after_slip {
+                params.stage1_after_slip_s = Some(s);
+            }
             if let Some(a) = slip_threshold {
                 params.slip_threshold = a;
             }
