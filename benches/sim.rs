@@ -35,7 +35,43 @@ fn bench_fidelity(c: &mut Criterion, fidelity: Fidelity) {
     g.finish();
 }
 
+/// rapier alone on the fingertips scene (table, obj2, four tip spheres where the pre-grasp left them), pressed
+/// toward their centre with 1 N each and held by a Cartesian PD written inline: the floor under
+/// `fingertips_1s_sim_dt1ms` (everything above it is hx overhead).
+fn bench_rapier_fingertips(c: &mut Criterion) {
+    use hx::sim::conv::{point_from_rapier, vec_to_rapier};
+    use hx::sim::{PhysicsSettings, World};
+    let obj = ObjectSpec::load("obj2").expect("obj2");
+    let mut hand = SimHand::new(obj.clone(), Fidelity::Fingertips, 1).expect("hand");
+    hand.pregrasp().expect("pre-grasp");
+    let centres: Vec<_> = hand.true_tip_states_world().iter().map(|s| s.0).collect();
+    let mut w = World::new(&obj, PhysicsSettings::default()).expect("world");
+    let tips: Vec<_> = centres
+        .iter()
+        .map(|p| w.add_tip(p, hand.model().tip_radius, 0.03).0)
+        .collect();
+    let mid = hx::sim::object::mid_range(&centres);
+    let mut g = c.benchmark_group("sim");
+    g.sample_size(10);
+    g.bench_function("rapier_fingertips_1s_sim_dt1ms", |b| {
+        b.iter(|| {
+            for _ in 0..1000 {
+                for (k, t) in tips.iter().enumerate() {
+                    let body = &mut w.pw.bodies[*t];
+                    let p = point_from_rapier(body.translation());
+                    let f = (mid - p).normalize() + (centres[k] - p) * 1000.0;
+                    body.reset_forces(false);
+                    body.add_force(vec_to_rapier(&f), false);
+                }
+                w.step();
+            }
+        })
+    });
+    g.finish();
+}
+
 fn benches(c: &mut Criterion) {
+    bench_rapier_fingertips(c);
     bench_fidelity(c, Fidelity::Fingertips);
     bench_fidelity(c, Fidelity::Articulated);
 }

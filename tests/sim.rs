@@ -21,8 +21,12 @@ fn slab(mu: f64) -> ObjectSpec {
 /// Presses a tip (r = 12 mm) on the slab's top face with 5 N at `alpha` from the normal for `seconds`;
 /// returns (tangential displacement of the tip relative to the slab (m), mean measured force on the slab).
 fn press(mu: f64, alpha: f64, seconds: f64) -> (f64, Vector3<f64>) {
+    press_with(PhysicsSettings::default(), mu, alpha, seconds)
+}
+
+fn press_with(settings: PhysicsSettings, mu: f64, alpha: f64, seconds: f64) -> (f64, Vector3<f64>) {
     let r = 0.012;
-    let mut w = World::new(&slab(mu), PhysicsSettings::default()).unwrap();
+    let mut w = World::new(&slab(mu), settings).unwrap();
     let top = 0.04;
     let (tip, col) = w.add_tip(&Point3::new(0.0, 0.0, top + r - 1e-5), r, 0.03);
     let f = Vector3::new(alpha.sin(), 0.0, -alpha.cos()) * 5.0;
@@ -64,6 +68,22 @@ fn tip_starts_to_slide_at_the_friction_cone() {
         let cone = mu.atan();
         let (inside, _) = press(mu, cone - 0.5f64.to_radians(), 0.5);
         let (outside, _) = press(mu, cone + 0.5f64.to_radians(), 0.5);
+        assert!(inside < 1e-4, "mu {mu}: slid {inside} m inside the cone");
+        assert!(
+            outside > 2e-3,
+            "mu {mu}: slid only {outside} m outside the cone"
+        );
+    }
+}
+
+/// The articulated hand's solver settings (2 substeps of 2 PGS iterations) keep the cone as sharp.
+#[test]
+fn tip_starts_to_slide_at_the_friction_cone_articulated_settings() {
+    for mu in [0.3f64, 0.5, 0.8] {
+        let cone = mu.atan();
+        let s = PhysicsSettings::articulated();
+        let (inside, _) = press_with(s, mu, cone - 0.5f64.to_radians(), 0.5);
+        let (outside, _) = press_with(s, mu, cone + 0.5f64.to_radians(), 0.5);
         assert!(inside < 1e-4, "mu {mu}: slid {inside} m inside the cone");
         assert!(
             outside > 2e-3,
@@ -129,7 +149,8 @@ fn pregrasp_touches_all_fingers() {
         ("obj1", Fidelity::Fingertips),
         ("obj2", Fidelity::Fingertips),
         ("obj3", Fidelity::Fingertips),
-        ("obj2", Fidelity::Articulated), // articulated pre-grasp fails on obj1 and obj3 (see docs/sim.md)
+        ("obj1", Fidelity::Articulated),
+        ("obj2", Fidelity::Articulated), // obj3: middle and ring lose the touch (docs/sim.md)
     ] {
         let mut h = SimHand::new(ObjectSpec::load(name).unwrap(), fidelity, 1).unwrap();
         h.pregrasp().unwrap();
@@ -188,29 +209,35 @@ fn held_object_lifts_fingertips() {
     hold_and_lift("obj1", Fidelity::Fingertips);
 }
 
-/// KNOWN FAILING (hence ignored): on obj2 (a wedge whose faces lean inward, so forces along the normals push it
-/// down) the articulated hand's joint PD (5 N m/rad) does not supply enough tangential force and the tips slide
-/// off when the arm lifts; on obj1 the articulated pre-grasp knocks the object while descending.
+/// obj1, like the fingertips test. (On obj2, a wedge whose faces lean inward, 2 N along the normals push it down
+/// and friction must carry about mu times the normal force: the hand rises without it in both fidelities.)
 #[test]
-#[ignore = "articulated lift not working yet, see doc comment"]
 fn held_object_lifts_articulated() {
-    hold_and_lift("obj2", Fidelity::Articulated);
+    hold_and_lift("obj1", Fidelity::Articulated);
 }
 
-/// KNOWN FAILING (hence ignored): reads back ~4.6 N in a direction ~6 deg off for a 5 N J^T f command (other
-/// hand links or the palm may share the load; not investigated).
-#[test]
-#[ignore = "articulated J^T read-back off by ~10 %, see doc comment"]
-fn articulated_jt_press_reads_back() {
-    // pure J^T f (no position targets): the middle finger presses 5 N along its true inward normal, the others
-    // 2 N along theirs
+/// Pure J^T f (no position targets), the middle finger 5 N along its true inward normal, the others 2 N along
+/// theirs, the thumb's magnitude chosen so that the horizontal forces on the object balance (otherwise the net
+/// push slides the object across the table and the fingers chase it: what the first version of this test
+/// measured, 4.6 N at 6 deg). `fixed`: the object held still from outside (a press on a fixed surface).
+fn articulated_jt_press(fixed: bool) {
     let mut h = SimHand::new(ObjectSpec::load("obj2").unwrap(), Fidelity::Articulated, 1).unwrap();
     h.pregrasp().unwrap();
     let mut cmd = inside_cone_command(&h, 2.0);
     cmd.tip_targets = None;
     let n = h.true_normals()[1].unwrap();
-    cmd.tip_forces.as_mut().unwrap()[1] = -n * 5.0;
+    let forces = cmd.tip_forces.as_mut().unwrap();
+    forces[1] = -n * 5.0;
+    let up = h.palm_pose().rotation.inverse() * Vector3::z();
+    let thumb = -h.true_normals()[3].unwrap();
+    let e = (thumb - up * thumb.dot(&up)).normalize();
+    let others: Vector3<f64> = forces[..3].iter().sum();
+    forces[3] = thumb * (-others.dot(&e) / thumb.dot(&e));
     h.command(&cmd).unwrap();
+    if fixed {
+        h.hold_object(Some(h.true_object_pose_world())).unwrap();
+    }
+    let start = h.true_object_pose_world();
     let mut sum = Vector3::zeros();
     for i in 0..600 {
         h.advance().unwrap();
@@ -219,11 +246,23 @@ fn articulated_jt_press_reads_back() {
         }
     }
     let f = sum / 200.0;
+    let moved = (h.true_object_pose_world().translation.vector - start.translation.vector).norm();
+    assert!(moved < 1e-4, "object moved {moved} m");
     assert!(
         (f - (-n * 5.0)).norm() < 0.1,
         "read back {f:?}, commanded {:?}",
         -n * 5.0
     );
+}
+
+#[test]
+fn articulated_jt_press_reads_back() {
+    articulated_jt_press(false);
+}
+
+#[test]
+fn articulated_jt_press_on_a_fixed_object_reads_back() {
+    articulated_jt_press(true);
 }
 
 #[test]

@@ -30,8 +30,10 @@ pub(crate) struct ArticulatedRig {
     pub arm: MultibodyJointHandle,
     /// Actuated joints in `q` order.
     pub joints: Vec<ActJoint>,
-    /// Body of each tree link (root = palm).
+    /// Body of each tree link (root = palm); a link on a fixed joint shares its parent's body.
     pub link_bodies: Vec<RigidBodyHandle>,
+    /// Pose of each tree link in its body (identity unless merged into its parent by a fixed joint).
+    pub link_offsets: Vec<Isometry3<f64>>,
     /// The fingertip collider of each finger.
     pub tip_colliders: Vec<ColliderHandle>,
 }
@@ -76,16 +78,36 @@ impl ArticulatedRig {
         let tree = &model.tree;
         let q0 = DVector::zeros(model.dof());
         let poses = model.fk(&q0);
-        let pw = &mut world.pw;
-        let anchor = pw.insert_body(RigidBodyBuilder::fixed().pose(pose_to_rapier(palm)));
-        let mut link_bodies = vec![RigidBodyHandle::invalid(); tree.links.len()];
+        // A link hanging from its parent by a fixed joint is rigidly part of it: it joins its parent's body (its
+        // mass, inertia and colliders added there) instead of being a multibody link of its own. Same physics,
+        // fewer links (every multibody link costs a 6 x ndofs Jacobian term in the mass matrix, every substep).
+        let nl = tree.links.len();
+        let mut owner: Vec<usize> = (0..nl).collect();
+        let mut offset = vec![Isometry3::identity(); nl];
+        let mut order = vec![tree.root];
+        let mut k = 0;
+        while k < order.len() {
+            for &j in &tree.links[order[k]].child_joints {
+                let joint = &tree.joints[j];
+                let c = joint.child;
+                if joint.kind == JointKind::Fixed {
+                    owner[c] = owner[order[k]];
+                    offset[c] = offset[order[k]] * joint.origin;
+                }
+                order.push(c);
+            }
+            k += 1;
+        }
+        let mut mprops: Vec<Option<MassProperties>> = vec![None; nl];
         for (i, link) in tree.links.iter().enumerate() {
             let iner = &link.inertial;
             let mass = if iner.mass > 0.0 { iner.mass } else { 1e-3 };
             let mut inertia = iner.inertia;
             // keep the smallest principal inertia sane for the solver
             inertia += Matrix3::identity() * 1e-8;
-            let m = &inertia;
+            // inertia about the com in the owner body's axes
+            let r = offset[i].rotation.to_rotation_matrix();
+            let m = r.matrix() * inertia * r.matrix().transpose();
             let mat = rapier3d::math::Matrix::from_cols_array(&[
                 m[(0, 0)] as f32,
                 m[(1, 0)] as f32,
@@ -97,31 +119,49 @@ impl ArticulatedRig {
                 m[(1, 2)] as f32,
                 m[(2, 2)] as f32,
             ]);
-            let mprops = MassProperties::with_inertia_matrix(
-                vec_to_rapier(&iner.com.coords),
+            let mp = MassProperties::with_inertia_matrix(
+                vec_to_rapier(&(offset[i] * iner.com).coords),
                 mass as f32,
                 mat,
             );
-            let body = pw.insert_body(
-                RigidBodyBuilder::dynamic()
-                    .pose(pose_to_rapier(&(palm * poses[i])))
-                    .additional_mass_properties(mprops)
-                    .gravity_scale(1.0)
-                    .can_sleep(false),
-            );
+            let o = owner[i];
+            mprops[o] = Some(match mprops[o] {
+                Some(acc) => acc + mp,
+                None => mp,
+            });
+        }
+        let pw = &mut world.pw;
+        let anchor = pw.insert_body(RigidBodyBuilder::fixed().pose(pose_to_rapier(palm)));
+        let mut link_bodies = vec![RigidBodyHandle::invalid(); nl];
+        for &i in &order {
+            if owner[i] != i {
+                link_bodies[i] = link_bodies[owner[i]];
+                continue;
+            }
+            let mut b = RigidBodyBuilder::dynamic()
+                .pose(pose_to_rapier(&(palm * poses[i])))
+                .gravity_scale(1.0)
+                .can_sleep(false);
+            if let Some(mp) = mprops[i] {
+                b = b.additional_mass_properties(mp);
+            }
+            link_bodies[i] = pw.insert_body(b);
+        }
+        let mut first_collider: Vec<Option<ColliderHandle>> = vec![None; nl];
+        for (i, link) in tree.links.iter().enumerate() {
             for g in &link.collisions {
                 let shape = shape_of(model, i, &g.shape)?;
-                pw.insert_collider(
+                let c = pw.insert_collider(
                     ColliderBuilder::new(shape)
-                        .position(pose_to_rapier(&g.origin))
+                        .position(pose_to_rapier(&(offset[i] * g.origin)))
                         .density(0.0)
                         .friction(10.0)
                         .friction_combine_rule(CoefficientCombineRule::Min)
                         .collision_groups(hand_groups()),
-                    Some(body),
+                    Some(link_bodies[i]),
                 );
+                first_collider[i].get_or_insert(c);
             }
-            link_bodies[i] = body;
         }
         let palm_body = link_bodies[tree.root];
         // the arm: a vertical prismatic joint from the anchor to the palm
@@ -138,22 +178,18 @@ impl ArticulatedRig {
             .insert_multibody_joint(anchor, palm_body, arm_joint)
             .ok_or_else(|| Error::failed("simulator: the arm joint could not be created"))?;
         // the fingers, parents before children
-        let mut order = vec![tree.root];
-        let mut k = 0;
-        while k < order.len() {
-            for &j in &tree.links[order[k]].child_joints {
-                order.push(tree.joints[j].child);
-            }
-            k += 1;
-        }
         let mut act: Vec<Option<ActJoint>> = (0..model.dof()).map(|_| None).collect();
         for &l in order.iter().skip(1) {
             let Some(ji) = tree.links[l].parent_joint else {
                 continue;
             };
             let j = &tree.joints[ji];
+            if owner[l] != l {
+                continue; // merged into its parent
+            }
             let ra = rotation_x_to(&j.axis);
-            let frame1 = j.origin * Isometry3::from_parts(Default::default(), ra);
+            let frame1 =
+                offset[j.parent] * j.origin * Isometry3::from_parts(Default::default(), ra);
             let frame2 = Isometry3::from_parts(Default::default(), ra);
             let mask = match j.kind {
                 JointKind::Revolute | JointKind::Continuous => JointAxesMask::LOCKED_REVOLUTE_AXES,
@@ -206,8 +242,7 @@ impl ArticulatedRig {
             .collect::<Result<Vec<_>>>()?;
         let mut tip_colliders = Vec::new();
         for f in &model.fingers {
-            let body = &pw.bodies[link_bodies[f.tip_link]];
-            let c = *body.colliders().first().ok_or_else(|| {
+            let c = first_collider[f.tip_link].ok_or_else(|| {
                 Error::invalid(
                     &tree.source,
                     format!("link {} collision", tree.links[f.tip_link].name),
@@ -221,6 +256,7 @@ impl ArticulatedRig {
             arm,
             joints,
             link_bodies,
+            link_offsets: offset,
             tip_colliders,
         })
     }
@@ -330,8 +366,9 @@ impl ArticulatedRig {
             .fingers
             .iter()
             .map(|f| {
+                let b = &world.pw.bodies[self.link_bodies[f.tip_link]];
                 Point3::from(
-                    pose_from_rapier(world.pw.bodies[self.link_bodies[f.tip_link]].position())
+                    (pose_from_rapier(b.position()) * self.link_offsets[f.tip_link])
                         .translation
                         .vector,
                 )
@@ -346,7 +383,8 @@ impl ArticulatedRig {
             .iter()
             .map(|f| {
                 let b = &world.pw.bodies[self.link_bodies[f.tip_link]];
-                vec_from_rapier(b.velocity_at_point(b.translation()))
+                let c = pose_to_rapier(&self.link_offsets[f.tip_link]).translation;
+                vec_from_rapier(b.velocity_at_point(b.position().transform_point(c)))
             })
             .collect()
     }

@@ -116,6 +116,20 @@ impl Default for SimConfig {
     }
 }
 
+impl SimConfig {
+    /// The default settings of a fidelity: [`SimConfig::default`], with [`PhysicsSettings::articulated`] for the
+    /// articulated hand.
+    pub fn for_fidelity(fidelity: Fidelity) -> SimConfig {
+        match fidelity {
+            Fidelity::Fingertips => SimConfig::default(),
+            Fidelity::Articulated => SimConfig {
+                physics: PhysicsSettings::articulated(),
+                ..SimConfig::default()
+            },
+        }
+    }
+}
+
 /// How far above the pre-grasp pose the articulated hand starts (m): it preshapes there, then descends.
 const PRESHAPE_RAISE: f64 = 0.05;
 
@@ -235,14 +249,15 @@ fn plan_pregrasp(
 }
 
 impl SimHand {
-    /// The Allegro hand (embedded model) with `object` on the table, default settings.
+    /// The Allegro hand (embedded model) with `object` on the table, the fidelity's default settings
+    /// ([`SimConfig::for_fidelity`]).
     pub fn new(object: ObjectSpec, fidelity: Fidelity, seed: u64) -> Result<SimHand> {
         SimHand::with_model(
             HandModel::allegro()?,
             object,
             fidelity,
             seed,
-            SimConfig::default(),
+            SimConfig::for_fidelity(fidelity),
         )
     }
 

@@ -31,8 +31,10 @@ pub struct PhysicsSettings {
     pub static_contact_hz: f64,
     /// Contact damping ratio.
     pub damping_ratio: f64,
-    /// Solver iterations.
+    /// Solver iterations (rapier's `num_solver_iterations`: substeps of the TGS solver).
     pub solver_iterations: usize,
+    /// PGS iterations inside each substep (rapier's `num_internal_pgs_iterations`).
+    pub pgs_iterations: usize,
 }
 
 impl Default for PhysicsSettings {
@@ -43,6 +45,22 @@ impl Default for PhysicsSettings {
             static_contact_hz: 600.0,
             damping_ratio: 10.0,
             solver_iterations: 4,
+            pgs_iterations: 1,
+        }
+    }
+}
+
+impl PhysicsSettings {
+    /// The articulated hand's settings: the same 4 solver iterations per step, as 2 substeps of 2 PGS
+    /// iterations. Every substep recomputes the multibody's dense mass matrix (rapier's cost driver for a
+    /// 16-joint hand), so this halves it; measured: a tip pressed 0.5 deg inside the cone creeps 0.01-0.03 mm in
+    /// 0.5 s (0.003-0.008 mm with 4 substeps), starts to slide 0.5 deg outside, and a J^T press reads back
+    /// within 1 mN (`tests/sim.rs`).
+    pub fn articulated() -> PhysicsSettings {
+        PhysicsSettings {
+            solver_iterations: 2,
+            pgs_iterations: 2,
+            ..PhysicsSettings::default()
         }
     }
 }
@@ -142,6 +160,7 @@ impl World {
         ip.contact_recycling = false;
         ip.length_unit = 1.0;
         ip.num_solver_iterations = settings.solver_iterations;
+        ip.num_internal_pgs_iterations = settings.pgs_iterations;
 
         let table_body =
             pw.insert_body(RigidBodyBuilder::fixed().translation(Vector::new(0.0, 0.0, -0.02)));
