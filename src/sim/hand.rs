@@ -84,7 +84,9 @@ pub struct SimConfig {
     pub arm_speed: f64,
     /// Grasp force toward the centre held after the pre-grasp (N per finger).
     pub hold_force: f64,
-    /// Joint position controller stiffness, articulated fidelity (N m/rad).
+    /// Joint position controller stiffness, articulated fidelity (N m/rad). 10 N m/rad gives a tip stiffness
+    /// of the order of the fingertips fidelity's Cartesian 1000 N/m at the finger's ~0.1 m reach (5 N m/rad let
+    /// a lifted obj1 sag 1.3 mm in the grasp; 10: 0.7 mm).
     pub joint_stiffness: f64,
     /// Joint position controller damping, articulated fidelity (N m s/rad).
     pub joint_damping: f64,
@@ -109,8 +111,8 @@ impl Default for SimConfig {
             tip_mass: 0.03,
             arm_speed: 0.05,
             hold_force: 1.0,
-            joint_stiffness: 5.0,
-            joint_damping: 0.05,
+            joint_stiffness: 10.0,
+            joint_damping: 0.1,
             joint_free_damping: 0.005,
         }
     }
@@ -130,8 +132,56 @@ impl SimConfig {
     }
 }
 
-/// How far above the pre-grasp pose the articulated hand starts (m): it preshapes there, then descends.
+/// How far above the pre-grasp pose the articulated hand starts at least (m): it preshapes there, then descends.
 const PRESHAPE_RAISE: f64 = 0.05;
+/// Clearance kept between the articulated hand and the object's top while it preshapes (m).
+const PRESHAPE_CLEARANCE: f64 = 0.01;
+/// Gap between tip and grasp point of the articulated hand's approach (m): it descends with its tips this far
+/// out (the links above a tip curl inward, over the object), then closes.
+const APPROACH_GAP: f64 = 0.02;
+
+/// Lowest point (world z) of any hand collider for joints `q` with the palm at `palm`, by bounding spheres.
+fn lowest_hand_point(model: &HandModel, palm: &Isometry3<f64>, q: &DVector<f64>) -> f64 {
+    use crate::hand::model::Shape;
+    let poses = model.fk(q);
+    let mut low = f64::INFINITY;
+    for (l, link) in model.tree.links.iter().enumerate() {
+        for g in &link.collisions {
+            let r = match &g.shape {
+                Shape::Box { size } => size.norm() / 2.0,
+                Shape::Cylinder { radius, length } => radius.hypot(length / 2.0),
+                Shape::Capsule { radius, length } => radius + length / 2.0,
+                Shape::Sphere { radius } => *radius,
+                Shape::Mesh { .. } => 0.0,
+            };
+            low = low.min((palm * poses[l] * g.origin).translation.vector.z - r);
+        }
+    }
+    low
+}
+
+/// The articulated hand's approach preshape: every finger's tip [`APPROACH_GAP`] outside its grasp point (IK from
+/// the pre-grasp joints; a finger that cannot reach it keeps its pre-grasp joints).
+fn approach_q(
+    model: &HandModel,
+    object: &ObjectSpec,
+    palm_obj: &Isometry3<f64>,
+    q_pre: &DVector<f64>,
+) -> Result<DVector<f64>> {
+    let c = object.grasp_centre();
+    let r = model.tip_radius;
+    let mut q = q_pre.clone();
+    for k in 0..model.fingers.len().min(object.grasp_points.len()) {
+        let u = (object.grasp_points[k] - c).normalize();
+        let target =
+            palm_obj.inverse_transform_point(&(object.grasp_points[k] + u * (r + APPROACH_GAP)));
+        let res = model.ik_finger(k, &target, &q)?;
+        if res.error < 1e-3 {
+            q = res.q;
+        }
+    }
+    Ok(q)
+}
 
 struct Tip {
     body: RigidBodyHandle,
@@ -172,6 +222,10 @@ pub struct SimHand {
     normals: Vec<Option<Vector3<f64>>>,
     obs: Observation,
     q_pre: DVector<f64>,
+    /// Joints the closing starts from: the pre-grasp ones, or the wider approach preshape (articulated).
+    q_approach: DVector<f64>,
+    /// Height above the pre-grasp pose the articulated hand starts and preshapes at (m).
+    raise: f64,
     /// Where an outside hand moves the object next (world), if one holds it (a teacher's).
     object_held: Option<Isometry3<f64>>,
     /// External forces on the fingertips (world, N), e.g. a teacher's hand guiding the fingers.
@@ -275,8 +329,28 @@ impl SimHand {
         let tip_pos = model.tip_positions(&q_pre);
         let mut tips = Vec::new();
         let mut rig = None;
+        let mut q_approach = q_pre.clone();
+        let mut raise = 0.0;
         if fidelity == Fidelity::Articulated {
-            let raised = Translation3::new(0.0, 0.0, PRESHAPE_RAISE) * palm0;
+            q_approach = approach_q(&model, &object, &palm_obj, &q_pre)?;
+            // start high enough that no link reaches the object's top while preshaping (joint targets ramp
+            // linearly from 0 to the approach preshape)
+            let top = world.pw.colliders[world.object_collider]
+                .compute_aabb()
+                .maxs
+                .z as f64;
+            let n = model.dof();
+            let low = (0..=20)
+                .map(|i| {
+                    let q = &q_approach * (i as f64 / 20.0);
+                    lowest_hand_point(&model, &palm0, &q)
+                })
+                .fold(
+                    lowest_hand_point(&model, &palm0, &DVector::zeros(n)),
+                    f64::min,
+                );
+            raise = PRESHAPE_RAISE.max(top + PRESHAPE_CLEARANCE - low);
+            let raised = Translation3::new(0.0, 0.0, raise) * palm0;
             rig = Some(ArticulatedRig::build(&mut world, &model, &raised)?);
         }
         for p in tip_pos.iter().filter(|_| rig.is_none()) {
@@ -322,13 +396,15 @@ impl SimHand {
             normals: vec![None; nf],
             obs,
             q_pre,
+            q_approach,
+            raise,
             object_held: None,
             tip_external: None,
         };
         hand.cmd.gravity_compensation = true;
         if hand.rig.is_some() {
-            hand.arm = PRESHAPE_RAISE;
-            hand.arm_target = PRESHAPE_RAISE;
+            hand.arm = hand.raise;
+            hand.arm_target = hand.raise;
             hand.targets = None;
             hand.q = DVector::zeros(n);
         } else {
@@ -353,21 +429,23 @@ impl SimHand {
     {
         let nf = self.model.fingers.len();
         if self.rig.is_some() {
-            // preshape above the object, then descend to the pre-grasp pose
-            for (height, steps) in [(PRESHAPE_RAISE, 400), (0.0, 1300)] {
+            // preshape above the object (joint targets ramped over 0.3 s, then 0.1 s to settle), descend to the
+            // pre-grasp pose (at the arm's speed, then 0.3 s to settle)
+            let ramp = 300;
+            let descend = (self.raise / self.cfg.arm_speed / self.layout.dt).ceil() as usize + 300;
+            for i in 1..=(ramp + 100 + descend) {
+                let s = (i as f64 / ramp as f64).min(1.0);
                 self.command_centres(&Command {
-                    joint_targets: Some(self.q_pre.clone()),
-                    arm_height: Some(height),
+                    joint_targets: Some(&self.q_approach * s),
+                    arm_height: Some(if i > ramp + 100 { 0.0 } else { self.raise }),
                     gravity_compensation: true,
                     ..Default::default()
                 })?;
-                for _ in 0..steps {
-                    self.advance()?;
-                    each_step(self)?;
-                }
+                self.advance()?;
+                each_step(self)?;
             }
         }
-        let start: Vec<Point3<f64>> = self.model.tip_positions(&self.q_pre);
+        let start: Vec<Point3<f64>> = self.model.tip_positions(&self.q_approach);
         let centre = mid_range(&start);
         let dirs: Vec<Vector3<f64>> = start.iter().map(|p| (centre - p).normalize()).collect();
         let mut touched: Vec<Option<Point3<f64>>> = vec![None; nf];
@@ -722,7 +800,7 @@ impl SimHand {
     fn actuate_articulated(&mut self) {
         let Some(rig) = &self.rig else { return };
         let n = self.model.dof();
-        rig.set_arm(&mut self.world, self.arm - PRESHAPE_RAISE);
+        rig.set_arm(&mut self.world, self.arm - self.raise);
         rig.set_motors(
             &mut self.world,
             self.q_targets.as_ref(),
