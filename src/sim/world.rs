@@ -55,7 +55,7 @@ impl PhysicsSettings {
     /// iterations. Every substep recomputes the multibody's dense mass matrix (rapier's cost driver for a
     /// 16-joint hand), so this halves it; measured: a tip pressed 0.5 deg inside the cone creeps 0.01-0.03 mm in
     /// 0.5 s (0.003-0.008 mm with 4 substeps), starts to slide 0.5 deg outside, and a J^T press reads back
-    /// within 1 mN (`tests/sim.rs`).
+    /// within 1.2 mN (`tests/sim.rs`).
     pub fn articulated() -> PhysicsSettings {
         PhysicsSettings {
             solver_iterations: 2,
