@@ -150,10 +150,18 @@ fn pregrasp_touches_all_fingers() {
         ("obj2", Fidelity::Fingertips),
         ("obj3", Fidelity::Fingertips),
         ("obj1", Fidelity::Articulated),
-        ("obj2", Fidelity::Articulated), // obj3: middle and ring lose the touch (docs/sim.md)
+        ("obj2", Fidelity::Articulated),
+        ("obj3", Fidelity::Articulated),
     ] {
         let mut h = SimHand::new(ObjectSpec::load(name).unwrap(), fidelity, 1).unwrap();
+        let start = h.true_object_pose_world();
         h.pregrasp().unwrap();
+        let moved =
+            (h.true_object_pose_world().translation.vector - start.translation.vector).norm();
+        assert!(
+            moved < 1e-3,
+            "{name} {fidelity:?}: the pre-grasp moved the object {moved} m"
+        );
         let o = h.observe();
         assert!(o.touch.iter().all(|t| *t), "{name}: {:?}", o.touch);
         assert!(h.true_normals().iter().all(|n| n.is_some()));

@@ -239,11 +239,63 @@ fn palm_rotation_in_object() -> UnitQuaternion<f64> {
     UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(m))
 }
 
+/// Smallest clearance (m, negative when penetrating) between the object and the hand's collision shapes other
+/// than the fingertip links' for joints `q`, the palm at `palm` (object frame); shapes sampled at points with
+/// their radius (cylinders and capsules along their axes, boxes at their corners and centre).
+fn link_clearance(
+    model: &HandModel,
+    object: &ObjectSpec,
+    palm: &Isometry3<f64>,
+    q: &DVector<f64>,
+) -> f64 {
+    use crate::hand::model::Shape;
+    let poses = model.fk(q);
+    let mut clear = f64::INFINITY;
+    for (l, link) in model.tree.links.iter().enumerate() {
+        if model.fingers.iter().any(|f| f.tip_link == l) {
+            continue;
+        }
+        for g in &link.collisions {
+            let pose = palm * poses[l] * g.origin;
+            let mut pts: Vec<(Point3<f64>, f64)> = Vec::new();
+            match &g.shape {
+                Shape::Cylinder { radius, length } | Shape::Capsule { radius, length } => {
+                    for i in 0..=4 {
+                        let z = length * (i as f64 / 4.0 - 0.5);
+                        pts.push((pose * Point3::new(0.0, 0.0, z), *radius));
+                    }
+                }
+                Shape::Box { size } => {
+                    pts.push((pose * Point3::origin(), 0.0));
+                    for i in 0..8 {
+                        let c = Point3::new(
+                            if i & 1 == 0 { -0.5 } else { 0.5 } * size.x,
+                            if i & 2 == 0 { -0.5 } else { 0.5 } * size.y,
+                            if i & 4 == 0 { -0.5 } else { 0.5 } * size.z,
+                        );
+                        pts.push((pose * c, 0.0));
+                    }
+                }
+                Shape::Sphere { radius } => pts.push((pose * Point3::origin(), *radius)),
+                Shape::Mesh { .. } => {}
+            }
+            for (p, r) in pts {
+                clear = clear.min(object.signed_distance(&p).0 - r);
+            }
+        }
+    }
+    clear
+}
+
 /// Finds where the palm must be (object frame) so that IK reaches every pre-grasp point, and the joint values.
+/// With `clear_links` (the articulated hand, whose finger links collide), a placement whose links other than
+/// the tips stay clear of the object with the tips at the grasp points (up to 5 mm of clearance counts) is
+/// preferred to a smaller IK error.
 fn plan_pregrasp(
     model: &HandModel,
     object: &ObjectSpec,
     gap: f64,
+    clear_links: bool,
 ) -> Result<(Isometry3<f64>, DVector<f64>)> {
     if model.fingers.len() != 4 {
         return Err(Error::invalid_found(
@@ -256,7 +308,7 @@ fn plan_pregrasp(
     let rot = palm_rotation_in_object();
     let c = object.grasp_centre();
     let r = model.tip_radius;
-    let mut best: Option<(f64, Isometry3<f64>, DVector<f64>)> = None;
+    let mut best: Option<(f64, Isometry3<f64>, DVector<f64>, f64)> = None;
     let opts = crate::hand::IkOptions {
         restarts: false,
         max_iterations: 60,
@@ -276,12 +328,29 @@ fn plan_pregrasp(
                 err += res.error;
                 q = res.q;
             }
-            if best.as_ref().is_none_or(|b| err < b.0) {
-                best = Some((err, palm, q));
+            let clearance = if clear_links && err <= 0.004 {
+                // the links with the tips on the grasp points (where the closing ends)
+                let mut qc = q.clone();
+                for k in 0..4 {
+                    let u = (object.grasp_points[k] - c).normalize();
+                    let target = palm.inverse_transform_point(&(object.grasp_points[k] + u * r));
+                    qc = model.ik_finger_with(k, &target, &qc, &opts)?.q;
+                }
+                link_clearance(model, object, &palm, &qc).min(0.005)
+            } else {
+                0.0
+            };
+            let better = match &best {
+                None => true,
+                Some(b) if clear_links => (err > 0.004, -clearance, err) < (b.0 > 0.004, -b.3, b.0),
+                Some(b) => err < b.0,
+            };
+            if better {
+                best = Some((err, palm, q, clearance));
             }
         }
     }
-    let (err, palm, mut q) =
+    let (err, palm, mut q, _) =
         best.ok_or_else(|| Error::failed("pre-grasp: no palm placement tried"))?;
     // polish with restarts
     let mut total = 0.0;
@@ -324,7 +393,8 @@ impl SimHand {
         cfg: SimConfig,
     ) -> Result<SimHand> {
         let mut world = World::new(&object, cfg.physics)?;
-        let (palm_obj, q_pre) = plan_pregrasp(&model, &object, 0.008)?;
+        let (palm_obj, q_pre) =
+            plan_pregrasp(&model, &object, 0.008, fidelity == Fidelity::Articulated)?;
         let palm0 = object.world_pose() * palm_obj;
         let tip_pos = model.tip_positions(&q_pre);
         let mut tips = Vec::new();
