@@ -84,7 +84,9 @@ pub struct SimConfig {
     pub arm_speed: f64,
     /// Grasp force toward the centre held after the pre-grasp (N per finger).
     pub hold_force: f64,
-    /// Joint position controller stiffness, articulated fidelity (N m/rad).
+    /// Joint position controller stiffness, articulated fidelity (N m/rad). 10 N m/rad gives a tip stiffness
+    /// of the order of the fingertips fidelity's Cartesian 1000 N/m at the finger's ~0.1 m reach (5 N m/rad let
+    /// a lifted obj1 sag 1.3 mm in the grasp; 10: 0.7 mm).
     pub joint_stiffness: f64,
     /// Joint position controller damping, articulated fidelity (N m s/rad).
     pub joint_damping: f64,
@@ -109,15 +111,77 @@ impl Default for SimConfig {
             tip_mass: 0.03,
             arm_speed: 0.05,
             hold_force: 1.0,
-            joint_stiffness: 5.0,
-            joint_damping: 0.05,
+            joint_stiffness: 10.0,
+            joint_damping: 0.1,
             joint_free_damping: 0.005,
         }
     }
 }
 
-/// How far above the pre-grasp pose the articulated hand starts (m): it preshapes there, then descends.
+impl SimConfig {
+    /// The default settings of a fidelity: [`SimConfig::default`], with [`PhysicsSettings::articulated`] for the
+    /// articulated hand.
+    pub fn for_fidelity(fidelity: Fidelity) -> SimConfig {
+        match fidelity {
+            Fidelity::Fingertips => SimConfig::default(),
+            Fidelity::Articulated => SimConfig {
+                physics: PhysicsSettings::articulated(),
+                ..SimConfig::default()
+            },
+        }
+    }
+}
+
+/// How far above the pre-grasp pose the articulated hand starts at least (m): it preshapes there, then descends.
 const PRESHAPE_RAISE: f64 = 0.05;
+/// Clearance kept between the articulated hand and the object's top while it preshapes (m).
+const PRESHAPE_CLEARANCE: f64 = 0.01;
+/// Gap between tip and grasp point of the articulated hand's approach (m): it descends with its tips this far
+/// out (the links above a tip curl inward, over the object), then closes.
+const APPROACH_GAP: f64 = 0.02;
+
+/// Lowest point (world z) of any hand collider for joints `q` with the palm at `palm`, by bounding spheres.
+fn lowest_hand_point(model: &HandModel, palm: &Isometry3<f64>, q: &DVector<f64>) -> f64 {
+    use crate::hand::model::Shape;
+    let poses = model.fk(q);
+    let mut low = f64::INFINITY;
+    for (l, link) in model.tree.links.iter().enumerate() {
+        for g in &link.collisions {
+            let r = match &g.shape {
+                Shape::Box { size } => size.norm() / 2.0,
+                Shape::Cylinder { radius, length } => radius.hypot(length / 2.0),
+                Shape::Capsule { radius, length } => radius + length / 2.0,
+                Shape::Sphere { radius } => *radius,
+                Shape::Mesh { .. } => 0.0,
+            };
+            low = low.min((palm * poses[l] * g.origin).translation.vector.z - r);
+        }
+    }
+    low
+}
+
+/// The articulated hand's approach preshape: every finger's tip [`APPROACH_GAP`] outside its grasp point (IK from
+/// the pre-grasp joints; a finger that cannot reach it keeps its pre-grasp joints).
+fn approach_q(
+    model: &HandModel,
+    object: &ObjectSpec,
+    palm_obj: &Isometry3<f64>,
+    q_pre: &DVector<f64>,
+) -> Result<DVector<f64>> {
+    let c = object.grasp_centre();
+    let r = model.tip_radius;
+    let mut q = q_pre.clone();
+    for k in 0..model.fingers.len().min(object.grasp_points.len()) {
+        let u = (object.grasp_points[k] - c).normalize();
+        let target =
+            palm_obj.inverse_transform_point(&(object.grasp_points[k] + u * (r + APPROACH_GAP)));
+        let res = model.ik_finger(k, &target, &q)?;
+        if res.error < 1e-3 {
+            q = res.q;
+        }
+    }
+    Ok(q)
+}
 
 struct Tip {
     body: RigidBodyHandle,
@@ -158,6 +222,10 @@ pub struct SimHand {
     normals: Vec<Option<Vector3<f64>>>,
     obs: Observation,
     q_pre: DVector<f64>,
+    /// Joints the closing starts from: the pre-grasp ones, or the wider approach preshape (articulated).
+    q_approach: DVector<f64>,
+    /// Height above the pre-grasp pose the articulated hand starts and preshapes at (m).
+    raise: f64,
     /// Where an outside hand moves the object next (world), if one holds it (a teacher's).
     object_held: Option<Isometry3<f64>>,
     /// External forces on the fingertips (world, N), e.g. a teacher's hand guiding the fingers.
@@ -171,11 +239,63 @@ fn palm_rotation_in_object() -> UnitQuaternion<f64> {
     UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(m))
 }
 
+/// Smallest clearance (m, negative when penetrating) between the object and the hand's collision shapes other
+/// than the fingertip links' for joints `q`, the palm at `palm` (object frame); shapes sampled at points with
+/// their radius (cylinders and capsules along their axes, boxes at their corners and centre).
+fn link_clearance(
+    model: &HandModel,
+    object: &ObjectSpec,
+    palm: &Isometry3<f64>,
+    q: &DVector<f64>,
+) -> f64 {
+    use crate::hand::model::Shape;
+    let poses = model.fk(q);
+    let mut clear = f64::INFINITY;
+    for (l, link) in model.tree.links.iter().enumerate() {
+        if model.fingers.iter().any(|f| f.tip_link == l) {
+            continue;
+        }
+        for g in &link.collisions {
+            let pose = palm * poses[l] * g.origin;
+            let mut pts: Vec<(Point3<f64>, f64)> = Vec::new();
+            match &g.shape {
+                Shape::Cylinder { radius, length } | Shape::Capsule { radius, length } => {
+                    for i in 0..=4 {
+                        let z = length * (i as f64 / 4.0 - 0.5);
+                        pts.push((pose * Point3::new(0.0, 0.0, z), *radius));
+                    }
+                }
+                Shape::Box { size } => {
+                    pts.push((pose * Point3::origin(), 0.0));
+                    for i in 0..8 {
+                        let c = Point3::new(
+                            if i & 1 == 0 { -0.5 } else { 0.5 } * size.x,
+                            if i & 2 == 0 { -0.5 } else { 0.5 } * size.y,
+                            if i & 4 == 0 { -0.5 } else { 0.5 } * size.z,
+                        );
+                        pts.push((pose * c, 0.0));
+                    }
+                }
+                Shape::Sphere { radius } => pts.push((pose * Point3::origin(), *radius)),
+                Shape::Mesh { .. } => {}
+            }
+            for (p, r) in pts {
+                clear = clear.min(object.signed_distance(&p).0 - r);
+            }
+        }
+    }
+    clear
+}
+
 /// Finds where the palm must be (object frame) so that IK reaches every pre-grasp point, and the joint values.
+/// With `clear_links` (the articulated hand, whose finger links collide), a placement whose links other than
+/// the tips stay clear of the object with the tips at the grasp points (up to 5 mm of clearance counts) is
+/// preferred to a smaller IK error.
 fn plan_pregrasp(
     model: &HandModel,
     object: &ObjectSpec,
     gap: f64,
+    clear_links: bool,
 ) -> Result<(Isometry3<f64>, DVector<f64>)> {
     if model.fingers.len() != 4 {
         return Err(Error::invalid_found(
@@ -188,7 +308,7 @@ fn plan_pregrasp(
     let rot = palm_rotation_in_object();
     let c = object.grasp_centre();
     let r = model.tip_radius;
-    let mut best: Option<(f64, Isometry3<f64>, DVector<f64>)> = None;
+    let mut best: Option<(f64, Isometry3<f64>, DVector<f64>, f64)> = None;
     let opts = crate::hand::IkOptions {
         restarts: false,
         max_iterations: 60,
@@ -208,12 +328,29 @@ fn plan_pregrasp(
                 err += res.error;
                 q = res.q;
             }
-            if best.as_ref().is_none_or(|b| err < b.0) {
-                best = Some((err, palm, q));
+            let clearance = if clear_links && err <= 0.004 {
+                // the links with the tips on the grasp points (where the closing ends)
+                let mut qc = q.clone();
+                for k in 0..4 {
+                    let u = (object.grasp_points[k] - c).normalize();
+                    let target = palm.inverse_transform_point(&(object.grasp_points[k] + u * r));
+                    qc = model.ik_finger_with(k, &target, &qc, &opts)?.q;
+                }
+                link_clearance(model, object, &palm, &qc).min(0.005)
+            } else {
+                0.0
+            };
+            let better = match &best {
+                None => true,
+                Some(b) if clear_links => (err > 0.004, -clearance, err) < (b.0 > 0.004, -b.3, b.0),
+                Some(b) => err < b.0,
+            };
+            if better {
+                best = Some((err, palm, q, clearance));
             }
         }
     }
-    let (err, palm, mut q) =
+    let (err, palm, mut q, _) =
         best.ok_or_else(|| Error::failed("pre-grasp: no palm placement tried"))?;
     // polish with restarts
     let mut total = 0.0;
@@ -235,14 +372,15 @@ fn plan_pregrasp(
 }
 
 impl SimHand {
-    /// The Allegro hand (embedded model) with `object` on the table, default settings.
+    /// The Allegro hand (embedded model) with `object` on the table, the fidelity's default settings
+    /// ([`SimConfig::for_fidelity`]).
     pub fn new(object: ObjectSpec, fidelity: Fidelity, seed: u64) -> Result<SimHand> {
         SimHand::with_model(
             HandModel::allegro()?,
             object,
             fidelity,
             seed,
-            SimConfig::default(),
+            SimConfig::for_fidelity(fidelity),
         )
     }
 
@@ -255,13 +393,34 @@ impl SimHand {
         cfg: SimConfig,
     ) -> Result<SimHand> {
         let mut world = World::new(&object, cfg.physics)?;
-        let (palm_obj, q_pre) = plan_pregrasp(&model, &object, 0.008)?;
+        let (palm_obj, q_pre) =
+            plan_pregrasp(&model, &object, 0.008, fidelity == Fidelity::Articulated)?;
         let palm0 = object.world_pose() * palm_obj;
         let tip_pos = model.tip_positions(&q_pre);
         let mut tips = Vec::new();
         let mut rig = None;
+        let mut q_approach = q_pre.clone();
+        let mut raise = 0.0;
         if fidelity == Fidelity::Articulated {
-            let raised = Translation3::new(0.0, 0.0, PRESHAPE_RAISE) * palm0;
+            q_approach = approach_q(&model, &object, &palm_obj, &q_pre)?;
+            // start high enough that no link reaches the object's top while preshaping (joint targets ramp
+            // linearly from 0 to the approach preshape)
+            let top = world.pw.colliders[world.object_collider]
+                .compute_aabb()
+                .maxs
+                .z as f64;
+            let n = model.dof();
+            let low = (0..=20)
+                .map(|i| {
+                    let q = &q_approach * (i as f64 / 20.0);
+                    lowest_hand_point(&model, &palm0, &q)
+                })
+                .fold(
+                    lowest_hand_point(&model, &palm0, &DVector::zeros(n)),
+                    f64::min,
+                );
+            raise = PRESHAPE_RAISE.max(top + PRESHAPE_CLEARANCE - low);
+            let raised = Translation3::new(0.0, 0.0, raise) * palm0;
             rig = Some(ArticulatedRig::build(&mut world, &model, &raised)?);
         }
         for p in tip_pos.iter().filter(|_| rig.is_none()) {
@@ -307,13 +466,15 @@ impl SimHand {
             normals: vec![None; nf],
             obs,
             q_pre,
+            q_approach,
+            raise,
             object_held: None,
             tip_external: None,
         };
         hand.cmd.gravity_compensation = true;
         if hand.rig.is_some() {
-            hand.arm = PRESHAPE_RAISE;
-            hand.arm_target = PRESHAPE_RAISE;
+            hand.arm = hand.raise;
+            hand.arm_target = hand.raise;
             hand.targets = None;
             hand.q = DVector::zeros(n);
         } else {
@@ -338,21 +499,23 @@ impl SimHand {
     {
         let nf = self.model.fingers.len();
         if self.rig.is_some() {
-            // preshape above the object, then descend to the pre-grasp pose
-            for (height, steps) in [(PRESHAPE_RAISE, 400), (0.0, 1300)] {
+            // preshape above the object (joint targets ramped over 0.3 s, then 0.1 s to settle), descend to the
+            // pre-grasp pose (at the arm's speed, then 0.3 s to settle)
+            let ramp = 300;
+            let descend = (self.raise / self.cfg.arm_speed / self.layout.dt).ceil() as usize + 300;
+            for i in 1..=(ramp + 100 + descend) {
+                let s = (i as f64 / ramp as f64).min(1.0);
                 self.command_centres(&Command {
-                    joint_targets: Some(self.q_pre.clone()),
-                    arm_height: Some(height),
+                    joint_targets: Some(&self.q_approach * s),
+                    arm_height: Some(if i > ramp + 100 { 0.0 } else { self.raise }),
                     gravity_compensation: true,
                     ..Default::default()
                 })?;
-                for _ in 0..steps {
-                    self.advance()?;
-                    each_step(self)?;
-                }
+                self.advance()?;
+                each_step(self)?;
             }
         }
-        let start: Vec<Point3<f64>> = self.model.tip_positions(&self.q_pre);
+        let start: Vec<Point3<f64>> = self.model.tip_positions(&self.q_approach);
         let centre = mid_range(&start);
         let dirs: Vec<Vector3<f64>> = start.iter().map(|p| (centre - p).normalize()).collect();
         let mut touched: Vec<Option<Point3<f64>>> = vec![None; nf];
@@ -707,7 +870,7 @@ impl SimHand {
     fn actuate_articulated(&mut self) {
         let Some(rig) = &self.rig else { return };
         let n = self.model.dof();
-        rig.set_arm(&mut self.world, self.arm - PRESHAPE_RAISE);
+        rig.set_arm(&mut self.world, self.arm - self.raise);
         rig.set_motors(
             &mut self.world,
             self.q_targets.as_ref(),
