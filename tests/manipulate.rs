@@ -124,3 +124,54 @@ fn bad_inputs_exit_2_with_the_file_named() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
 }
+
+/// The method's run (GFO every tick) is deterministic too: the log carries no wall-clock solve times unless
+/// `--log-solve-time` asks for them.
+#[test]
+fn exploration_run_is_deterministic_and_solve_times_are_opt_in() {
+    let dir = tempfile::tempdir().unwrap();
+    let dmp = learn(dir.path());
+    let contact = dir.path().join("contact.json");
+    let out = hx()
+        .args(["explore", "--object", "obj2", "--seed", "1", "-o"])
+        .arg(&contact)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let run = |sub: &str, extra: &[&str]| {
+        let cwd = dir.path().join(sub);
+        std::fs::create_dir_all(&cwd).unwrap();
+        let out = hx()
+            .current_dir(&cwd)
+            .args(["manipulate", "--object", "obj2", "--seed", "1"])
+            .args(["--duration", "0.5", "-o", "run.mcap", "--contact"])
+            .arg(&contact)
+            .args(extra)
+            .arg("--dmp")
+            .arg(&dmp)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let path = cwd.join("run.mcap");
+        let r = hx::log::LogReader::open(&path).unwrap();
+        let cmds = r.read::<hx::log::msg::TipCommand>("/hand/command").unwrap();
+        assert!(cmds.iter().all(|(_, c)| c.status != "vsf"));
+        let timed = cmds.iter().filter(|(_, c)| c.solve_time_s > 0.0).count();
+        (std::fs::read(&path).unwrap(), timed, cmds.len())
+    };
+    let (a, timed_a, n) = run("a", &[]);
+    let (b, _, _) = run("b", &[]);
+    assert_eq!(timed_a, 0, "no solve times without --log-solve-time");
+    assert!(a == b, "same seed, same bytes");
+    let (_, timed, n_timed) = run("c", &["--log-solve-time"]);
+    assert_eq!(n_timed, n);
+    assert_eq!(timed, n, "every tick's solve time logged");
+}

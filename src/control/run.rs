@@ -45,6 +45,11 @@ pub struct ManipulateParams {
     pub max_object_error: f64,
     /// Rate of the pose channels and joint states in the log (Hz); tips and commands are logged every tick.
     pub log_rate: f64,
+    /// Write the GFO's wall-clock solve time of every tick into `/hand/command` (`solve_time_s`). Off by
+    /// default: it is a measurement of the machine, so a log with it is not byte-identical between two runs
+    /// of the same seed; without it the field is 0 and the log is deterministic. The outcome reports the
+    /// mean and maximum solve times either way.
+    pub log_solve_time: bool,
 }
 
 impl Default for ManipulateParams {
@@ -62,6 +67,7 @@ impl Default for ManipulateParams {
             lost_touch_s: 0.5,
             max_object_error: 0.03,
             log_rate: 100.0,
+            log_solve_time: false,
         }
     }
 }
@@ -276,7 +282,11 @@ pub fn manipulate<H: Hand + ?Sized>(
                 t,
                 force: tf.forces.iter().map(arr).collect(),
                 status: tf.status.to_string(),
-                solve_time_s: tf.solve_time_s,
+                solve_time_s: if params.log_solve_time {
+                    tf.solve_time_s
+                } else {
+                    0.0
+                },
             },
         )?;
         if let Some(m) = obs.marker {

@@ -54,6 +54,11 @@ pub struct Args {
     /// Run log to write (default: runs/OBJECT-TASK-METHOD-SEED.mcap).
     #[arg(short = 'o', long)]
     output: Option<PathBuf>,
+    /// Write the GFO's wall-clock solve time of every tick into the log (`/hand/command` solve_time_s;
+    /// otherwise 0). A machine measurement: with it, two runs of the same seed no longer give identical
+    /// bytes. The summary line prints the mean and maximum either way.
+    #[arg(long)]
+    log_solve_time: bool,
 }
 
 /// Runs `hx manipulate`.
@@ -66,6 +71,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut params = ManipulateParams {
         duration: args.duration.unwrap_or(model.duration),
         lift_height: args.lift,
+        log_solve_time: args.log_solve_time,
         ..Default::default()
     };
     for (name, v) in [
