@@ -237,29 +237,22 @@ fn an_apparent_slip_against_the_force_is_no_slip_with_the_coulomb_check() {
                 f
             });
     let along: Vec<Vector3<f64>> = against.iter().map(|f| -f).collect();
-    let c = reading_slips(
-        &r,
-        &s,
-        &searched,
-        &[3],
-        false,
-        &none,
-        &all,
-        1.3e-3,
-        Some(&against),
-    );
+    let judge = |forces: &[Vector3<f64>]| {
+        reading_slips(
+            &r,
+            &s,
+            &searched,
+            &[3],
+            false,
+            &none,
+            &all,
+            1.3e-3,
+            Some(forces),
+        )
+    };
+    let c = judge(&against);
     assert!(c.is_empty(), "{c:?}");
-    let c = reading_slips(
-        &r,
-        &s,
-        &searched,
-        &[3],
-        false,
-        &none,
-        &all,
-        1.3e-3,
-        Some(&along),
-    );
+    let c = judge(&along);
     assert_eq!(c.len(), plain.len());
     assert!(coulomb_consistent(
         &Vector3::new(0.3, 0.0, -1.0),

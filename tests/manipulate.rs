@@ -7,6 +7,15 @@ fn hx() -> Command {
     Command::cargo_bin("hx").unwrap()
 }
 
+/// Asserts that a command exited 0, showing its stderr otherwise.
+fn succeeded(out: &std::process::Output) {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
 fn learn(dir: &Path) -> std::path::PathBuf {
     let dmp = dir.join("task2.dmp.json");
     let out = hx()
@@ -14,11 +23,7 @@ fn learn(dir: &Path) -> std::path::PathBuf {
         .arg(&dmp)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     dmp
 }
 
@@ -49,11 +54,7 @@ fn baseline_run_logs_the_run_contract_and_is_deterministic() {
             .arg(&dmp)
             .output()
             .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        succeeded(&out);
         cwd.join("run.mcap")
     };
     let a = run("a");
@@ -137,11 +138,7 @@ fn exploration_run_is_deterministic_and_solve_times_are_opt_in() {
         .arg(&contact)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     let run = |sub: &str, extra: &[&str]| {
         let cwd = dir.path().join(sub);
         std::fs::create_dir_all(&cwd).unwrap();
@@ -155,11 +152,7 @@ fn exploration_run_is_deterministic_and_solve_times_are_opt_in() {
             .arg(&dmp)
             .output()
             .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        succeeded(&out);
         let path = cwd.join("run.mcap");
         let r = hx::log::LogReader::open(&path).unwrap();
         let cmds = r.read::<hx::log::msg::TipCommand>("/hand/command").unwrap();

@@ -925,15 +925,7 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
     ) -> Result<()> {
         let thumb = self.thumb;
         let names = self.hand.layout().fingers.clone();
-        let list = |v: &[usize]| {
-            if v.is_empty() {
-                return "none".to_string();
-            }
-            v.iter()
-                .map(|&i| names[i].as_str())
-                .collect::<Vec<_>>()
-                .join(", ")
-        };
+        let list = |v: &[usize]| finger_list(&names, v);
         let press = press.to_vec();
         let nn = press.clone();
         let safe2 = move |i: usize, _: &Vector3<f64>| nn[i];
@@ -993,15 +985,7 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
         let n = self.n;
         let thumb = self.thumb;
         let names = self.hand.layout().fingers.clone();
-        let list = |v: &[usize]| {
-            if v.is_empty() {
-                return "none".to_string();
-            }
-            v.iter()
-                .map(|&i| names[i].as_str())
-                .collect::<Vec<_>>()
-                .join(", ")
-        };
+        let list = |v: &[usize]| finger_list(&names, v);
         // Stage 1 (Alg. 1): centre-bound forces toward the virtual frame origin.
         let centre = centre_of(&self.init)?;
         let mut f_c = Vec::with_capacity(n);
@@ -1219,6 +1203,17 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
         }
         Ok(online)
     }
+}
+
+/// The names of fingers `v` for a progress line, `none` when empty.
+fn finger_list(names: &[String], v: &[usize]) -> String {
+    if v.is_empty() {
+        return "none".to_string();
+    }
+    v.iter()
+        .map(|&i| names[i].as_str())
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 #[cfg(test)]
