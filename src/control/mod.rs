@@ -110,7 +110,7 @@ impl GraspForces {
             .collect();
         let overall = model.mu.unwrap_or(DEFAULT_MU);
         // One surface, one mu (the paper's uniform-surface assumption): every contact takes the overall
-        // estimate, which is the smallest (most conservative) of the per-finger ones.
+        // estimate, the lower median of the per-finger ones (`hx::explore::overall_mu`).
         let mu = vec![overall; fingers.len()];
         Ok(GraspForces::Gfo {
             solver: Box::new(GfoSolver::new(fingers.len())?),
