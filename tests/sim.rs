@@ -317,3 +317,48 @@ fn cli_logs_are_byte_identical_and_bad_objects_exit_2() {
     let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
     assert!(err.contains("mass") && err.contains("bad.json"), "{err}");
 }
+
+/// Articulated: a finger lifted off the object on purpose (its contact-point target 3 mm out along its normal, no
+/// force) leaves it and stays off. Its contact point is the point of its sphere that last touched, for the
+/// observation and for the target alike: before, the touch flag dropping turned the reported point into the tip
+/// centre (a 12 mm jump) and the target into a centre target a tip radius inside the object, and the finger
+/// chattered against the object (what lost the object in `hx manipulate` once a finger's force faded).
+#[test]
+fn articulated_finger_lifted_off_stays_off_without_a_jump() {
+    let mut h = SimHand::new(ObjectSpec::load("obj1").unwrap(), Fidelity::Articulated, 1).unwrap();
+    h.pregrasp().unwrap();
+    let mut cmd = inside_cone_command(&h, 2.0);
+    h.command(&cmd).unwrap();
+    for _ in 0..200 {
+        h.advance().unwrap();
+    }
+    let ring = 2;
+    let n = h.true_normals()[ring].unwrap(); // outward, palm frame
+    let mut cmd2 = inside_cone_command(&h, 2.0);
+    cmd2.tip_forces.as_mut().unwrap()[ring] = Vector3::zeros();
+    let targets = cmd2.tip_targets.as_mut().unwrap();
+    targets[ring] += n * 0.003;
+    cmd = cmd2;
+    let mut last = h.observe().tips[ring];
+    let mut largest_step: f64 = 0.0;
+    let mut touches_late = 0;
+    for i in 0..500 {
+        h.command(&cmd).unwrap();
+        h.advance().unwrap();
+        let o = h.observe();
+        largest_step = largest_step.max((o.tips[ring] - last).norm());
+        last = o.tips[ring];
+        if i >= 300 && h.true_forces()[ring].norm() > 0.1 {
+            touches_late += 1;
+        }
+    }
+    assert!(
+        !h.observe().touch[ring],
+        "the lifted ring finger still touches"
+    );
+    assert_eq!(touches_late, 0, "the lifted finger kept hitting the object");
+    assert!(
+        largest_step < 2e-3,
+        "the ring's contact point jumped {largest_step} m in one tick"
+    );
+}

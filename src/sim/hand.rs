@@ -214,6 +214,10 @@ pub struct SimHand {
     /// Per finger, the vector from the sensed contact point to the tip-sphere centre (palm frame, noise-free;
     /// zero when not touching): turns contact-point targets into centre targets.
     contact_offsets: Vec<Vector3<f64>>,
+    /// Per finger, the last contact offset sensed while touching (zero before the first touch): what the
+    /// articulated hand turns contact-point targets into centre targets with, so that a finger whose touch
+    /// flag drops for a moment is not commanded a tip radius into the object (docs/sim.md).
+    held_offsets: Vec<Vector3<f64>>,
     /// Tip forces (palm frame) resolved from the command.
     forces: Vec<Vector3<f64>>,
     q: DVector<f64>,
@@ -459,6 +463,7 @@ impl SimHand {
             cmd: Command::default(),
             targets: Some(tip_pos),
             contact_offsets: vec![Vector3::zeros(); nf],
+            held_offsets: vec![Vector3::zeros(); nf],
             forces: vec![Vector3::zeros(); nf],
             q: q_pre.clone(),
             qd: DVector::zeros(n),
@@ -944,6 +949,12 @@ impl SimHand {
             if let (true, Some(n)) = (touching, c.normal) {
                 p -= n * r;
                 self.contact_offsets[k] = inv.rotation * (n * r);
+                self.held_offsets[k] = self.contact_offsets[k];
+            } else if self.rig.is_some() {
+                // articulated: a finger out of touch reports the point of its sphere that last touched, the
+                // same point its contact-point targets are taken for (`Hand::command`), not its centre: no
+                // tip-radius jump in the contact point when the touch flag drops
+                p -= palm.rotation * self.held_offsets[k];
             }
             let noise = Vector3::new(
                 self.noise.normal(self.cfg.tip_noise),
@@ -1060,9 +1071,16 @@ impl Hand for SimHand {
     /// tip-sphere centre the simulator tracks; a free finger's contact point is its centre.
     fn command(&mut self, command: &Command) -> Result<()> {
         let mut c = command.clone();
+        // Articulated: the last touching offset (a finger's contact point is the point of its sphere that
+        // touched); fingertips: the current one (zero when not touching), as before.
+        let offsets = if self.rig.is_some() {
+            &self.held_offsets
+        } else {
+            &self.contact_offsets
+        };
         if let Some(t) = &mut c.tip_targets {
-            if t.len() == self.contact_offsets.len() {
-                for (p, off) in t.iter_mut().zip(&self.contact_offsets) {
+            if t.len() == offsets.len() {
+                for (p, off) in t.iter_mut().zip(offsets) {
                     *p += off;
                 }
             }
