@@ -1068,7 +1068,8 @@ impl SimHand {
 impl Hand for SimHand {
     /// `tip_targets` are contact points, as [`HandSensors::observe`] reports them: a touching finger's target is
     /// moved by its current contact-to-centre offset (the tip radius along the contact normal) to the
-    /// tip-sphere centre the simulator tracks; a free finger's contact point is its centre.
+    /// tip-sphere centre the simulator tracks. A free finger's contact point is its centre (fingertips), or the
+    /// point of its sphere that last touched (articulated: its last touching offset is kept).
     fn command(&mut self, command: &Command) -> Result<()> {
         let mut c = command.clone();
         // Articulated: the last touching offset (a finger's contact point is the point of its sphere that
