@@ -211,12 +211,10 @@ pub struct SimHand {
     cmd: Command,
     /// Tip targets (palm frame) resolved from the command.
     targets: Option<Vec<Point3<f64>>>,
-    /// Per finger, the vector from the sensed contact point to the tip-sphere centre (palm frame, noise-free;
-    /// zero when not touching): turns contact-point targets into centre targets.
-    contact_offsets: Vec<Vector3<f64>>,
-    /// Per finger, the last contact offset sensed while touching (zero before the first touch): what the
-    /// articulated hand turns contact-point targets into centre targets with, so that a finger whose touch
-    /// flag drops for a moment is not commanded a tip radius into the object (docs/sim.md).
+    /// Per finger, the vector from the contact point to the tip-sphere centre (palm frame, noise-free), as last
+    /// sensed while touching (zero before the first touch): turns contact-point targets into centre targets,
+    /// and a free finger reports its contact point with it, so that a finger whose touch flag drops for a
+    /// moment is neither commanded a tip radius into the object nor seen to jump (docs/sim.md).
     held_offsets: Vec<Vector3<f64>>,
     /// Tip forces (palm frame) resolved from the command.
     forces: Vec<Vector3<f64>>,
@@ -462,7 +460,6 @@ impl SimHand {
             noise: Noise::new(seed),
             cmd: Command::default(),
             targets: Some(tip_pos),
-            contact_offsets: vec![Vector3::zeros(); nf],
             held_offsets: vec![Vector3::zeros(); nf],
             forces: vec![Vector3::zeros(); nf],
             q: q_pre.clone(),
@@ -945,15 +942,13 @@ impl SimHand {
                 );
             let touching = f_palm.norm() > self.cfg.touch_threshold;
             let mut p = centres_world[k];
-            self.contact_offsets[k] = Vector3::zeros();
             if let (true, Some(n)) = (touching, c.normal) {
                 p -= n * r;
-                self.contact_offsets[k] = inv.rotation * (n * r);
-                self.held_offsets[k] = self.contact_offsets[k];
-            } else if self.rig.is_some() {
-                // articulated: a finger out of touch reports the point of its sphere that last touched, the
-                // same point its contact-point targets are taken for (`Hand::command`), not its centre: no
-                // tip-radius jump in the contact point when the touch flag drops
+                self.held_offsets[k] = inv.rotation * (n * r);
+            } else {
+                // a finger out of touch reports the point of its sphere that last touched, the same point its
+                // contact-point targets are taken for (`Hand::command`), not its centre: no tip-radius jump in
+                // the contact point when the touch flag drops (both fidelities; zero before the first touch)
                 p -= palm.rotation * self.held_offsets[k];
             }
             let noise = Vector3::new(
@@ -1068,17 +1063,11 @@ impl SimHand {
 impl Hand for SimHand {
     /// `tip_targets` are contact points, as [`HandSensors::observe`] reports them: a touching finger's target is
     /// moved by its current contact-to-centre offset (the tip radius along the contact normal) to the
-    /// tip-sphere centre the simulator tracks. A free finger's contact point is its centre (fingertips), or the
-    /// point of its sphere that last touched (articulated: its last touching offset is kept).
+    /// tip-sphere centre the simulator tracks. A free finger's contact point is the point of its sphere that
+    /// last touched (its last touching offset is kept; its centre before the first touch), in both fidelities.
     fn command(&mut self, command: &Command) -> Result<()> {
         let mut c = command.clone();
-        // Articulated: the last touching offset (a finger's contact point is the point of its sphere that
-        // touched); fingertips: the current one (zero when not touching), as before.
-        let offsets = if self.rig.is_some() {
-            &self.held_offsets
-        } else {
-            &self.contact_offsets
-        };
+        let offsets = &self.held_offsets;
         if let Some(t) = &mut c.tip_targets {
             if t.len() == offsets.len() {
                 for (p, off) in t.iter_mut().zip(offsets) {
