@@ -41,8 +41,11 @@
 //! `PrimalInfeasible`/`AlmostPrimalInfeasible` (a certificate of infeasibility) give
 //! [`GfoStatus::Infeasible`]; anything else (iteration limit, numerical trouble, residuals too large) gives
 //! [`GfoStatus::Failed`]. Each call first solves without clarabel's iterative refinement of the KKT solves
-//! (a third faster); any outcome other than a checked solution is retried once with refinement on, and the
-//! retry's outcome is the one reported.
+//! (a third faster); any outcome other than a checked solution or a strict `PrimalInfeasible` certificate is
+//! retried once with refinement on, and the retry's outcome is the one reported. (A certificate is not
+//! retried: on obj2's boundary grasp 32 of 11 953 such retries ended `failed` instead, with the same fallback
+//! forces, and the retry was a third of the solver time on infeasible ticks.) The least-violation problem
+//! below is solved the same way: fast first, refined only if the fast solve is not checked.
 //!
 //! **Fallback.** When not solved the result carries flagged fallback forces (`fallback: true`, never the
 //! optimum), normally the *least-violation* forces ([`GfoFallback::LeastViolation`]): the same cones and
@@ -311,7 +314,8 @@ impl GfoSolver {
                 .exact
                 .attempt(refine, contacts, bounds, w_ext, &bases, fs);
             iterations += a.iterations;
-            let done = a.status == GfoStatus::Solved;
+            // A strict certificate of primal infeasibility from the fast solve is not retried.
+            let done = a.status == GfoStatus::Solved || a.certified;
             attempt = Some(a);
             if done {
                 break;
@@ -329,10 +333,16 @@ impl GfoSolver {
             // The least-violation forces: inside every cone and bound, the wrench balanced as well as
             // they allow (module doc); the centre-bound forces only if that solve fails too.
             self.relaxed.fill(contacts, &bases, ls, w_ext, bounds, fs);
-            let r = self
+            let mut r = self
                 .relaxed
-                .attempt(true, contacts, bounds, w_ext, &bases, fs);
+                .attempt(false, contacts, bounds, w_ext, &bases, fs);
             iterations += r.iterations;
+            if r.status != GfoStatus::Solved {
+                r = self
+                    .relaxed
+                    .attempt(true, contacts, bounds, w_ext, &bases, fs);
+                iterations += r.iterations;
+            }
             if r.status == GfoStatus::Solved {
                 forces = r.forces;
                 residuals = r.residuals;
@@ -401,6 +411,7 @@ impl Core {
                 _ => GfoStatus::Failed,
             },
             solver_status: format!("{raw:?}"),
+            certified: raw == SolverStatus::PrimalInfeasible,
             forces: Vec::new(),
             residuals: GfoResiduals::default(),
             iterations: solver.solution.iterations,
@@ -557,6 +568,8 @@ fn settings(refine: bool) -> DefaultSettings<f64> {
 struct Attempt {
     status: GfoStatus,
     solver_status: String,
+    /// Clarabel returned a strict certificate of primal infeasibility (not "almost").
+    certified: bool,
     forces: Vec<Vector3<f64>>,
     residuals: GfoResiduals,
     iterations: u32,
@@ -567,6 +580,7 @@ impl Attempt {
         Attempt {
             status: GfoStatus::Failed,
             solver_status: "SetupFailed".to_string(),
+            certified: false,
             forces: Vec::new(),
             residuals: GfoResiduals::default(),
             iterations: 0,
