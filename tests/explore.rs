@@ -792,20 +792,38 @@ fn sim_opts(object: &str, seed: u64, mode: SearchMode) -> SimExploreOptions {
     }
 }
 
+/// obj1 seed 8 on the simulator: before the motion guard the residual wrench of eq. 6 (no exact balance
+/// with a searched finger's trial direction) pushed the object off in the first stage-2 trial (stop at
+/// 10 mm); now the guard ends that trial and the exploration finishes with the object within 5 mm.
 #[test]
-fn simulated_hand_explores_obj2() {
+fn simulated_hand_explores_obj1_and_the_guard_keeps_the_object() {
     let mut lines = vec![];
-    let out = explore_simulated(&sim_opts("obj2", 0, SearchMode::Parallel), &mut |p| {
-        lines.push(p.message.clone())
-    })
-    .unwrap();
-    let m = out
-        .model
-        .unwrap_or_else(|e| panic!("{e}\n{}", lines.join("\n")));
-    eprintln!("{}", m.summary());
-    assert!(m.ground_truth.is_some());
-    let back = estimate(&out.trace, &params(SearchMode::Parallel).judge(), "t").unwrap();
-    assert_eq!(back, m);
+    let mut trace = None;
+    for limit in [Some(1.5e-3), None] {
+        let mut o = sim_opts("obj1", 8, SearchMode::Parallel);
+        o.params.trial_motion_limit = limit;
+        let out = explore_simulated(&o, &mut |p| lines.push(p.message.clone())).unwrap();
+        if limit.is_none() {
+            let e = out.model.unwrap_err();
+            assert!(e.to_string().contains("object moved"), "{e}");
+            break;
+        }
+        let m = out
+            .model
+            .unwrap_or_else(|e| panic!("{e}\n{}", lines.join("\n")));
+        eprintln!("{}", m.summary());
+        assert!(m.ground_truth.is_some());
+        assert!(m.object_displacement.max_m < 5e-3);
+        assert!(out
+            .trace
+            .events
+            .iter()
+            .any(|e| e.kind == "trial_end" && e.data["reason"] == "object_moved"));
+        let back = estimate(&out.trace, &params(SearchMode::Parallel).judge(), "t").unwrap();
+        assert_eq!(back, m);
+        trace = Some(out.trace);
+    }
+    assert!(trace.is_some());
 }
 
 /// The bar on the simulator: obj1-3 x 10 seeds (run with `--ignored --nocapture`).
@@ -962,5 +980,83 @@ fn diagnose_false_slips() {
             rel.join(" "),
             rot.to_degrees()
         );
+    }
+}
+
+#[test]
+fn anchors_moved_judges_the_absolute_motion_of_touching_anchors() {
+    let p0 = turned(0.0);
+    let r = tips(0.0, &p0, [true; 4]);
+    let mut p1 = p0.clone();
+    p1[3][1] += 1.6e-3; // the thumb (an anchor) moved 1.6 mm
+    assert!(anchors_moved(&r, &tips(0.1, &p1, [true; 4]), &[3], 1.5e-3));
+    assert!(!anchors_moved(&r, &tips(0.1, &p1, [true; 4]), &[3], 1.7e-3));
+    // the same motion of a judged finger (not an anchor) is no object motion
+    assert!(!anchors_moved(
+        &r,
+        &tips(0.1, &p1, [true; 4]),
+        &[0, 1, 2],
+        1.5e-3
+    ));
+    // a reading without touch (a tip centre, not a contact point) is not judged
+    assert!(!anchors_moved(
+        &r,
+        &tips(0.1, &p1, [true, true, true, false]),
+        &[3],
+        1.5e-3
+    ));
+}
+
+#[test]
+fn a_trial_pushing_the_object_ends_at_the_motion_limit() {
+    // equal magnitudes (no balance): the three fingers outpush the thumb and the object slides
+    let push = |limit: Option<f64>| {
+        let mut h = PlaneHand::tilted([0.0, 10.0, 0.0], 0.5);
+        h.mobility = 0.002;
+        h.table_friction = 0.0;
+        let p = ExploreParams {
+            force_min: 1.0,
+            force_max: 1.0,
+            trial_motion_limit: limit,
+            ..Default::default()
+        };
+        let mut trace = Trace::default();
+        let r = explore_into(&mut h, &p, "box", None, &mut trace, &mut |_| {});
+        (r, trace, p)
+    };
+    let (r, trace, _) = push(None);
+    let e = r.unwrap_err();
+    assert!(e.to_string().contains("object moved"), "{e}");
+    assert!(trace
+        .events
+        .iter()
+        .all(|e| e.data.get("reason").is_none() || e.kind == "abort"));
+    let (r, trace, p) = push(Some(1.5e-3));
+    let ends: Vec<usize> = (0..trace.events.len())
+        .filter(|&k| {
+            trace.events[k].kind == "trial_end" && trace.events[k].data["reason"] == "object_moved"
+        })
+        .collect();
+    eprintln!(
+        "guarded trial ends: {}; outcome {:?}",
+        ends.len(),
+        r.as_ref().map(|m| m.object_displacement.max_m)
+    );
+    assert!(!ends.is_empty());
+    // each guarded end: the thumb (an anchor in every trial here) moved just past the limit in the trial
+    for &k in &ends {
+        let start = trace.events[..k]
+            .iter()
+            .rev()
+            .find(|e| e.kind == "trial_start")
+            .unwrap();
+        let at = |t: f64| trace.tips.iter().find(|s| s.t >= t - 1e-12).unwrap();
+        let (a, b) = (at(start.t).position[3], at(trace.events[k].t).position[3]);
+        let d = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+        assert!(d > 1.5e-3 && d < 2.0e-3, "{d}");
+    }
+    // the guard is replayed from the events: re-estimation reproduces the online model
+    if let Ok(m) = &r {
+        assert_eq!(&estimate(&trace, &p.judge(), "t").unwrap(), m);
     }
 }

@@ -28,7 +28,7 @@ pub use run::{
 };
 pub use simulated::{explore_simulated, SimExploration, SimExploreOptions};
 pub use trace::{
-    coulomb_consistent, estimate, is_reference, overall_mu, reading_slips, reestimate_trace,
-    refined_slip, slip_at, slip_relative, stage1_outcome, CommandSample, EventRecord, JudgeParams,
-    MarkerSample, ReestimateParams, TipSample, Trace,
+    anchors_moved, coulomb_consistent, estimate, is_reference, overall_mu, reading_slips,
+    reestimate_trace, refined_slip, slip_at, slip_relative, stage1_outcome, CommandSample,
+    EventRecord, JudgeParams, MarkerSample, ReestimateParams, TipSample, Trace,
 };

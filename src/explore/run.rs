@@ -136,6 +136,17 @@ pub struct ExploreParams {
     /// half-angle, so with a factor >= 1 one of two opposite azimuths slips for sure (the force is then at
     /// least the tilt from the normal); a factor >= 2 slips at any azimuth but pushes the object harder.
     pub probe_tilt_factor: f64,
+    /// End a force trial when an anchor has moved more than this from its reference reading (m; extension,
+    /// `None`: no such end, the paper). The anchors press inside their cones and move with the object, so
+    /// their absolute motion is the object's: a trial whose forces push the object (no exact balance of
+    /// eq. 6 exists with the searched fingers' directions) is ended before the object is pushed off; the
+    /// searched fingers that did not slip by then count as not slipped. The end is an event, so
+    /// re-estimation follows.
+    pub trial_motion_limit: Option<f64>,
+    /// Regrasps to the initial contacts go to their absolute initial positions (extension), instead of
+    /// relative to the thumb (false, the paper): the contacts that held on the object carry it back to its
+    /// start pose, so the drift of a trial does not accumulate over the trials.
+    pub regrasp_absolute: bool,
     /// Probe azimuths tried (one trial each, in the order 0, 180, 90, 270, 45, 225, 135, 315 deg about the
     /// centre-bound direction) until the finger slips; 1..=8.
     pub probe_azimuths: usize,
@@ -151,8 +162,8 @@ impl Default for ExploreParams {
             search_steps: 5,
             force_min: 1.0,
             force_max: 4.0,
-            force_min_normal: 1.0,
-            torque_lever: false,
+            force_min_normal: 0.6,
+            torque_lever: true,
             regrasp_tolerance: 0.5e-3,
             regrasp_timeout_s: 0.4,
             regrasp_target_offset: 0.0,
@@ -164,15 +175,17 @@ impl Default for ExploreParams {
             rigid_reference: true,
             probe: true,
             probe_thumb: false,
-            coulomb_check: false,
-            probe_cone_margin: None,
-            stage1_after_slip_s: None,
+            coulomb_check: true,
+            probe_cone_margin: Some(4f64.to_radians()),
+            stage1_after_slip_s: Some(0.75),
             holding_reference: false,
             regrasp_local: false,
             refine_slip: true,
             probe_tilt_max: 60f64.to_radians(),
             probe_tilt_factor: 1.0,
             probe_azimuths: 4,
+            trial_motion_limit: Some(1.5e-3),
+            regrasp_absolute: false,
         }
     }
 }
@@ -188,6 +201,22 @@ impl ExploreParams {
             holding_reference: false,
             regrasp_local: false,
             refine_slip: false,
+            ..ExploreParams::previous()
+        }
+    }
+
+    /// The defaults before the anti-rotation extensions and the motion guard became the default (hx's
+    /// extensions as of the first obj1 sweep): eq. 6 unweighted with one lower bound, no Coulomb check,
+    /// probes tilted by the stage-1 slip angle before stage 2, stage 1 held its whole 3 s, no motion guard
+    /// (`hx explore --previous-defaults`).
+    pub fn previous() -> ExploreParams {
+        ExploreParams {
+            force_min_normal: 1.0,
+            torque_lever: false,
+            coulomb_check: false,
+            probe_cone_margin: None,
+            stage1_after_slip_s: None,
+            trial_motion_limit: None,
             ..Default::default()
         }
     }
@@ -235,6 +264,16 @@ impl ExploreParams {
                     src,
                     "stage1_after_slip_s",
                     "a positive finite number",
+                    v,
+                ));
+            }
+        }
+        if let Some(v) = self.trial_motion_limit {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(Error::invalid_found(
+                    src,
+                    "trial_motion_limit",
+                    "a positive finite distance",
                     v,
                 ));
             }
@@ -667,6 +706,9 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
     /// with balanced forces.
     fn regrasp(&mut self, stage: &str, dirs: &[Vector3<f64>], refs: &[usize]) -> Result<()> {
         let base = self.init.clone();
+        if self.p.regrasp_absolute {
+            return self.regrasp_goals(stage, dirs, base);
+        }
         self.regrasp_to(stage, dirs, refs, &base)
     }
 
@@ -678,12 +720,6 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
         refs: &[usize],
         base: &[Point3<f64>],
     ) -> Result<()> {
-        self.event(stage, "regrasp_start", None, json!({}));
-        let t0 = self.obs.t;
-        let low: Vec<bool> = (0..self.n)
-            .map(|i| self.along_normal(i, &dirs[i]))
-            .collect();
-        let forces = self.balanced(dirs, &low)?;
         let refs: Vec<usize> = if refs.is_empty() {
             vec![self.thumb]
         } else {
@@ -694,6 +730,23 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
             .fold(Vector3::zeros(), |a, &j| a + (self.obs.tips[j] - base[j]))
             / refs.len() as f64;
         let goals: Vec<Point3<f64>> = (0..self.n).map(|i| base[i] + shift).collect();
+        self.regrasp_goals(stage, dirs, goals)
+    }
+
+    /// Position control of every contact to `goals` (rate-limited set points), pressing along `dirs` with
+    /// balanced forces, until within `regrasp_tolerance` or `regrasp_timeout_s`.
+    fn regrasp_goals(
+        &mut self,
+        stage: &str,
+        dirs: &[Vector3<f64>],
+        goals: Vec<Point3<f64>>,
+    ) -> Result<()> {
+        self.event(stage, "regrasp_start", None, json!({}));
+        let t0 = self.obs.t;
+        let low: Vec<bool> = (0..self.n)
+            .map(|i| self.along_normal(i, &dirs[i]))
+            .collect();
+        let forces = self.balanced(dirs, &low)?;
         // rate-limited set points, from where the contacts are to the goals
         let mut set = self.obs.tips.clone();
         let max_step = self.p.regrasp_speed * self.hand.layout().dt;
@@ -832,12 +885,27 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                     .fold(f64::INFINITY, f64::min),
                 _ => f64::INFINITY,
             };
+            // the object moves (extension): an anchor moved beyond the limit from its reference
+            let moved = match (&reference, self.p.trial_motion_limit) {
+                (Some(r), Some(lim)) => anchors_moved(r, &self.sample, anchors, lim),
+                _ => false,
+            };
             if (all && !searched.is_empty())
                 || (end_on_first && any)
+                || moved
                 || self.obs.t - t_start >= hold
                 || self.obs.t >= after
             {
-                self.event(stage, "trial_end", None, json!({ "trial": index }));
+                if moved {
+                    self.event(
+                        stage,
+                        "trial_end",
+                        None,
+                        json!({ "trial": index, "reason": "object_moved" }),
+                    );
+                } else {
+                    self.event(stage, "trial_end", None, json!({ "trial": index }));
+                }
                 if self.p.refine_slip {
                     if let Some(r) = &reference {
                         for i in 0..self.n {

@@ -265,6 +265,27 @@ pub fn is_reference(s: &TipSample, t_start: f64, settle_s: f64) -> bool {
     is_reference_time(s.t, t_start, settle_s) && s.touch.iter().all(|&t| t)
 }
 
+/// True when an anchor in touch at `sample` is farther than `limit` (m) from its position at `reference`:
+/// the anchors press inside their cones and move with the object, so this is the object moving (the
+/// absolute tip motion, not relative to the thumb; a reading without touch is not judged).
+pub fn anchors_moved(
+    reference: &TipSample,
+    sample: &TipSample,
+    anchors: &[usize],
+    limit: f64,
+) -> bool {
+    anchors.iter().any(|&j| {
+        sample.touch.get(j).copied().unwrap_or(false)
+            && match (reference.position.get(j), sample.position.get(j)) {
+                (Some(a), Some(b)) => {
+                    let d = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+                    (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() > limit
+                }
+                _ => false,
+            }
+    })
+}
+
 /// A force trial as the events describe it.
 #[derive(Debug, Clone)]
 struct Trial {

@@ -30,6 +30,13 @@ pub struct Args {
     /// The paper's procedure without hx's extensions (one stage-1 trial, thumb reference, no probes).
     #[arg(long)]
     paper: bool,
+    /// The defaults before the anti-rotation extensions and the motion guard (the flags below still add
+    /// single extensions on top).
+    #[arg(long, conflicts_with = "paper")]
+    previous_defaults: bool,
+    /// No motion guard (a trial is not ended when the object moves).
+    #[arg(long)]
+    no_motion_limit: bool,
     /// No probes of the fingers that did not slip in stage 1.
     #[arg(long)]
     no_probe: bool,
@@ -52,18 +59,28 @@ pub struct Args {
     /// finger; e.g. 0.6: a smaller couple on the object after a slip, see docs/explore.md).
     #[arg(long)]
     force_min_normal: Option<f64>,
-    /// Balance (eq. 6) the torque as a force at the contacts' lever arm (off by default).
+    /// Balance (eq. 6) the torque as a force at the contacts' lever arm (default; for --paper/--previous-defaults).
     #[arg(long)]
     torque_lever: bool,
-    /// A slip must go along the side of the finger's force (Coulomb consistency; off by default).
+    /// A slip must go along the side of the finger's force (Coulomb consistency; default).
     #[arg(long)]
     coulomb: bool,
-    /// Search the stage-1 slippers before the probes, probes tilted to the measured cone + 4 deg.
+    /// Search the stage-1 slippers before the probes, probes tilted to the measured cone + 4 deg (default).
     #[arg(long)]
     cone_first: bool,
-    /// Stage 1 ends this long (s) after its first slip at the latest (default: the whole 3 s hold).
+    /// Stage 1 ends this long (s) after its first slip at the latest (default 0.75; previous: the whole 3 s).
     #[arg(long)]
     stage1_after_slip: Option<f64>,
+    /// End a force trial when an anchor (hence the object) moved this far: metres or with a unit (default
+    /// 1.5mm).
+    #[arg(long)]
+    motion_limit: Option<String>,
+    /// Regrasp to the absolute initial contact positions (carries the object back), not relative to the thumb.
+    #[arg(long)]
+    regrasp_absolute: bool,
+    /// Lower force bound of eq. 6 (N; default 1).
+    #[arg(long)]
+    force_min: Option<f64>,
     /// Where to write the contact model (JSON); without it only the summary is printed.
     #[arg(short = 'o', long)]
     output: Option<PathBuf>,
@@ -80,6 +97,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Some(object) => {
             let base = if args.paper {
                 hx::explore::ExploreParams::paper()
+            } else if args.previous_defaults {
+                hx::explore::ExploreParams::previous()
             } else {
                 hx::explore::ExploreParams::default()
             };
@@ -103,6 +122,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             }
             if let Some(s) = args.stage1_after_slip {
                 params.stage1_after_slip_s = Some(s);
+            }
+            if let Some(m) = &args.motion_limit {
+                params.trial_motion_limit = Some(hx::explore::parse_distance("--motion-limit", m)?);
+            }
+            if args.no_motion_limit {
+                params.trial_motion_limit = None;
+            }
+            params.regrasp_absolute |= args.regrasp_absolute;
+            if let Some(f) = args.force_min {
+                params.force_min = f;
             }
             if let Some(a) = slip_threshold {
                 params.slip_threshold = a;
