@@ -73,12 +73,12 @@ pub struct ExploreParams {
     /// Upper bound of the force magnitudes of eq. 6 (N).
     pub force_max: f64,
     /// Lower bound of eq. 6 for a finger pressing along its estimated normal (N, > 0; capped at
-    /// `force_min`, which is the default and the paper's): such a finger only has to stay in touch, and a
+    /// `force_min`; default 0.6 N, the paper's and [`ExploreParams::previous`]'s = `force_min`): such a finger only has to stay in touch, and a
     /// small force limits the couple its off-centre normal force puts on the object (see
     /// [`math::balance_bounded`]).
     pub force_min_normal: f64,
-    /// Weigh the torque of eq. 6 as a force at the contacts' RMS lever arm (extension; false: in N m
-    /// against N, the paper's unweighted wrench). Unweighted, a torque residual of 0.03 N m costs as much
+    /// Weigh the torque of eq. 6 as a force at the contacts' RMS lever arm (extension, default; false: in
+    /// N m against N, the paper's unweighted wrench). Unweighted, a torque residual of 0.03 N m costs as much
     /// as 0.03 N of net force, so when no exact balance exists the optimum leaves a couple that turns the
     /// object (on obj1 about the vertical after the index's slip).
     pub torque_lever: bool,
@@ -119,14 +119,14 @@ pub struct ExploreParams {
     /// Probe the thumb too (judged relative to the other fingers).
     pub probe_thumb: bool,
     /// Search the stage-1 slippers before the probes and tilt the probes by at most the measured cone
-    /// half-angle plus this margin (rad; extension). `None`: probes first, tilted by the stage-1 slip
+    /// half-angle plus this margin (rad; extension, default 4 deg). `None`: probes first, tilted by the stage-1 slip
     /// angle (`probe_tilt_factor`), which on obj1 is 1.7 times the cone and pushes the object.
     pub probe_cone_margin: Option<f64>,
-    /// Stage 1 ends this long after its first slip at the latest (s; extension, `None`: the whole
+    /// Stage 1 ends this long after its first slip at the latest (s; extension, default 0.75 s; `None`: the whole
     /// `stage1_hold_s`, the paper): the slipped finger presses along its normal, the others have been
     /// judged under the new balance for as long as a stage-2 trial; holding longer lets the object creep.
     pub stage1_after_slip_s: Option<f64>,
-    /// A slip must go along the side of the finger's force (extension, see
+    /// A slip must go along the side of the finger's force (extension, default; see
     /// [`super::trace::coulomb_consistent`]; false: any displacement beyond a_slip, the paper).
     pub coulomb_check: bool,
     /// Largest probe tilt from the centre-bound direction (rad); the tilt is
@@ -137,7 +137,7 @@ pub struct ExploreParams {
     /// least the tilt from the normal); a factor >= 2 slips at any azimuth but pushes the object harder.
     pub probe_tilt_factor: f64,
     /// End a force trial when an anchor has moved more than this from its reference reading (m; extension,
-    /// `None`: no such end, the paper). The anchors press inside their cones and move with the object, so
+    /// default 1.5 mm; `None`: no such end, the paper). The anchors press inside their cones and move with the object, so
     /// their absolute motion is the object's: a trial whose forces push the object (no exact balance of
     /// eq. 6 exists with the searched fingers' directions) is ended before the object is pushed off; the
     /// searched fingers that did not slip by then count as not slipped. The end is an event, so
