@@ -1060,3 +1060,38 @@ fn a_trial_pushing_the_object_ends_at_the_motion_limit() {
         assert_eq!(&estimate(&trace, &p.judge(), "t").unwrap(), m);
     }
 }
+
+#[test]
+fn guarded_trials_repeated_reestimate_exactly() {
+    // a slowly pushed object (no balance with equal magnitudes), far from the safety stop
+    for repeat in [false, true] {
+        let mut h = PlaneHand::tilted([0.0, 10.0, 5.0], 0.5);
+        h.mobility = 0.002;
+        h.table_friction = 0.0;
+        let p = ExploreParams {
+            force_min: 1.0,
+            force_max: 1.0,
+            max_object_displacement: 0.1,
+            repeat_guarded: repeat,
+            ..Default::default()
+        };
+        let ex = run(&mut h, &p).unwrap();
+        let ev = &ex.trace.events;
+        let guarded = ev
+            .iter()
+            .filter(|e| e.kind == "trial_end" && e.data["reason"] == "object_moved")
+            .count();
+        let repeats = ev
+            .iter()
+            .filter(|e| e.kind == "trial_start" && e.data["repeat"] == true)
+            .count();
+        eprintln!("repeat {repeat}: {guarded} guarded trials, {repeats} repeats");
+        assert!(guarded > 0);
+        assert_eq!(repeats > 0, repeat);
+        // every searched finger still has search_steps decided outcomes
+        for f in ex.model.fingers.iter().filter(|f| !f.search.is_empty()) {
+            assert_eq!(f.search.len(), p.search_steps, "{}", f.name);
+        }
+        assert_eq!(estimate(&ex.trace, &p.judge(), "t").unwrap(), ex.model);
+    }
+}

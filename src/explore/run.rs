@@ -147,6 +147,11 @@ pub struct ExploreParams {
     /// relative to the thumb (false, the paper): the contacts that held on the object carry it back to its
     /// start pose, so the drift of a trial does not accumulate over the trials.
     pub regrasp_absolute: bool,
+    /// Repeat a stage-2 trial ended by the motion guard, once, for its searched fingers that had not
+    /// slipped (extension, default off: on the simulator it changes nothing but the time): their outcome in the guarded trial is void (they
+    /// were judged for a shorter time, with the object moving), the repeat decides (event fields
+    /// `repeat_guarded` on the trial and `repeat` on the repeat; absent: false).
+    pub repeat_guarded: bool,
     /// Probe azimuths tried (one trial each, in the order 0, 180, 90, 270, 45, 225, 135, 315 deg about the
     /// centre-bound direction) until the finger slips; 1..=8.
     pub probe_azimuths: usize,
@@ -186,6 +191,7 @@ impl Default for ExploreParams {
             probe_azimuths: 4,
             trial_motion_limit: Some(1.5e-3),
             regrasp_absolute: false,
+            repeat_guarded: false,
         }
     }
 }
@@ -410,6 +416,10 @@ struct Explorer<'a, H: Hand + ?Sized> {
     lost_since: Vec<Option<f64>>,
     /// Each finger's normal estimate once it has one (from a stage-1 slip or a probe).
     normals: Vec<Option<Vector3<f64>>>,
+    /// The next trial repeats a guarded one (event field `repeat`).
+    repeat: bool,
+    /// The last trial was ended by the motion guard.
+    guarded: bool,
 }
 
 fn sample_of(o: &Observation) -> TipSample {
@@ -473,6 +483,8 @@ pub fn explore_into<H: Hand + ?Sized>(
         thumb0: obs.tips[thumb],
         lost_since: vec![None; n],
         normals: vec![None; n],
+        repeat: false,
+        guarded: false,
         sample,
         obs,
         hand,
@@ -821,6 +833,8 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                 "holding": holding,
                 "refine": self.p.refine_slip,
                 "coulomb": self.p.coulomb_check,
+                "repeat_guarded": self.p.repeat_guarded && stage == "stage2",
+                "repeat": self.repeat,
                 "directions": dirs.iter().map(arr).collect::<Vec<_>>(),
             }),
         );
@@ -896,6 +910,7 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                 || self.obs.t - t_start >= hold
                 || self.obs.t >= after
             {
+                self.guarded = moved;
                 if moved {
                     self.event(
                         stage,
@@ -1009,19 +1024,28 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                     dirs[i] = math::search_direction(&normals[i], &search_ref[i], a);
                 }
                 *index += 1;
+                let first = *index;
                 let before = self.obs.tips.clone();
                 let s = self.trial(
                     "stage2",
                     *index,
-                    dirs,
+                    dirs.clone(),
                     group,
                     &anchors,
                     self.p.trial_hold_s,
                     false,
                     &safe2,
                 )?;
+                // a guarded trial: the fingers that had not slipped are repeated (their outcome is void)
+                let void: Vec<usize> = if self.guarded && self.p.repeat_guarded {
+                    group.iter().copied().filter(|&i| s[i].is_none()).collect()
+                } else {
+                    vec![]
+                };
                 for &i in group {
-                    online[i].2.push(s[i].is_some());
+                    if !void.contains(&i) {
+                        online[i].2.push(s[i].is_some());
+                    }
                 }
                 if group.contains(&thumb) || self.p.regrasp_local {
                     self.regrasp_to("stage2", &press, &anchors, &before)?;
@@ -1031,7 +1055,7 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                 self.say(
                     "stage2",
                     format!(
-                        "trial {index} ({}, step {}/{}): slipped: {}",
+                        "trial {first} ({}, step {}/{}): slipped: {}",
                         list(group),
                         step + 1,
                         self.p.search_steps,
@@ -1044,6 +1068,51 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                         )
                     ),
                 );
+                if !void.is_empty() {
+                    let mut again = press.clone();
+                    for &i in &void {
+                        again[i] = dirs[i];
+                    }
+                    let anchors2 = self.anchors_for(&void);
+                    let refs2 = self.regrasp_refs(&void, &anchors2);
+                    *index += 1;
+                    let before = self.obs.tips.clone();
+                    self.repeat = true;
+                    let r = self.trial(
+                        "stage2",
+                        *index,
+                        again,
+                        &void,
+                        &anchors2,
+                        self.p.trial_hold_s,
+                        false,
+                        &safe2,
+                    );
+                    self.repeat = false;
+                    let s2 = r?;
+                    for &i in &void {
+                        online[i].2.push(s2[i].is_some());
+                    }
+                    if void.contains(&thumb) || self.p.regrasp_local {
+                        self.regrasp_to("stage2", &press, &anchors2, &before)?;
+                    } else {
+                        self.regrasp("stage2", &press, &refs2)?;
+                    }
+                    self.say(
+                        "stage2",
+                        format!(
+                            "trial {index} (repeats {} of trial {first}, the object moved): slipped: {}",
+                            list(&void),
+                            list(
+                                &void
+                                    .iter()
+                                    .copied()
+                                    .filter(|&i| s2[i].is_some())
+                                    .collect::<Vec<_>>()
+                            )
+                        ),
+                    );
+                }
             }
         }
         Ok(())

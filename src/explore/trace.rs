@@ -304,6 +304,12 @@ struct Trial {
     directions: Vec<Vector3<f64>>,
     /// Time of the online slip event of each finger in this trial (its force was changed then).
     stops: Vec<Option<f64>>,
+    /// Ended by the motion guard (`trial_end` `reason` `object_moved`).
+    guarded: bool,
+    /// A guarded end repeats the fingers that had not slipped (`repeat_guarded`; false when absent).
+    repeat_guarded: bool,
+    /// This trial repeats a guarded one (`repeat`; false when absent).
+    repeat: bool,
 }
 
 fn field_err(src: &str, field: &str, expected: &str) -> Error {
@@ -525,11 +531,12 @@ pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactMode
             n,
             &format!("{field}.directions"),
         )?;
-        let t_end = trace.events[k + 1..]
+        let end_event = trace.events[k + 1..]
             .iter()
             .find(|x| x.kind == "trial_end")
-            .map(|x| x.t)
             .ok_or_else(|| field_err(src, &field, "a matching `trial_end` event"))?;
+        let t_end = end_event.t;
+        let guarded = end_event.data.get("reason").and_then(|v| v.as_str()) == Some("object_moved");
         let mut stops = vec![None; n];
         for x in trace.events[k + 1..]
             .iter()
@@ -564,6 +571,17 @@ pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactMode
                 .unwrap_or(false),
             directions,
             stops,
+            guarded,
+            repeat_guarded: e
+                .data
+                .get("repeat_guarded")
+                .and_then(|v| v.as_bool())
+                .unwrap_or(false),
+            repeat: e
+                .data
+                .get("repeat")
+                .and_then(|v| v.as_bool())
+                .unwrap_or(false),
         });
     }
     let stage1: Vec<&Trial> = trials.iter().filter(|t| t.stage == "stage1").collect();
@@ -675,11 +693,13 @@ pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactMode
                 .iter()
                 .filter(|t| t.stage == "stage2" && t.searched.contains(&i))
             {
+                let slipped = judge(tr, i).is_some();
+                // a guarded trial's fingers that had not slipped are repeated: void here
+                if tr.guarded && tr.repeat_guarded && !tr.repeat && !slipped {
+                    continue;
+                }
                 let angle = math::angle_between(&tr.directions[i], &normal);
-                search.push(SearchStep {
-                    angle,
-                    slipped: judge(tr, i).is_some(),
-                });
+                search.push(SearchStep { angle, slipped });
             }
             let h: Vec<(f64, bool)> = search.iter().map(|s| (s.angle, s.slipped)).collect();
             let a = math::min_slip_angle(math::angle_between(&search_ref, &normal), &h);

@@ -78,6 +78,9 @@ pub struct Args {
     /// Regrasp to the absolute initial contact positions (carries the object back), not relative to the thumb.
     #[arg(long)]
     regrasp_absolute: bool,
+    /// Repeat a stage-2 trial ended by the motion guard for its fingers that had not slipped (off by default).
+    #[arg(long)]
+    repeat_guarded: bool,
     /// Lower force bound of eq. 6 (N; default 1).
     #[arg(long)]
     force_min: Option<f64>,
@@ -130,6 +133,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 params.trial_motion_limit = None;
             }
             params.regrasp_absolute |= args.regrasp_absolute;
+            params.repeat_guarded |= args.repeat_guarded;
             if let Some(f) = args.force_min {
                 params.force_min = f;
             }
