@@ -73,12 +73,12 @@ pub struct ExploreParams {
     /// Upper bound of the force magnitudes of eq. 6 (N).
     pub force_max: f64,
     /// Lower bound of eq. 6 for a finger pressing along its estimated normal (N, > 0; capped at
-    /// `force_min`, which is the default and the paper's): such a finger only has to stay in touch, and a
+    /// `force_min`; default 0.6 N, the paper's and [`ExploreParams::previous`]'s = `force_min`): such a finger only has to stay in touch, and a
     /// small force limits the couple its off-centre normal force puts on the object (see
     /// [`math::balance_bounded`]).
     pub force_min_normal: f64,
-    /// Weigh the torque of eq. 6 as a force at the contacts' RMS lever arm (extension; false: in N m
-    /// against N, the paper's unweighted wrench). Unweighted, a torque residual of 0.03 N m costs as much
+    /// Weigh the torque of eq. 6 as a force at the contacts' RMS lever arm (extension, default; false: in
+    /// N m against N, the paper's unweighted wrench). Unweighted, a torque residual of 0.03 N m costs as much
     /// as 0.03 N of net force, so when no exact balance exists the optimum leaves a couple that turns the
     /// object (on obj1 about the vertical after the index's slip).
     pub torque_lever: bool,
@@ -119,14 +119,14 @@ pub struct ExploreParams {
     /// Probe the thumb too (judged relative to the other fingers).
     pub probe_thumb: bool,
     /// Search the stage-1 slippers before the probes and tilt the probes by at most the measured cone
-    /// half-angle plus this margin (rad; extension). `None`: probes first, tilted by the stage-1 slip
+    /// half-angle plus this margin (rad; extension, default 4 deg). `None`: probes first, tilted by the stage-1 slip
     /// angle (`probe_tilt_factor`), which on obj1 is 1.7 times the cone and pushes the object.
     pub probe_cone_margin: Option<f64>,
-    /// Stage 1 ends this long after its first slip at the latest (s; extension, `None`: the whole
+    /// Stage 1 ends this long after its first slip at the latest (s; extension, default 0.75 s; `None`: the whole
     /// `stage1_hold_s`, the paper): the slipped finger presses along its normal, the others have been
     /// judged under the new balance for as long as a stage-2 trial; holding longer lets the object creep.
     pub stage1_after_slip_s: Option<f64>,
-    /// A slip must go along the side of the finger's force (extension, see
+    /// A slip must go along the side of the finger's force (extension, default; see
     /// [`super::trace::coulomb_consistent`]; false: any displacement beyond a_slip, the paper).
     pub coulomb_check: bool,
     /// Largest probe tilt from the centre-bound direction (rad); the tilt is
@@ -136,6 +136,22 @@ pub struct ExploreParams {
     /// half-angle, so with a factor >= 1 one of two opposite azimuths slips for sure (the force is then at
     /// least the tilt from the normal); a factor >= 2 slips at any azimuth but pushes the object harder.
     pub probe_tilt_factor: f64,
+    /// End a force trial when an anchor has moved more than this from its reference reading (m; extension,
+    /// default 1.5 mm; `None`: no such end, the paper). The anchors press inside their cones and move with the object, so
+    /// their absolute motion is the object's: a trial whose forces push the object (no exact balance of
+    /// eq. 6 exists with the searched fingers' directions) is ended before the object is pushed off; the
+    /// searched fingers that did not slip by then count as not slipped. The end is an event, so
+    /// re-estimation follows.
+    pub trial_motion_limit: Option<f64>,
+    /// Regrasps to the initial contacts go to their absolute initial positions (extension), instead of
+    /// relative to the thumb (false, the paper): the contacts that held on the object carry it back to its
+    /// start pose, so the drift of a trial does not accumulate over the trials.
+    pub regrasp_absolute: bool,
+    /// Repeat a stage-2 trial ended by the motion guard, once, for its searched fingers that had not
+    /// slipped (extension, default off: on the simulator it changes nothing but the time): their outcome in the guarded trial is void (they
+    /// were judged for a shorter time, with the object moving), the repeat decides (event fields
+    /// `repeat_guarded` on the trial and `repeat` on the repeat; absent: false).
+    pub repeat_guarded: bool,
     /// Probe azimuths tried (one trial each, in the order 0, 180, 90, 270, 45, 225, 135, 315 deg about the
     /// centre-bound direction) until the finger slips; 1..=8.
     pub probe_azimuths: usize,
@@ -151,8 +167,8 @@ impl Default for ExploreParams {
             search_steps: 5,
             force_min: 1.0,
             force_max: 4.0,
-            force_min_normal: 1.0,
-            torque_lever: false,
+            force_min_normal: 0.6,
+            torque_lever: true,
             regrasp_tolerance: 0.5e-3,
             regrasp_timeout_s: 0.4,
             regrasp_target_offset: 0.0,
@@ -164,15 +180,18 @@ impl Default for ExploreParams {
             rigid_reference: true,
             probe: true,
             probe_thumb: false,
-            coulomb_check: false,
-            probe_cone_margin: None,
-            stage1_after_slip_s: None,
+            coulomb_check: true,
+            probe_cone_margin: Some(4f64.to_radians()),
+            stage1_after_slip_s: Some(0.75),
             holding_reference: false,
             regrasp_local: false,
             refine_slip: true,
             probe_tilt_max: 60f64.to_radians(),
             probe_tilt_factor: 1.0,
             probe_azimuths: 4,
+            trial_motion_limit: Some(1.5e-3),
+            regrasp_absolute: false,
+            repeat_guarded: false,
         }
     }
 }
@@ -188,6 +207,22 @@ impl ExploreParams {
             holding_reference: false,
             regrasp_local: false,
             refine_slip: false,
+            ..ExploreParams::previous()
+        }
+    }
+
+    /// The defaults before the anti-rotation extensions and the motion guard became the default (hx's
+    /// extensions as of the first obj1 sweep): eq. 6 unweighted with one lower bound, no Coulomb check,
+    /// probes tilted by the stage-1 slip angle before stage 2, stage 1 held its whole 3 s, no motion guard
+    /// (`hx explore --previous-defaults`).
+    pub fn previous() -> ExploreParams {
+        ExploreParams {
+            force_min_normal: 1.0,
+            torque_lever: false,
+            coulomb_check: false,
+            probe_cone_margin: None,
+            stage1_after_slip_s: None,
+            trial_motion_limit: None,
             ..Default::default()
         }
     }
@@ -235,6 +270,16 @@ impl ExploreParams {
                     src,
                     "stage1_after_slip_s",
                     "a positive finite number",
+                    v,
+                ));
+            }
+        }
+        if let Some(v) = self.trial_motion_limit {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(Error::invalid_found(
+                    src,
+                    "trial_motion_limit",
+                    "a positive finite distance",
                     v,
                 ));
             }
@@ -371,6 +416,10 @@ struct Explorer<'a, H: Hand + ?Sized> {
     lost_since: Vec<Option<f64>>,
     /// Each finger's normal estimate once it has one (from a stage-1 slip or a probe).
     normals: Vec<Option<Vector3<f64>>>,
+    /// The next trial repeats a guarded one (event field `repeat`).
+    repeat: bool,
+    /// The last trial was ended by the motion guard.
+    guarded: bool,
 }
 
 fn sample_of(o: &Observation) -> TipSample {
@@ -434,6 +483,8 @@ pub fn explore_into<H: Hand + ?Sized>(
         thumb0: obs.tips[thumb],
         lost_since: vec![None; n],
         normals: vec![None; n],
+        repeat: false,
+        guarded: false,
         sample,
         obs,
         hand,
@@ -667,6 +718,9 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
     /// with balanced forces.
     fn regrasp(&mut self, stage: &str, dirs: &[Vector3<f64>], refs: &[usize]) -> Result<()> {
         let base = self.init.clone();
+        if self.p.regrasp_absolute {
+            return self.regrasp_goals(stage, dirs, base);
+        }
         self.regrasp_to(stage, dirs, refs, &base)
     }
 
@@ -678,12 +732,6 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
         refs: &[usize],
         base: &[Point3<f64>],
     ) -> Result<()> {
-        self.event(stage, "regrasp_start", None, json!({}));
-        let t0 = self.obs.t;
-        let low: Vec<bool> = (0..self.n)
-            .map(|i| self.along_normal(i, &dirs[i]))
-            .collect();
-        let forces = self.balanced(dirs, &low)?;
         let refs: Vec<usize> = if refs.is_empty() {
             vec![self.thumb]
         } else {
@@ -694,6 +742,23 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
             .fold(Vector3::zeros(), |a, &j| a + (self.obs.tips[j] - base[j]))
             / refs.len() as f64;
         let goals: Vec<Point3<f64>> = (0..self.n).map(|i| base[i] + shift).collect();
+        self.regrasp_goals(stage, dirs, goals)
+    }
+
+    /// Position control of every contact to `goals` (rate-limited set points), pressing along `dirs` with
+    /// balanced forces, until within `regrasp_tolerance` or `regrasp_timeout_s`.
+    fn regrasp_goals(
+        &mut self,
+        stage: &str,
+        dirs: &[Vector3<f64>],
+        goals: Vec<Point3<f64>>,
+    ) -> Result<()> {
+        self.event(stage, "regrasp_start", None, json!({}));
+        let t0 = self.obs.t;
+        let low: Vec<bool> = (0..self.n)
+            .map(|i| self.along_normal(i, &dirs[i]))
+            .collect();
+        let forces = self.balanced(dirs, &low)?;
         // rate-limited set points, from where the contacts are to the goals
         let mut set = self.obs.tips.clone();
         let max_step = self.p.regrasp_speed * self.hand.layout().dt;
@@ -768,6 +833,8 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                 "holding": holding,
                 "refine": self.p.refine_slip,
                 "coulomb": self.p.coulomb_check,
+                "repeat_guarded": self.p.repeat_guarded && stage == "stage2",
+                "repeat": self.repeat,
                 "directions": dirs.iter().map(arr).collect::<Vec<_>>(),
             }),
         );
@@ -832,12 +899,28 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                     .fold(f64::INFINITY, f64::min),
                 _ => f64::INFINITY,
             };
+            // the object moves (extension): an anchor moved beyond the limit from its reference
+            let moved = match (&reference, self.p.trial_motion_limit) {
+                (Some(r), Some(lim)) => anchors_moved(r, &self.sample, anchors, lim),
+                _ => false,
+            };
             if (all && !searched.is_empty())
                 || (end_on_first && any)
+                || moved
                 || self.obs.t - t_start >= hold
                 || self.obs.t >= after
             {
-                self.event(stage, "trial_end", None, json!({ "trial": index }));
+                self.guarded = moved;
+                if moved {
+                    self.event(
+                        stage,
+                        "trial_end",
+                        None,
+                        json!({ "trial": index, "reason": "object_moved" }),
+                    );
+                } else {
+                    self.event(stage, "trial_end", None, json!({ "trial": index }));
+                }
                 if self.p.refine_slip {
                     if let Some(r) = &reference {
                         for i in 0..self.n {
@@ -941,19 +1024,28 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                     dirs[i] = math::search_direction(&normals[i], &search_ref[i], a);
                 }
                 *index += 1;
+                let first = *index;
                 let before = self.obs.tips.clone();
                 let s = self.trial(
                     "stage2",
                     *index,
-                    dirs,
+                    dirs.clone(),
                     group,
                     &anchors,
                     self.p.trial_hold_s,
                     false,
                     &safe2,
                 )?;
+                // a guarded trial: the fingers that had not slipped are repeated (their outcome is void)
+                let void: Vec<usize> = if self.guarded && self.p.repeat_guarded {
+                    group.iter().copied().filter(|&i| s[i].is_none()).collect()
+                } else {
+                    vec![]
+                };
                 for &i in group {
-                    online[i].2.push(s[i].is_some());
+                    if !void.contains(&i) {
+                        online[i].2.push(s[i].is_some());
+                    }
                 }
                 if group.contains(&thumb) || self.p.regrasp_local {
                     self.regrasp_to("stage2", &press, &anchors, &before)?;
@@ -963,7 +1055,7 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                 self.say(
                     "stage2",
                     format!(
-                        "trial {index} ({}, step {}/{}): slipped: {}",
+                        "trial {first} ({}, step {}/{}): slipped: {}",
                         list(group),
                         step + 1,
                         self.p.search_steps,
@@ -976,6 +1068,51 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                         )
                     ),
                 );
+                if !void.is_empty() {
+                    let mut again = press.clone();
+                    for &i in &void {
+                        again[i] = dirs[i];
+                    }
+                    let anchors2 = self.anchors_for(&void);
+                    let refs2 = self.regrasp_refs(&void, &anchors2);
+                    *index += 1;
+                    let before = self.obs.tips.clone();
+                    self.repeat = true;
+                    let r = self.trial(
+                        "stage2",
+                        *index,
+                        again,
+                        &void,
+                        &anchors2,
+                        self.p.trial_hold_s,
+                        false,
+                        &safe2,
+                    );
+                    self.repeat = false;
+                    let s2 = r?;
+                    for &i in &void {
+                        online[i].2.push(s2[i].is_some());
+                    }
+                    if void.contains(&thumb) || self.p.regrasp_local {
+                        self.regrasp_to("stage2", &press, &anchors2, &before)?;
+                    } else {
+                        self.regrasp("stage2", &press, &refs2)?;
+                    }
+                    self.say(
+                        "stage2",
+                        format!(
+                            "trial {index} (repeats {} of trial {first}, the object moved): slipped: {}",
+                            list(&void),
+                            list(
+                                &void
+                                    .iter()
+                                    .copied()
+                                    .filter(|&i| s2[i].is_some())
+                                    .collect::<Vec<_>>()
+                            )
+                        ),
+                    );
+                }
             }
         }
         Ok(())
