@@ -170,16 +170,34 @@ fn pregrasp_touches_all_fingers() {
     }
 }
 
+/// Largest distance of a finger base from the palm (articulated: the fingers are multibodies of their own, each
+/// on its own arm; 0 for the fingertips fidelity).
+fn base_drift(h: &SimHand) -> f64 {
+    h.finger_base_offsets()
+        .iter()
+        .map(|d| d.norm())
+        .fold(0.0, f64::max)
+}
+
 /// Holds the object with 2 N along the true inward normals (inside every cone) and position targets at the contacts,
 /// lifts it 5 cm and holds for 5 s in all: the object must move < 1 mm relative to the hand, no contact may
-/// slip > 1.3 mm relative to the object.
+/// slip > 1.3 mm relative to the object. Articulated: the finger bases stay within 50 um of the palm in the
+/// pre-grasp (the preshape swings the fingers) and within 20 um in the hold and the lift (its start and stop).
 fn hold_and_lift(object: &str, fidelity: Fidelity) {
     let mut h = SimHand::new(ObjectSpec::load(object).unwrap(), fidelity, 2).unwrap();
-    h.pregrasp().unwrap();
+    let mut drift: f64 = 0.0;
+    h.pregrasp_with(|h| {
+        drift = drift.max(base_drift(h));
+        Ok(())
+    })
+    .unwrap();
+    let pregrasp_drift = drift;
+    drift = 0.0;
     let cmd = inside_cone_command(&h, 2.0);
     h.command(&cmd).unwrap();
     for _ in 0..300 {
         h.advance().unwrap();
+        drift = drift.max(base_drift(&h));
     }
     let obj0 = h.true_object_pose();
     let tips0: Vec<_> = h
@@ -194,7 +212,13 @@ fn hold_and_lift(object: &str, fidelity: Fidelity) {
     h.command(&lift).unwrap();
     for _ in 0..5000 {
         h.advance().unwrap();
+        drift = drift.max(base_drift(&h));
     }
+    eprintln!("{fidelity:?}: finger bases from the palm: <= {pregrasp_drift} m in the pre-grasp, <= {drift} m in the hold and lift");
+    assert!(
+        pregrasp_drift < 5e-5 && drift < 2e-5,
+        "{fidelity:?}: a finger base drifted {pregrasp_drift} m from the palm in the pre-grasp, {drift} m in the hold and lift"
+    );
     let obj1 = h.true_object_pose();
     let moved = (obj1.translation.vector - obj0.translation.vector).norm();
     let lifted = h.true_object_pose_world().translation.z - z0;

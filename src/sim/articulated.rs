@@ -1,8 +1,13 @@
-//! The articulated hand: a rapier multibody built from the URDF model. A fixed anchor carries a motorised
-//! prismatic "arm" joint (vertical), which carries the dynamic palm, which carries the fingers (revolute joints
-//! with limits, the URDF's inertias and primitive collision shapes). Position control uses the joint motors
-//! (implicit PD); torques (J^T f, gravity compensation, extra torques) are applied as `+tau` on the child link
-//! and `-tau` on the parent.
+//! The articulated hand: rapier multibodies built from the URDF model. Each subtree hanging from the palm (a
+//! finger) is a multibody of its own: a fixed anchor carries a motorised prismatic "arm" joint (vertical), which
+//! carries a massless copy of the palm (the finger's base), which carries the finger (revolute joints with
+//! limits, the URDF's inertias and primitive collision shapes). The palm itself (its mass and colliders) is one
+//! more anchor -> arm -> palm multibody. All arm joints get the same target and the same mass-scaled gains, so
+//! the palm and the finger bases move together (they differ by a few um under grasp loads, see
+//! [`ArticulatedRig::base_offsets`] and `docs/sim.md`): the same kinematics as one tree, at a fraction of the
+//! cost (rapier's dense multibody dynamics is cubic in the degrees of freedom of each multibody: four 5-DOF
+//! fingers instead of one 17-DOF hand). Position control uses the joint motors (implicit PD); torques (J^T f,
+//! gravity compensation, extra torques) are applied as `+tau` on the child link and `-tau` on the parent.
 
 use super::conv::{pose_from_rapier, pose_to_rapier, vec_from_rapier, vec_to_rapier};
 use super::world::{hand_groups, World};
@@ -27,7 +32,10 @@ pub(crate) struct ActJoint {
 /// The multibody hand.
 pub(crate) struct ArticulatedRig {
     pub palm: RigidBodyHandle,
-    pub arm: MultibodyJointHandle,
+    /// The arm joints: the palm's first, then one per finger base.
+    pub arms: Vec<MultibodyJointHandle>,
+    /// The finger bases (massless copies of the palm, each the root link of a finger's multibody).
+    pub bases: Vec<RigidBodyHandle>,
     /// Actuated joints in `q` order.
     pub joints: Vec<ActJoint>,
     /// Body of each tree link (root = palm); a link on a fixed joint shares its parent's body.
@@ -36,7 +44,19 @@ pub(crate) struct ArticulatedRig {
     pub link_offsets: Vec<Isometry3<f64>>,
     /// The fingertip collider of each finger.
     pub tip_colliders: Vec<ColliderHandle>,
+    /// The body on each arm (the palm, then the finger bases) and the weight its arm carries (N): the arm
+    /// motors get it as a feed-forward force, so that no arm sags under its load (each by its own weight).
+    pub arm_loads: Vec<(RigidBodyHandle, f64)>,
 }
+
+/// Stiffness of the arm motors per unit of the moved mass (1/s^2, rapier's `AccelerationBased` model: the
+/// same dynamics for the palm and every finger base whatever their masses). Stiff, like a position-controlled
+/// robot arm: a 0.5 N vertical load on a finger (0.14 kg) moves its base 0.4 um from the palm. Measured
+/// (`held_object_lifts_articulated`): the bases stay within 28 um of the palm in the pre-grasp (the preshape
+/// swings the fingers; 46 um at 1e6) and within 3.1 um in the hold and the 5 cm lift.
+const ARM_STIFFNESS: f32 = 1e7;
+/// Damping of the arm motors per unit of the moved mass (1/s; critical: 2 sqrt(ARM_STIFFNESS)).
+const ARM_DAMPING: f32 = 6.3e3;
 
 fn rotation_x_to(a: &Vector3<f64>) -> UnitQuaternion<f64> {
     UnitQuaternion::rotation_between(&Vector3::x(), a).unwrap_or_else(|| {
@@ -69,14 +89,21 @@ fn shape_of(model: &HandModel, link: usize, s: &Shape) -> Result<SharedShape> {
 }
 
 impl ArticulatedRig {
-    /// Builds the hand with the palm at `palm` (world) and every joint at 0.
+    /// Builds the hand with the palm at `palm` (world) and every joint at 0, clamped into its limits (a joint
+    /// started outside them, the Allegro thumb's joint_12.0 at 0 < 0.263 rad, is snapped into them by the limit
+    /// constraint in the first steps, a kick that jolts its finger's base: 16 mm for 5 ms, measured).
     pub fn build(
         world: &mut World,
         model: &HandModel,
         palm: &Isometry3<f64>,
     ) -> Result<ArticulatedRig> {
         let tree = &model.tree;
-        let q0 = DVector::zeros(model.dof());
+        let q0 = DVector::from_iterator(
+            model.dof(),
+            tree.joint_limits()
+                .iter()
+                .map(|(lo, hi)| 0f64.max(*lo).min(*hi)),
+        );
         let poses = model.fk(&q0);
         // A link hanging from its parent by a fixed joint is rigidly part of it: it joins its parent's body (its
         // mass, inertia and colliders added there) instead of being a multibody link of its own. Same physics,
@@ -131,7 +158,6 @@ impl ArticulatedRig {
             });
         }
         let pw = &mut world.pw;
-        let anchor = pw.insert_body(RigidBodyBuilder::fixed().pose(pose_to_rapier(palm)));
         let mut link_bodies = vec![RigidBodyHandle::invalid(); nl];
         for &i in &order {
             if owner[i] != i {
@@ -164,19 +190,48 @@ impl ArticulatedRig {
             }
         }
         let palm_body = link_bodies[tree.root];
-        // the arm: a vertical prismatic joint from the anchor to the palm
+        // the arms: a vertical prismatic joint from a fixed anchor (one per multibody: two multibodies sharing
+        // an anchor would be merged into one) to the palm, and to each finger's base
         let up = palm.rotation.inverse() * Vector3::z();
         let ra = rotation_x_to(&up);
         let frame = Isometry3::from_parts(Default::default(), ra);
-        let arm_joint = GenericJointBuilder::new(JointAxesMask::LOCKED_PRISMATIC_AXES)
-            .local_frame1(pose_to_rapier(&frame))
-            .local_frame2(pose_to_rapier(&frame))
-            .motor_model(JointAxis::LinX, MotorModel::ForceBased)
-            .motor_position(JointAxis::LinX, 0.0, 2e4, 600.0)
-            .build();
-        let arm = pw
-            .insert_multibody_joint(anchor, palm_body, arm_joint)
-            .ok_or_else(|| Error::failed("simulator: the arm joint could not be created"))?;
+        let arm_to = |pw: &mut PhysicsWorld, body: RigidBodyHandle| {
+            let anchor = pw.insert_body(RigidBodyBuilder::fixed().pose(pose_to_rapier(palm)));
+            let arm_joint = GenericJointBuilder::new(JointAxesMask::LOCKED_PRISMATIC_AXES)
+                .local_frame1(pose_to_rapier(&frame))
+                .local_frame2(pose_to_rapier(&frame))
+                .motor_model(JointAxis::LinX, MotorModel::AccelerationBased)
+                .motor_position(JointAxis::LinX, 0.0, ARM_STIFFNESS, ARM_DAMPING)
+                .build();
+            pw.insert_multibody_joint(anchor, body, arm_joint)
+                .ok_or_else(|| Error::failed("simulator: the arm joint could not be created"))
+        };
+        let mut arms = vec![arm_to(pw, palm_body)?];
+        // the multibody of each link (0: the palm's, k: finger k's), for the weight each arm carries
+        let mut group = vec![0usize; nl];
+        // every joint whose parent is (merged into) the palm starts a finger: its base is a massless body at
+        // the palm's pose, on an arm of its own
+        let mut bases = Vec::new();
+        let mut parent_body = link_bodies.clone();
+        for &l in order.iter().skip(1) {
+            let Some(ji) = tree.links[l].parent_joint else {
+                continue;
+            };
+            let j = &tree.joints[ji];
+            if owner[l] == l && owner[j.parent] == tree.root {
+                let base = pw.insert_body(
+                    RigidBodyBuilder::dynamic()
+                        .pose(pose_to_rapier(palm))
+                        .can_sleep(false),
+                );
+                arms.push(arm_to(pw, base)?);
+                bases.push(base);
+                parent_body[l] = base;
+                group[l] = bases.len();
+            } else {
+                group[l] = group[owner[j.parent]];
+            }
+        }
         // the fingers, parents before children
         let mut act: Vec<Option<ActJoint>> = (0..model.dof()).map(|_| None).collect();
         for &l in order.iter().skip(1) {
@@ -215,15 +270,20 @@ impl ArticulatedRig {
                     .motor_model(axis, MotorModel::ForceBased)
                     .motor_position(axis, 0.0, 0.0, 0.0);
             }
+            let parent = if owner[j.parent] == tree.root {
+                parent_body[l]
+            } else {
+                link_bodies[j.parent]
+            };
             let handle = pw
-                .insert_multibody_joint(link_bodies[j.parent], link_bodies[l], b.build())
+                .insert_multibody_joint(parent, link_bodies[l], b.build())
                 .ok_or_else(|| {
                     Error::failed(format!("simulator: joint {} could not be created", j.name))
                 })?;
             if let Some(a) = j.actuated {
                 act[a] = Some(ActJoint {
                     handle,
-                    parent: link_bodies[j.parent],
+                    parent,
                     child: link_bodies[l],
                     frame1,
                     frame2,
@@ -240,6 +300,37 @@ impl ArticulatedRig {
                 })
             })
             .collect::<Result<Vec<_>>>()?;
+        // joints that start outside their limits are moved into them before the first step
+        for (i, a) in joints.iter().enumerate() {
+            if q0[i] == 0.0 {
+                continue;
+            }
+            if let Some((mb, link)) = pw.multibody_joints.get_mut(a.handle) {
+                // the root (the anchor) and the degrees of freedom are only set up by a first forward
+                // kinematics that reads the root's pose from its body
+                mb.forward_kinematics(&pw.bodies, true);
+                let Some(id) = mb.link(link).map(|l| l.assembly_id()) else {
+                    continue;
+                };
+                let mut disp = vec![0.0f32; mb.ndofs()];
+                disp[id] = q0[i] as f32;
+                mb.apply_displacements(&disp);
+                mb.forward_kinematics(&pw.bodies, false);
+                mb.update_rigid_bodies(&mut pw.bodies, true);
+            }
+        }
+        let mut weights = vec![0.0; bases.len() + 1];
+        for l in 0..nl {
+            if owner[l] == l {
+                if let Some(mp) = mprops[l] {
+                    weights[group[l]] += mp.mass() as f64 * (-pw.gravity.z as f64);
+                }
+            }
+        }
+        let arm_loads = std::iter::once(palm_body)
+            .chain(bases.iter().copied())
+            .zip(weights)
+            .collect();
         let mut tip_colliders = Vec::new();
         for f in &model.fingers {
             let c = first_collider[f.tip_link].ok_or_else(|| {
@@ -253,7 +344,9 @@ impl ArticulatedRig {
         }
         Ok(ArticulatedRig {
             palm: palm_body,
-            arm,
+            arms,
+            bases,
+            arm_loads,
             joints,
             link_bodies,
             link_offsets: offset,
@@ -327,24 +420,41 @@ impl ArticulatedRig {
         }
     }
 
-    /// Sets the arm motor target (m).
+    /// Sets the arm motors' target (m): the same for the palm and every finger base.
     pub fn set_arm(&self, world: &mut World, height: f64) {
-        if let Some((mb, link)) = world.pw.multibody_joints.get_mut(self.arm) {
-            if let Some(l) = mb.link_mut(link) {
-                l.joint
-                    .data
-                    .set_motor_position(JointAxis::LinX, height as f32, 2e4, 600.0);
+        for arm in &self.arms {
+            if let Some((mb, link)) = world.pw.multibody_joints.get_mut(*arm) {
+                if let Some(l) = mb.link_mut(link) {
+                    l.joint.data.set_motor_position(
+                        JointAxis::LinX,
+                        height as f32,
+                        ARM_STIFFNESS,
+                        ARM_DAMPING,
+                    );
+                }
             }
         }
     }
 
+    /// Position of each finger base relative to the palm (world, m): zero for one rigid hand, a few um here.
+    pub fn base_offsets(&self, world: &World) -> Vec<Vector3<f64>> {
+        let p = vec_from_rapier(world.pw.bodies[self.palm].translation());
+        self.bases
+            .iter()
+            .map(|b| vec_from_rapier(world.pw.bodies[*b].translation()) - p)
+            .collect()
+    }
+
     /// Applies joint torques: `+tau` about the joint axis on the child, `-tau` on the parent (after resetting
-    /// every link's forces).
+    /// every link's forces), and each arm's weight feed-forward.
     pub fn apply_torques(&self, world: &mut World, tau: &DVector<f64>) {
-        for b in &self.link_bodies {
+        for b in self.link_bodies.iter().chain(&self.bases) {
             // reset_forces clears forces only: torques persist too until cleared
             world.pw.bodies[*b].reset_forces(false);
             world.pw.bodies[*b].reset_torques(false);
+        }
+        for (b, w) in &self.arm_loads {
+            world.pw.bodies[*b].add_force(Vector::new(0.0, 0.0, *w as f32), false);
         }
         for (i, j) in self.joints.iter().enumerate() {
             let p = pose_from_rapier(world.pw.bodies[j.parent].position());

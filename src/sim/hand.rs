@@ -739,6 +739,16 @@ impl SimHand {
         Ok(())
     }
 
+    /// Ground truth, articulated fidelity: where each finger's base is relative to the palm (world, m). The
+    /// fingers are multibodies of their own, each on an arm of its own driven like the palm's (`docs/sim.md`):
+    /// zero for a rigid hand, a few um under grasp loads. Empty for the fingertips fidelity.
+    pub fn finger_base_offsets(&self) -> Vec<Vector3<f64>> {
+        match &self.rig {
+            Some(r) => r.base_offsets(&self.world),
+            None => Vec::new(),
+        }
+    }
+
     /// Ground truth: fingertip sphere centres and velocities (world).
     pub fn true_tip_states_world(&self) -> Vec<(Point3<f64>, Vector3<f64>)> {
         let centres = self.tip_centres_world();
