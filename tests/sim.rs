@@ -105,8 +105,12 @@ fn press_reads_back_within_two_percent() {
 }
 
 fn run_hold(seed: u64, seconds: f64) -> Vec<f64> {
+    run_hold_with(Fidelity::Fingertips, seed, seconds)
+}
+
+fn run_hold_with(fidelity: Fidelity, seed: u64, seconds: f64) -> Vec<f64> {
     let obj = ObjectSpec::load("obj2").unwrap();
-    let mut h = SimHand::new(obj, Fidelity::Fingertips, seed).unwrap();
+    let mut h = SimHand::new(obj, fidelity, seed).unwrap();
     h.pregrasp().unwrap();
     let mut out = Vec::new();
     for _ in 0..(seconds / 1e-3) as usize {
@@ -123,6 +127,17 @@ fn same_seed_same_results() {
     let a = run_hold(3, 0.2);
     let b = run_hold(3, 0.2);
     let c = run_hold(4, 0.2);
+    assert_eq!(a, b);
+    assert_ne!(a, c);
+}
+
+/// The articulated hand (five multibodies: the palm's and one per finger) is deterministic too: pre-grasp and
+/// hold, the same seed gives the same readings, bit for bit.
+#[test]
+fn same_seed_same_results_articulated() {
+    let a = run_hold_with(Fidelity::Articulated, 3, 0.2);
+    let b = run_hold_with(Fidelity::Articulated, 3, 0.2);
+    let c = run_hold_with(Fidelity::Articulated, 4, 0.2);
     assert_eq!(a, b);
     assert_ne!(a, c);
 }
@@ -158,6 +173,7 @@ fn pregrasp_touches_all_fingers() {
         h.pregrasp().unwrap();
         let moved =
             (h.true_object_pose_world().translation.vector - start.translation.vector).norm();
+        eprintln!("{name} {fidelity:?}: the pre-grasp moved the object {moved} m");
         assert!(
             moved < 1e-3,
             "{name} {fidelity:?}: the pre-grasp moved the object {moved} m"
@@ -227,8 +243,10 @@ fn hold_and_lift(object: &str, fidelity: Fidelity) {
         moved < 1e-3,
         "{fidelity:?}: object moved {moved} m relative to the hand"
     );
+    eprintln!("{fidelity:?}: lifted {lifted} m, object {moved} m relative to the hand");
     for (k, p) in h.observe().tips.iter().enumerate() {
         let slip = (obj1.inverse() * p - tips0[k]).norm();
+        eprintln!("{fidelity:?}: finger {k} slipped {slip} m");
         assert!(
             slip < 1.3e-3,
             "{fidelity:?}: finger {k} slipped {slip} m inside the cone"
@@ -278,6 +296,11 @@ fn articulated_jt_press(fixed: bool) {
         }
     }
     let f = sum / 200.0;
+    eprintln!(
+        "J^T press (fixed object: {fixed}): read back {:.4} N, {:.2} mN from the 5 N command",
+        f.norm(),
+        (f - (-n * 5.0)).norm() * 1e3
+    );
     let moved = (h.true_object_pose_world().translation.vector - start.translation.vector).norm();
     assert!(moved < 1e-4, "object moved {moved} m");
     assert!(
