@@ -21,7 +21,7 @@ use rapier3d::prelude::*;
 /// How the hand is simulated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Fidelity {
-    /// The hand as a rapier multibody from the URDF (not available yet: see `docs/sim.md`).
+    /// The hand as rapier multibodies from the URDF, one per finger (`docs/sim.md`).
     Articulated,
     /// Rotation-locked fingertip spheres driven by Cartesian forces.
     Fingertips,
