@@ -21,7 +21,7 @@ use rapier3d::prelude::*;
 /// How the hand is simulated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Fidelity {
-    /// The hand as a rapier multibody from the URDF (not available yet: see `docs/sim.md`).
+    /// The hand as rapier multibodies from the URDF, one per finger (`docs/sim.md`).
     Articulated,
     /// Rotation-locked fingertip spheres driven by Cartesian forces.
     Fingertips,
@@ -737,6 +737,16 @@ impl SimHand {
         }
         self.tip_external = forces;
         Ok(())
+    }
+
+    /// Ground truth, articulated fidelity: where each finger's base is relative to the palm (world, m). The
+    /// fingers are multibodies of their own, each on an arm of its own driven like the palm's (`docs/sim.md`):
+    /// zero for a rigid hand, a few um under grasp loads. Empty for the fingertips fidelity.
+    pub fn finger_base_offsets(&self) -> Vec<Vector3<f64>> {
+        match &self.rig {
+            Some(r) => r.base_offsets(&self.world),
+            None => Vec::new(),
+        }
     }
 
     /// Ground truth: fingertip sphere centres and velocities (world).
