@@ -92,6 +92,61 @@ fn tip_starts_to_slide_at_the_friction_cone_articulated_settings() {
     }
 }
 
+/// Largest penetration (m) of a free tip (r = 12 mm) thrown straight down at the slab's top face at `speed`
+/// (m/s), over 0.1 s.
+fn thrown_tip_penetration(settings: PhysicsSettings, speed: f64) -> f64 {
+    let r = 0.012;
+    let mut w = World::new(&slab(0.5), settings).unwrap();
+    let top = 0.04;
+    let (tip, _) = w.add_tip(&Point3::new(0.0, 0.0, top + r + 0.01), r, 0.03);
+    w.pw.bodies[tip].set_linvel(vec_to_rapier(&Vector3::new(0.0, 0.0, -speed)), true);
+    let mut deepest: f64 = 0.0;
+    for _ in 0..100 {
+        w.step();
+        let gap = point_from_rapier(w.pw.bodies[tip].translation()).z
+            - r
+            - (w.object_pose().translation.z + 0.02);
+        deepest = deepest.max(-gap);
+    }
+    deepest
+}
+
+/// The 2 mm prediction distance (speculative contacts) is more than a body travels in a 1 ms step at 1.5 m/s:
+/// a tip thrown at that speed stops at the surface instead of sinking into it first.
+#[test]
+fn thrown_tip_stops_at_the_surface() {
+    for speed in [0.1, 0.5, 1.5] {
+        let deepest = thrown_tip_penetration(PhysicsSettings::default(), speed);
+        assert!(deepest < 2e-4, "{speed} m/s: penetrated {deepest} m");
+    }
+}
+
+/// An object of one convex part is that shape (not a one-part compound) with the fingertips defaults, a compound
+/// with the articulated settings, with the same mass and centre of mass either way; objects of several parts
+/// stay compounds.
+#[test]
+fn single_part_object_is_its_part_shape() {
+    use rapier3d::prelude::ShapeType;
+    for (name, parts) in [("obj1", 1), ("obj2", 1), ("obj3", 5)] {
+        let obj = ObjectSpec::load(name).unwrap();
+        assert_eq!(obj.parts.len(), parts);
+        let a = World::new(&obj, PhysicsSettings::default()).unwrap();
+        let b = World::new(&obj, PhysicsSettings::articulated()).unwrap();
+        let ta = a.pw.colliders[a.object_collider].shape().shape_type();
+        let tb = b.pw.colliders[b.object_collider].shape().shape_type();
+        assert_eq!(tb, ShapeType::Compound, "{name}");
+        if parts == 1 {
+            assert_eq!(ta, ShapeType::ConvexPolyhedron, "{name}");
+        } else {
+            assert_eq!(ta, ShapeType::Compound, "{name}");
+        }
+        let (ba, bb) = (&a.pw.bodies[a.object], &b.pw.bodies[b.object]);
+        assert!((ba.mass() - bb.mass()).abs() < 1e-6, "{name}");
+        let d = point_from_rapier(ba.center_of_mass()) - point_from_rapier(bb.center_of_mass());
+        assert!(d.norm() < 1e-6, "{name}: centres of mass {d:?} apart");
+    }
+}
+
 #[test]
 fn press_reads_back_within_two_percent() {
     // straight 5 N press

@@ -20,7 +20,8 @@ pub const GROUP_HAND: Group = Group::GROUP_3;
 /// Friction given to the table and the hand: with the `Min` combine rule a contact takes the object's mu.
 const HIGH_FRICTION: f32 = 10.0;
 
-/// Physics settings (the measured ones by default).
+/// Physics settings (the measured ones by default; the default is the fingertips fidelity's: 2 substeps of 2 PGS
+/// iterations, 2 mm prediction distance, one-part objects as their part's shape, `docs/sim.md` "Speed").
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PhysicsSettings {
     /// Time step (s).
@@ -35,6 +36,12 @@ pub struct PhysicsSettings {
     pub solver_iterations: usize,
     /// PGS iterations inside each substep (rapier's `num_internal_pgs_iterations`).
     pub pgs_iterations: usize,
+    /// Distance below which the narrow phase creates (speculative) contact points (m; rapier's
+    /// `normalized_prediction_distance` with `length_unit = 1`). A contact at distance d > 0 only limits the
+    /// approach speed to d / dt, so it needs to exceed what bodies travel in one step, not more.
+    pub prediction_distance: f64,
+    /// An object of a single convex part gets that shape itself, not a compound of one part.
+    pub single_part_shape: bool,
 }
 
 impl Default for PhysicsSettings {
@@ -44,8 +51,10 @@ impl Default for PhysicsSettings {
             contact_hz: 300.0,
             static_contact_hz: 600.0,
             damping_ratio: 10.0,
-            solver_iterations: 4,
-            pgs_iterations: 1,
+            solver_iterations: 2,
+            pgs_iterations: 2,
+            prediction_distance: 0.002,
+            single_part_shape: true,
         }
     }
 }
@@ -55,11 +64,26 @@ impl PhysicsSettings {
     /// iterations. Every substep recomputes the multibody's dense mass matrix (rapier's cost driver for a
     /// 16-joint hand), so this halves it; measured: a tip pressed 0.5 deg inside the cone creeps 0.01-0.03 mm in
     /// 0.5 s (0.003-0.008 mm with 4 substeps), starts to slide 0.5 deg outside, and a J^T press reads back
-    /// within 1.2 mN (`tests/sim.rs`).
+    /// within 1.2 mN (`tests/sim.rs`). Unlike the fingertips fidelity's defaults, rapier's 2 cm prediction
+    /// distance and one-part compounds are kept (not measured on the articulated hand yet).
     pub fn articulated() -> PhysicsSettings {
         PhysicsSettings {
             solver_iterations: 2,
             pgs_iterations: 2,
+            prediction_distance: 0.02,
+            single_part_shape: false,
+            ..PhysicsSettings::default()
+        }
+    }
+
+    /// The fingertips fidelity's settings before the speed work (4 substeps of 1 PGS iteration, rapier's 2 cm
+    /// prediction distance, one-part compounds), kept to compare against.
+    pub fn fingertips_v1() -> PhysicsSettings {
+        PhysicsSettings {
+            solver_iterations: 4,
+            pgs_iterations: 1,
+            prediction_distance: 0.02,
+            single_part_shape: false,
             ..PhysicsSettings::default()
         }
     }
@@ -99,8 +123,27 @@ pub fn hand_groups() -> InteractionGroups {
     )
 }
 
+/// The rapier shape of an object: a compound of its convex parts (object frame); with `single_part_shape`, an
+/// object of one part is that part's shape placed at its pose (rapier collides a compound part by part: one
+/// more level of dispatch and bounding volumes per contact pair, measured ~10 % of a fingertips step on obj2).
+pub fn object_shape_with(
+    object: &ObjectSpec,
+    single_part_shape: bool,
+) -> Result<(Pose, SharedShape)> {
+    let mut shapes = object_parts(object)?;
+    if single_part_shape && shapes.len() == 1 {
+        return Ok(shapes.remove(0));
+    }
+    Ok((Pose::IDENTITY, SharedShape::compound(shapes)))
+}
+
 /// The rapier shape of an object: a compound of its convex parts (object frame).
 pub fn object_shape(object: &ObjectSpec) -> Result<SharedShape> {
+    Ok(SharedShape::compound(object_parts(object)?))
+}
+
+/// The convex parts of an object as rapier shapes with their poses (object frame).
+fn object_parts(object: &ObjectSpec) -> Result<Vec<(Pose, SharedShape)>> {
     let mut shapes = Vec::new();
     for (i, part) in object.parts.iter().enumerate() {
         let s = match part {
@@ -138,7 +181,7 @@ pub fn object_shape(object: &ObjectSpec) -> Result<SharedShape> {
         };
         shapes.push(s);
     }
-    Ok(SharedShape::compound(shapes))
+    Ok(shapes)
 }
 
 impl World {
@@ -161,6 +204,7 @@ impl World {
         ip.length_unit = 1.0;
         ip.num_solver_iterations = settings.solver_iterations;
         ip.num_internal_pgs_iterations = settings.pgs_iterations;
+        ip.normalized_prediction_distance = settings.prediction_distance as f32;
 
         let table_body =
             pw.insert_body(RigidBodyBuilder::fixed().translation(Vector::new(0.0, 0.0, -0.02)));
@@ -176,7 +220,7 @@ impl World {
             Some(table_body),
         );
         let pose = object.world_pose();
-        let shape = object_shape(object)?;
+        let (shape_pose, shape) = object_shape_with(object, settings.single_part_shape)?;
         let body = pw.insert_body(
             RigidBodyBuilder::dynamic()
                 .pose(pose_to_rapier(&pose))
@@ -185,6 +229,7 @@ impl World {
         );
         let object_collider = pw.insert_collider(
             ColliderBuilder::new(shape)
+                .position(shape_pose)
                 .mass(object.mass as f32)
                 .friction(object.mu as f32)
                 .friction_combine_rule(CoefficientCombineRule::Min)
