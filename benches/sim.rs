@@ -4,7 +4,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use hx::hand::HandModel;
-use hx::hand::{Hand, HandSensors};
+use hx::hand::HandSensors;
 use hx::sim::object::ObjectSpec;
 use hx::sim::{Fidelity, PhysicsSettings, SimConfig, SimHand};
 
@@ -24,20 +24,16 @@ fn bench_hold(c: &mut Criterion, fidelity: Fidelity, cfg: SimConfig, settings: &
         }
     };
     hand.pregrasp().expect("pre-grasp");
-    if fidelity == Fidelity::Articulated {
-        // (unchanged from before; NB: tip_targets are contact points, so the true centres given here move the
-        // targets a tip radius outward)
-        let cmd = hx::hand::Command {
-            tip_targets: Some(hand.true_tip_centres()),
-            tip_forces: Some(hand.observe().forces.clone()),
-            gravity_compensation: true,
-            ..Default::default()
-        };
-        hand.command(&cmd).expect("command");
-    }
-    // fingertips: the pre-grasp's own hold (hold force toward the centre, targets at the contacts), what `hx sim`
-    // holds; re-commanding the true centres as `tip_targets` (contact points) used to hold the tips 7 mm off the
-    // object: the benchmark measured a hand touching nothing
+    let touching = hand.observe().touch.iter().filter(|&&t| t).count();
+    assert_eq!(
+        touching,
+        4,
+        "{}: the hold must touch the object",
+        fidelity.as_str()
+    );
+    // both fidelities: the pre-grasp's own hold (hold force toward the centre, targets at the contacts), what
+    // `hx sim` holds. Re-commanding the true centres as `tip_targets` (contact points), as this bench once did,
+    // moves the targets a tip radius outward: the fingertips bench then measured a hand touching nothing.
     let mut g = c.benchmark_group("sim");
     g.sample_size(10);
     g.bench_function(

@@ -20,8 +20,8 @@ pub const GROUP_HAND: Group = Group::GROUP_3;
 /// Friction given to the table and the hand: with the `Min` combine rule a contact takes the object's mu.
 const HIGH_FRICTION: f32 = 10.0;
 
-/// Physics settings (the measured ones by default; the default is the fingertips fidelity's: 2 substeps of 2 PGS
-/// iterations, 2 mm prediction distance, one-part objects as their part's shape, `docs/sim.md` "Speed").
+/// Physics settings (the measured ones by default; the default is the fingertips fidelity's: 4 substeps of 1 PGS
+/// iteration, 2 mm prediction distance, one-part objects as their part's shape, `docs/sim.md` "Speed").
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PhysicsSettings {
     /// Time step (s).
@@ -51,8 +51,8 @@ impl Default for PhysicsSettings {
             contact_hz: 300.0,
             static_contact_hz: 600.0,
             damping_ratio: 10.0,
-            solver_iterations: 2,
-            pgs_iterations: 2,
+            solver_iterations: 4,
+            pgs_iterations: 1,
             prediction_distance: 0.002,
             single_part_shape: true,
         }
@@ -76,8 +76,8 @@ impl PhysicsSettings {
         }
     }
 
-    /// The fingertips fidelity's settings before the speed work (4 substeps of 1 PGS iteration, rapier's 2 cm
-    /// prediction distance, one-part compounds), kept to compare against.
+    /// The fingertips fidelity's settings before the speed work (4 substeps of 1 PGS iteration as now, rapier's
+    /// 2 cm prediction distance, one-part compounds), kept to compare against.
     pub fn fingertips_v1() -> PhysicsSettings {
         PhysicsSettings {
             solver_iterations: 4,
