@@ -21,17 +21,44 @@ impl KinematicTree {
         assert_eq!(q.len(), self.dof(), "joint vector length");
         assert_eq!(poses.len(), self.links.len(), "pose buffer length");
         poses[self.root] = Isometry3::identity();
-        for j in &self.joints {
-            let frame = poses[j.parent] * j.origin;
-            poses[j.child] = match (j.kind, j.actuated) {
-                (JointKind::Revolute | JointKind::Continuous, Some(a)) => {
-                    frame * UnitQuaternion::from_axis_angle(&j.axis, q[a])
-                }
-                (JointKind::Prismatic, Some(a)) => {
-                    frame * Translation3::from(j.axis.into_inner() * q[a])
-                }
-                _ => frame,
-            };
+        for ji in 0..self.joints.len() {
+            self.joint_fk(ji, q, poses);
+        }
+    }
+
+    /// Writes the pose of joint `ji`'s child link from its parent's pose in `poses`.
+    fn joint_fk(&self, ji: usize, q: &[f64], poses: &mut [Isometry3<f64>]) {
+        let j = &self.joints[ji];
+        let frame = poses[j.parent] * j.origin;
+        poses[j.child] = match (j.kind, j.actuated) {
+            (JointKind::Revolute | JointKind::Continuous, Some(a)) => {
+                frame * UnitQuaternion::from_axis_angle(&j.axis, q[a])
+            }
+            (JointKind::Prismatic, Some(a)) => {
+                frame * Translation3::from(j.axis.into_inner() * q[a])
+            }
+            _ => frame,
+        };
+    }
+
+    /// The joints from the root to `link` (root first, fixed joints included).
+    fn path_to(&self, link: usize) -> Vec<usize> {
+        let mut path = Vec::new();
+        let mut l = link;
+        while let Some(ji) = self.links[l].parent_joint {
+            path.push(ji);
+            l = self.joints[ji].parent;
+        }
+        path.reverse();
+        path
+    }
+
+    /// Forward kinematics of the links on `path` only (from [`KinematicTree::path_to`]): the same poses as
+    /// [`KinematicTree::fk_into`] for those links, bit for bit; the other entries are left as they are.
+    fn fk_path_into(&self, path: &[usize], q: &[f64], poses: &mut [Isometry3<f64>]) {
+        poses[self.root] = Isometry3::identity();
+        for &ji in path {
+            self.joint_fk(ji, q, poses);
         }
     }
 
@@ -173,7 +200,9 @@ impl KinematicTree {
         let mut jm = DMatrix::<f64>::zeros(3, k);
         let mut trial = q.clone();
         let tip = |poses: &[Isometry3<f64>]| poses[link] * point_in_link;
-        self.fk_into(&q, &mut poses);
+        // only the links from the root to `link` matter (the tip and the Jacobian columns of its chain)
+        let path = self.path_to(link);
+        self.fk_path_into(&path, &q, &mut poses);
         let mut err: Vector3<f64> = target - tip(&poses);
         let mut e = err.norm();
         let mut lambda = opts.damping;
@@ -234,7 +263,7 @@ impl KinematicTree {
                 let (lo, hi) = limits[c];
                 trial[a] = (q[a] + dq[c]).clamp(lo, hi);
             }
-            self.fk_into(&trial, &mut poses);
+            self.fk_path_into(&path, &trial, &mut poses);
             let err_new = target - tip(&poses);
             let e_new = err_new.norm();
             if e_new < e {
@@ -243,7 +272,7 @@ impl KinematicTree {
                 e = e_new;
                 lambda = (lambda * 0.5).max(opts.damping_min);
             } else {
-                self.fk_into(&q, &mut poses);
+                self.fk_path_into(&path, &q, &mut poses);
                 lambda *= 4.0;
                 if lambda > opts.damping_max {
                     break;
@@ -355,5 +384,36 @@ mod tests {
         assert!(!r.converged);
         assert!((r.q[1] - 0.2).abs() < 1e-12, "{}", r.q);
         assert!((r.error - 0.2).abs() < 1e-4, "{}", r.error);
+    }
+
+    #[test]
+    fn path_fk_equals_full_fk_bit_for_bit_on_the_path() {
+        let urdf = include_str!("../../data/hands/allegro_right.urdf");
+        let t = KinematicTree::from_urdf_str(urdf, "allegro").unwrap();
+        let q: Vec<f64> = (0..t.dof()).map(|i| 0.1 + 0.05 * i as f64).collect();
+        let full = t.fk(&q);
+        for tip in [
+            "link_3.0_tip",
+            "link_7.0_tip",
+            "link_11.0_tip",
+            "link_15.0_tip",
+        ] {
+            let link = t.link_index(tip).unwrap();
+            let path = t.path_to(link);
+            assert!(path.len() >= 4, "{tip}: {path:?}");
+            let mut poses = vec![Isometry3::identity(); t.links.len()];
+            t.fk_path_into(&path, &q, &mut poses);
+            for &ji in &path {
+                let c = t.joints[ji].child;
+                assert_eq!(poses[c], full[c], "{tip}: link {c}");
+            }
+            // links off the path are not touched
+            let other = t.links.len() - 1 - path.len();
+            let untouched = poses
+                .iter()
+                .filter(|p| **p == Isometry3::identity())
+                .count();
+            assert!(untouched >= other, "{tip}: {untouched} < {other}");
+        }
     }
 }
