@@ -793,8 +793,9 @@ fn sim_opts(object: &str, seed: u64, mode: SearchMode) -> SimExploreOptions {
 }
 
 /// obj1 seed 8 on the simulator: before the motion guard the residual wrench of eq. 6 (no exact balance
-/// with a searched finger's trial direction) pushed the object off in the first stage-2 trial (stop at
-/// 10 mm); now the guard ends that trial and the exploration finishes with the object within 5 mm.
+/// with a searched finger's trial direction) pushed the object off in the first stage-2 trial (a safety
+/// stop: at 10 mm, or since the fourth session's narrow-phase settings a finger losing touch at 2.0 s as the
+/// object slides); now the guard ends that trial and the exploration finishes with the object within 5 mm.
 #[test]
 fn simulated_hand_explores_obj1_and_the_guard_keeps_the_object() {
     let mut lines = vec![];
@@ -804,8 +805,12 @@ fn simulated_hand_explores_obj1_and_the_guard_keeps_the_object() {
         o.params.trial_motion_limit = limit;
         let out = explore_simulated(&o, &mut |p| lines.push(p.message.clone())).unwrap();
         if limit.is_none() {
-            let e = out.model.unwrap_err();
-            assert!(e.to_string().contains("object moved"), "{e}");
+            // a safety stop: the object pushed off (10 mm) or, as the object slides, a finger losing touch
+            let e = out.model.unwrap_err().to_string();
+            assert!(
+                e.contains("object moved") || e.contains("lost touch"),
+                "{e}"
+            );
             break;
         }
         let m = out

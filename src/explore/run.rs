@@ -724,6 +724,24 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
         self.regrasp_to(stage, dirs, refs, &base)
     }
 
+    /// The regrasp after a stage-2 trial of `searched`: back to the contacts before the trial (`before`,
+    /// relative to `anchors`) when the thumb was searched or with `regrasp_local`, else [`Self::regrasp`]
+    /// relative to `refs`.
+    fn regrasp_after_trial(
+        &mut self,
+        searched: &[usize],
+        press: &[Vector3<f64>],
+        anchors: &[usize],
+        refs: &[usize],
+        before: &[Point3<f64>],
+    ) -> Result<()> {
+        if searched.contains(&self.thumb) || self.p.regrasp_local {
+            self.regrasp_to("stage2", press, anchors, before)
+        } else {
+            self.regrasp("stage2", press, refs)
+        }
+    }
+
     /// [`Self::regrasp`] to the contacts `base` (moved by the mean displacement of `refs` since `base`).
     fn regrasp_to(
         &mut self,
@@ -1006,7 +1024,6 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
         online: &mut Online,
         index: &mut usize,
     ) -> Result<()> {
-        let thumb = self.thumb;
         let names = self.hand.layout().fingers.clone();
         let list = |v: &[usize]| finger_list(&names, v);
         let press = press.to_vec();
@@ -1047,11 +1064,7 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                         online[i].2.push(s[i].is_some());
                     }
                 }
-                if group.contains(&thumb) || self.p.regrasp_local {
-                    self.regrasp_to("stage2", &press, &anchors, &before)?;
-                } else {
-                    self.regrasp("stage2", &press, &refs)?;
-                }
+                self.regrasp_after_trial(group, &press, &anchors, &refs, &before)?;
                 self.say(
                     "stage2",
                     format!(
@@ -1093,11 +1106,7 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                     for &i in &void {
                         online[i].2.push(s2[i].is_some());
                     }
-                    if void.contains(&thumb) || self.p.regrasp_local {
-                        self.regrasp_to("stage2", &press, &anchors2, &before)?;
-                    } else {
-                        self.regrasp("stage2", &press, &refs2)?;
-                    }
+                    self.regrasp_after_trial(&void, &press, &anchors2, &refs2, &before)?;
                     self.say(
                         "stage2",
                         format!(
