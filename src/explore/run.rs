@@ -251,47 +251,43 @@ impl ExploreParams {
             ("probe_tilt_factor", self.probe_tilt_factor),
             ("force_min_normal", self.force_min_normal),
         ];
-        for (f, v) in pos {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(Error::invalid_found(src, f, "a positive finite number", v));
+        // optional parameters are checked when set
+        let positive = pos
+            .into_iter()
+            .map(|(f, v)| (f, Some(v), "a positive finite number"));
+        let optional = [
+            (
+                "stage1_after_slip_s",
+                self.stage1_after_slip_s,
+                "a positive finite number",
+            ),
+            (
+                "trial_motion_limit",
+                self.trial_motion_limit,
+                "a positive finite distance",
+            ),
+        ];
+        for (f, v, expected) in positive.chain(optional) {
+            if let Some(v) = v.filter(|v| !(v.is_finite() && *v > 0.0)) {
+                return Err(Error::invalid_found(src, f, expected, v));
             }
         }
-        for (f, v) in [
-            ("settle_s", self.settle_s),
-            ("touch_grace_s", self.touch_grace_s),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(Error::invalid_found(src, f, "a finite number >= 0", v));
-            }
-        }
-        if let Some(v) = self.stage1_after_slip_s {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(Error::invalid_found(
-                    src,
-                    "stage1_after_slip_s",
-                    "a positive finite number",
-                    v,
-                ));
-            }
-        }
-        if let Some(v) = self.trial_motion_limit {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(Error::invalid_found(
-                    src,
-                    "trial_motion_limit",
-                    "a positive finite distance",
-                    v,
-                ));
-            }
-        }
-        if let Some(v) = self.probe_cone_margin {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(Error::invalid_found(
-                    src,
-                    "probe_cone_margin",
-                    "a finite angle >= 0",
-                    v,
-                ));
+        let non_negative = [
+            ("settle_s", Some(self.settle_s), "a finite number >= 0"),
+            (
+                "touch_grace_s",
+                Some(self.touch_grace_s),
+                "a finite number >= 0",
+            ),
+            (
+                "probe_cone_margin",
+                self.probe_cone_margin,
+                "a finite angle >= 0",
+            ),
+        ];
+        for (f, v, expected) in non_negative {
+            if let Some(v) = v.filter(|v| !(v.is_finite() && *v >= 0.0)) {
+                return Err(Error::invalid_found(src, f, expected, v));
             }
         }
         if self.force_max < self.force_min {

@@ -548,40 +548,22 @@ pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactMode
                 }
             }
         }
+        // boolean event fields, absent in older logs: false
+        let flag = |k: &str| e.data.get(k).and_then(|v| v.as_bool()).unwrap_or(false);
         trials.push(Trial {
             stage: e.stage.clone(),
             t_start: e.t,
             t_end,
             searched,
             anchors,
-            holding: e
-                .data
-                .get("holding")
-                .and_then(|v| v.as_bool())
-                .unwrap_or(false),
-            refine: e
-                .data
-                .get("refine")
-                .and_then(|v| v.as_bool())
-                .unwrap_or(false),
-            coulomb: e
-                .data
-                .get("coulomb")
-                .and_then(|v| v.as_bool())
-                .unwrap_or(false),
+            holding: flag("holding"),
+            refine: flag("refine"),
+            coulomb: flag("coulomb"),
             directions,
             stops,
             guarded,
-            repeat_guarded: e
-                .data
-                .get("repeat_guarded")
-                .and_then(|v| v.as_bool())
-                .unwrap_or(false),
-            repeat: e
-                .data
-                .get("repeat")
-                .and_then(|v| v.as_bool())
-                .unwrap_or(false),
+            repeat_guarded: flag("repeat_guarded"),
+            repeat: flag("repeat"),
         });
     }
     let stage1: Vec<&Trial> = trials.iter().filter(|t| t.stage == "stage1").collect();

@@ -307,42 +307,27 @@ impl GfoSolver {
 
         // Fast attempt without iterative refinement; anything but a checked solution is retried once
         // with refinement on, so that "infeasible" and "failed" come from the careful solve.
-        let mut iterations = 0;
-        let mut attempt = None;
-        for refine in [false, true] {
-            let a = self
-                .exact
-                .attempt(refine, contacts, bounds, w_ext, &bases, fs);
-            iterations += a.iterations;
-            // A strict certificate of primal infeasibility from the fast solve is not retried.
-            let done = a.status == GfoStatus::Solved || a.certified;
-            attempt = Some(a);
-            if done {
-                break;
-            }
-        }
-        let Attempt {
-            status,
-            solver_status,
-            mut forces,
-            mut residuals,
-            ..
-        } = attempt.unwrap_or_else(Attempt::setup_failed);
+        let (
+            Attempt {
+                status,
+                solver_status,
+                mut forces,
+                mut residuals,
+                ..
+            },
+            mut iterations,
+        ) = self
+            .exact
+            .fast_then_refined(contacts, bounds, w_ext, &bases, fs);
         let mut fallback_kind = None;
         if status != GfoStatus::Solved {
             // The least-violation forces: inside every cone and bound, the wrench balanced as well as
             // they allow (module doc); the centre-bound forces only if that solve fails too.
             self.relaxed.fill(contacts, &bases, ls, w_ext, bounds, fs);
-            let mut r = self
+            let (r, it) = self
                 .relaxed
-                .attempt(false, contacts, bounds, w_ext, &bases, fs);
-            iterations += r.iterations;
-            if r.status != GfoStatus::Solved {
-                r = self
-                    .relaxed
-                    .attempt(true, contacts, bounds, w_ext, &bases, fs);
-                iterations += r.iterations;
-            }
+                .fast_then_refined(contacts, bounds, w_ext, &bases, fs);
+            iterations += it;
             if r.status == GfoStatus::Solved {
                 forces = r.forces;
                 residuals = r.residuals;
@@ -381,6 +366,27 @@ impl Core {
             b: vec![0.0; rows(n, relaxed)],
             setups: 0,
         }
+    }
+
+    /// A solve without iterative refinement, retried once with it unless it gave a checked solution or a
+    /// strict certificate of primal infeasibility (module doc); returns the last attempt and the iterations
+    /// of both.
+    fn fast_then_refined(
+        &mut self,
+        contacts: &[Contact],
+        bounds: &GfoBounds,
+        w_ext: &Vector6<f64>,
+        bases: &[Matrix3<f64>],
+        fs: f64,
+    ) -> (Attempt, u32) {
+        let a = self.attempt(false, contacts, bounds, w_ext, bases, fs);
+        if a.status == GfoStatus::Solved || a.certified {
+            let iterations = a.iterations;
+            return (a, iterations);
+        }
+        let b = self.attempt(true, contacts, bounds, w_ext, bases, fs);
+        let iterations = a.iterations + b.iterations;
+        (b, iterations)
     }
 
     /// One clarabel solve (refinement on or off) with the status mapping and the residual check. For the

@@ -126,20 +126,12 @@ pub fn hand_groups() -> InteractionGroups {
 /// The rapier shape of an object: a compound of its convex parts (object frame); with `single_part_shape`, an
 /// object of one part is that part's shape placed at its pose (rapier collides a compound part by part: one
 /// more level of dispatch and bounding volumes per contact pair, measured ~10 % of a fingertips step on obj2).
-pub fn object_shape_with(
-    object: &ObjectSpec,
-    single_part_shape: bool,
-) -> Result<(Pose, SharedShape)> {
+pub fn object_shape(object: &ObjectSpec, single_part_shape: bool) -> Result<(Pose, SharedShape)> {
     let mut shapes = object_parts(object)?;
     if single_part_shape && shapes.len() == 1 {
         return Ok(shapes.remove(0));
     }
     Ok((Pose::IDENTITY, SharedShape::compound(shapes)))
-}
-
-/// The rapier shape of an object: a compound of its convex parts (object frame).
-pub fn object_shape(object: &ObjectSpec) -> Result<SharedShape> {
-    Ok(SharedShape::compound(object_parts(object)?))
 }
 
 /// The convex parts of an object as rapier shapes with their poses (object frame).
@@ -220,7 +212,7 @@ impl World {
             Some(table_body),
         );
         let pose = object.world_pose();
-        let (shape_pose, shape) = object_shape_with(object, settings.single_part_shape)?;
+        let (shape_pose, shape) = object_shape(object, settings.single_part_shape)?;
         let body = pw.insert_body(
             RigidBodyBuilder::dynamic()
                 .pose(pose_to_rapier(&pose))
