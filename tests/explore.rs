@@ -1012,13 +1012,19 @@ fn anchors_moved_judges_the_absolute_motion_of_touching_anchors() {
     ));
 }
 
+/// A box-like grasp (mu 0.5) on a table without friction: the object slides under any net force.
+fn sliding_box(tilts: [f64; 3]) -> PlaneHand {
+    let mut h = PlaneHand::tilted(tilts, 0.5);
+    h.mobility = 0.002;
+    h.table_friction = 0.0;
+    h
+}
+
 #[test]
 fn a_trial_pushing_the_object_ends_at_the_motion_limit() {
     // equal magnitudes (no balance): the three fingers outpush the thumb and the object slides
     let push = |limit: Option<f64>| {
-        let mut h = PlaneHand::tilted([0.0, 10.0, 0.0], 0.5);
-        h.mobility = 0.002;
-        h.table_friction = 0.0;
+        let mut h = sliding_box([0.0, 10.0, 0.0]);
         let p = ExploreParams {
             force_min: 1.0,
             force_max: 1.0,
@@ -1070,9 +1076,7 @@ fn a_trial_pushing_the_object_ends_at_the_motion_limit() {
 fn guarded_trials_repeated_reestimate_exactly() {
     // a slowly pushed object (no balance with equal magnitudes), far from the safety stop
     for repeat in [false, true] {
-        let mut h = PlaneHand::tilted([0.0, 10.0, 5.0], 0.5);
-        h.mobility = 0.002;
-        h.table_friction = 0.0;
+        let mut h = sliding_box([0.0, 10.0, 5.0]);
         let p = ExploreParams {
             force_min: 1.0,
             force_max: 1.0,
