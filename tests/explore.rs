@@ -73,6 +73,42 @@ fn finds_normals_and_mu_on_a_box() {
     }
 }
 
+/// A damped finger slides slowly just beyond its cone: a trial a few degrees outside ends before the slide
+/// reaches the slip threshold, so the smallest commanded angle that slipped overestimates the cone, while the
+/// sensed force of a slip lies on the cone (the default `sensed_friction`).
+#[test]
+fn sensed_friction_recovers_mu_when_slides_are_slow() {
+    let mu_of = |sensed: bool| {
+        let mut h = PlaneHand::tilted([0.0, 10.0, 0.0], 0.5);
+        // 0.02 m/s per N beyond the cone: a 1 N force 2 deg outside slides 0.6 mm in a 0.75 s trial
+        h.slip_mobility = Some(0.02);
+        let p = ExploreParams {
+            sensed_friction: sensed,
+            ..Default::default()
+        };
+        let m = run(&mut h, &p).unwrap().model;
+        let rule = if sensed {
+            "sensed-median"
+        } else {
+            "commanded-min"
+        };
+        assert_eq!(m.params.alpha_rule, rule);
+        for f in m.fingers.iter().filter(|f| f.alpha_mu.is_some()) {
+            let sensed_steps: Vec<f64> = f.search.iter().filter_map(|s| s.sensed_angle).collect();
+            assert_eq!(
+                sensed_steps.len(),
+                f.search.iter().filter(|s| s.slipped).count(),
+                "every stage-2 slip has a sensed angle"
+            );
+        }
+        m.errors.unwrap().mu_abs.unwrap()
+    };
+    let (commanded, sensed) = (mu_of(false), mu_of(true));
+    eprintln!("mu error: commanded {commanded:.4}, sensed {sensed:.4}");
+    assert!(commanded > 0.05, "the commanded angle is biased high here");
+    assert!(sensed < 0.01, "sensed {sensed}");
+}
+
 #[test]
 fn probe_finds_the_normal_of_a_finger_that_did_not_slip() {
     for mode in [SearchMode::Parallel, SearchMode::Sequential] {
@@ -393,7 +429,11 @@ fn parallel_is_faster_with_the_same_decisions() {
         let sx: Vec<bool> = x.search.iter().map(|s| s.slipped).collect();
         let sy: Vec<bool> = y.search.iter().map(|s| s.slipped).collect();
         assert_eq!(sx, sy, "{}", x.name);
-        assert_eq!(x.alpha_mu, y.alpha_mu);
+        // the same angles; the sensed ones are means over readings at other times (rounding)
+        match (x.alpha_mu, y.alpha_mu) {
+            (Some(ax), Some(ay)) => assert!((ax - ay).abs() < 1e-12, "{}: {ax} {ay}", x.name),
+            (ax, ay) => assert_eq!(ax, ay, "{}", x.name),
+        }
     }
     assert!(pa.errors.unwrap().mu_abs.unwrap() <= 0.05);
 }
@@ -563,6 +603,7 @@ fn log_reestimation_reproduces_the_online_model_exactly() {
         &path,
         &ReestimateParams {
             slip_threshold: Some(1.3e-3),
+            ..Default::default()
         },
     )
     .unwrap();
@@ -572,6 +613,7 @@ fn log_reestimation_reproduces_the_online_model_exactly() {
         &path,
         &ReestimateParams {
             slip_threshold: Some(0.8e-3),
+            ..Default::default()
         },
     )
     .unwrap();

@@ -267,6 +267,13 @@ pub fn min_slip_angle(theta_0: f64, history: &[(f64, bool)]) -> f64 {
         .fold(theta_0, f64::min)
 }
 
+/// The lower median of `values` (the lower middle one for an even count); `None` if empty.
+pub fn median_lower(values: &[f64]) -> Option<f64> {
+    let mut v = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    v.get(v.len().checked_sub(1)? / 2).copied()
+}
+
 /// Friction coefficient of a cone half-angle: `mu = tan(alpha_mu)`.
 ///
 /// The paper writes `mu = arctan(alpha_mu)`; that is a slip: the Coulomb cone `|f_t| <= mu |f_n|` has
@@ -437,6 +444,15 @@ mod tests {
         assert!(alpha > cone && stick <= cone);
         assert!(alpha - stick <= t0 / 32.0 + 1e-12);
         assert_eq!(search_angles(t0, &outcomes, 5).len(), 5);
+    }
+
+    #[test]
+    fn median_lower_takes_the_lower_middle() {
+        assert_eq!(median_lower(&[]), None);
+        assert_eq!(median_lower(&[3.0]), Some(3.0));
+        assert_eq!(median_lower(&[4.0, 1.0]), Some(1.0));
+        assert_eq!(median_lower(&[5.0, 1.0, 3.0]), Some(3.0));
+        assert_eq!(median_lower(&[5.0, 1.0, 3.0, 2.0]), Some(2.0));
     }
 
     #[test]

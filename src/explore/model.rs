@@ -83,6 +83,10 @@ pub struct SearchStep {
     pub angle: f64,
     /// Slip detected (eq. 5).
     pub slipped: bool,
+    /// Angle between the sensed force in the 50 ms before the slip detection and the normal estimate (rad),
+    /// for a slip (see [`sensed_slip_angle`](super::trace::sensed_slip_angle)); absent in older files.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensed_angle: Option<f64>,
 }
 
 /// What the exploration found at one contact.
@@ -112,7 +116,9 @@ pub struct FingerModel {
     pub probe: Option<ProbeModel>,
     /// Stage-2 search history, in order.
     pub search: Vec<SearchStep>,
-    /// Minimum slipping angle (rad): the smallest slipping force/normal angle, the stage-1 one included.
+    /// Cone half-angle estimate (rad). By `params.alpha_rule`: `"commanded-min"` (the paper) the smallest
+    /// slipping commanded-force/normal angle, the stage-1 one included; `"sensed-median"` the lower median of
+    /// the stage-2 slips' `sensed_angle`, or the commanded rule for a finger without one.
     #[serde(default)]
     pub alpha_mu: Option<f64>,
     /// This finger's friction estimate `tan(alpha_mu)`.
@@ -132,6 +138,13 @@ pub struct ModelParams {
     pub mode: String,
     /// Binary-search steps per finger.
     pub search_steps: usize,
+    /// How `alpha_mu` was made: `"commanded-min"` (the paper; the default when absent) or `"sensed-median"`.
+    #[serde(default = "commanded_min")]
+    pub alpha_rule: String,
+}
+
+fn commanded_min() -> String {
+    "commanded-min".into()
 }
 
 /// Time spent (s).
@@ -428,14 +441,19 @@ impl ContactModel {
                 }
             }
             for (k, s) in f.search.iter().enumerate() {
-                check_finite(src, &p(&format!("search[{k}].angle")), &[s.angle])?;
-                if !(0.0..=std::f64::consts::PI).contains(&s.angle) {
-                    return Err(Error::invalid_found(
-                        src,
-                        p(&format!("search[{k}].angle")),
-                        "an angle in [0, pi] rad",
-                        s.angle,
-                    ));
+                let angles = [("angle", Some(s.angle)), ("sensed_angle", s.sensed_angle)];
+                for (name, a) in angles {
+                    let Some(a) = a else { continue };
+                    let field = p(&format!("search[{k}].{name}"));
+                    check_finite(src, &field, &[a])?;
+                    if !(0.0..=std::f64::consts::PI).contains(&a) {
+                        return Err(Error::invalid_found(
+                            src,
+                            field,
+                            "an angle in [0, pi] rad",
+                            a,
+                        ));
+                    }
                 }
             }
             if let Some(a) = f.alpha_mu {
@@ -466,6 +484,14 @@ impl ContactModel {
             ));
         }
         check_finite(src, "params.settle_s", &[self.params.settle_s])?;
+        if self.params.alpha_rule != "commanded-min" && self.params.alpha_rule != "sensed-median" {
+            return Err(Error::invalid_found(
+                src,
+                "params.alpha_rule",
+                "`commanded-min` or `sensed-median`",
+                &self.params.alpha_rule,
+            ));
+        }
         if self.params.mode != "sequential" && self.params.mode != "parallel" {
             return Err(Error::invalid_found(
                 src,

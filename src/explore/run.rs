@@ -152,6 +152,10 @@ pub struct ExploreParams {
     /// were judged for a shorter time, with the object moving), the repeat decides (event fields
     /// `repeat_guarded` on the trial and `repeat` on the repeat; absent: false).
     pub repeat_guarded: bool,
+    /// A finger's cone angle from the sensed force at its stage-2 slips (extension, default; see
+    /// [`sensed_slip_angle`](super::trace::sensed_slip_angle)) instead of the smallest commanded angle that
+    /// slipped (the paper's Alg. 2). Only the model changes, not the trials.
+    pub sensed_friction: bool,
     /// Probe azimuths tried (one trial each, in the order 0, 180, 90, 270, 45, 225, 135, 315 deg about the
     /// centre-bound direction) until the finger slips; 1..=8.
     pub probe_azimuths: usize,
@@ -192,6 +196,7 @@ impl Default for ExploreParams {
             trial_motion_limit: Some(1.5e-3),
             regrasp_absolute: false,
             repeat_guarded: false,
+            sensed_friction: true,
         }
     }
 }
@@ -223,6 +228,7 @@ impl ExploreParams {
             probe_cone_margin: None,
             stage1_after_slip_s: None,
             trial_motion_limit: None,
+            sensed_friction: false,
             ..Default::default()
         }
     }
@@ -232,6 +238,7 @@ impl ExploreParams {
         JudgeParams {
             slip_threshold: self.slip_threshold,
             settle_s: self.settle_s,
+            sensed_friction: self.sensed_friction,
         }
     }
 
@@ -501,6 +508,7 @@ pub fn explore_into<H: Hand + ?Sized>(
             search_steps: params.search_steps,
             slip_threshold: Some(params.slip_threshold),
             settle_s: Some(params.settle_s),
+            sensed_friction: Some(params.sensed_friction),
             stage1_rounds: Some(params.stage1_rounds),
             rigid_reference: Some(params.rigid_reference),
             probe: Some(params.probe),

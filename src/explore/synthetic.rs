@@ -4,7 +4,8 @@
 //! Each period: a finger under position control (`tip_targets`) moves toward its target, kept on its facet,
 //! at `position_speed`; a force-controlled finger stays if its force is inside the cone and slides along the
 //! tangential part of its force at `slip_speed` otherwise (its direction optionally skewed by `slip_skew`
-//! about the normal, to mimic imperfect slips); a force pulling away, or a contact leaving its facet, loses
+//! about the normal, to mimic imperfect slips; with `slip_mobility`, viscously: at most `slip_mobility` times
+//! the force beyond the cone, like a damped finger); a force pulling away, or a contact leaving its facet, loses
 //! touch. The object translates at `mobility * (|F| - table_friction)` along the net transmitted force `F`
 //! when `|F|` exceeds the table's friction (fixed when `mobility = 0`).
 
@@ -39,6 +40,9 @@ pub struct PlaneHand {
     pub position_speed: f64,
     /// Rotation of the sliding direction about the normal (rad).
     pub slip_skew: f64,
+    /// Viscous slides: a slipping finger's speed is at most this many m/s per newton of tangential force beyond
+    /// the cone, `|f_t| - mu f_n` (`None`: always `slip_speed`).
+    pub slip_mobility: Option<f64>,
     /// Object speed per newton of net force beyond the table friction (m/s/N); 0 = fixed object.
     pub mobility: f64,
     /// Net force the table holds without the object moving (N).
@@ -78,6 +82,7 @@ impl PlaneHand {
             slip_speed: 0.02,
             position_speed: 0.02,
             slip_skew: 0.0,
+            slip_mobility: None,
             mobility: 0.0,
             table_friction: 0.5,
             pose,
@@ -187,7 +192,11 @@ impl HandSensors for PlaneHand {
                 if f_t.norm() > self.mu * f_n {
                     let axis = Unit::new_normalize(facet.normal);
                     let dir = Rotation3::from_axis_angle(&axis, self.slip_skew) * f_t.normalize();
-                    self.contacts[i] += dir * self.slip_speed * dt;
+                    let excess = f_t.norm() - self.mu * f_n;
+                    let speed = self
+                        .slip_mobility
+                        .map_or(self.slip_speed, |m| self.slip_speed.min(m * excess));
+                    self.contacts[i] += dir * speed * dt;
                     tr = -facet.normal * f_n + f_t.normalize() * self.mu * f_n;
                 } else {
                     tr = f;

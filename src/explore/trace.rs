@@ -80,6 +80,39 @@ pub struct JudgeParams {
     pub slip_threshold: f64,
     /// Settling time after a trial starts before the slip reference is taken (s).
     pub settle_s: f64,
+    /// A finger's cone angle from the sensed force of its slipping stage-2 trials ([`sensed_slip_angle`]),
+    /// instead of the smallest commanded angle that slipped (the paper).
+    pub sensed_friction: bool,
+}
+
+/// Sensed-force window before a slip detection (s) of [`sensed_slip_angle`].
+pub const SENSED_WINDOW_S: f64 = 0.05;
+
+/// The angle (rad) between the mean sensed force of finger `i` over the readings in
+/// `[max(t_from, t_slip - SENSED_WINDOW_S), t_slip]` that touch, and the normal `normal`; `None` without such
+/// a reading.
+///
+/// An extension of Alg. 2 (which takes the commanded angle): while a contact slides, Coulomb friction puts the
+/// contact force on the cone, `|f_t| = mu |f_n|`, whatever force was commanded beyond it, so the sensed angle
+/// at a slip is the cone's half-angle itself. The commanded angle that slipped is only an upper bound, and a
+/// loose one on a hand whose fingers slide slowly: on the articulated hand the joint damping holds a finger
+/// commanded 2-4 deg beyond the cone to a slide below the slip threshold for a whole trial, and the commanded
+/// estimate came out ~0.08 high in mu.
+pub fn sensed_slip_angle(
+    tips: &[TipSample],
+    i: usize,
+    t_from: f64,
+    t_slip: f64,
+    normal: &Vector3<f64>,
+) -> Option<f64> {
+    let t0 = t_from.max(t_slip - SENSED_WINDOW_S);
+    let (sum, count) = tips
+        .iter()
+        .filter(|s| s.t >= t0 && s.t <= t_slip && s.touch[i])
+        .fold((Vector3::zeros(), 0usize), |(a, c), s| {
+            (a + v3(&s.force[i]), c + 1)
+        });
+    (count > 0 && sum.norm() > 0.0).then(|| math::angle_between(&sum, normal))
 }
 
 pub(crate) fn pt(a: &[f64; 3]) -> Point3<f64> {
@@ -366,6 +399,9 @@ pub(crate) struct StartData {
     /// The online settling time (s), used by re-estimation (0 when absent).
     #[serde(default)]
     pub settle_s: Option<f64>,
+    /// Cone angles from the sensed force at slips (absent in older logs: false, the commanded angle).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensed_friction: Option<bool>,
     /// Extensions used online (informative; the trial events carry what re-estimation needs).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stage1_rounds: Option<bool>,
@@ -382,6 +418,8 @@ pub(crate) struct StartData {
 pub struct ReestimateParams {
     /// Slip threshold a_slip (m).
     pub slip_threshold: Option<f64>,
+    /// Cone angles from the sensed force at slips (`true`) or the commanded angles (`false`).
+    pub sensed_friction: Option<bool>,
 }
 
 /// Re-estimates the contact model from a recorded trace, with the recorded parameters unless overridden:
@@ -413,6 +451,10 @@ pub fn reestimate_trace(
             .or(sd.slip_threshold)
             .unwrap_or(super::run::DEFAULT_SLIP_THRESHOLD),
         settle_s: sd.settle_s.unwrap_or(0.0),
+        sensed_friction: params
+            .sensed_friction
+            .or(sd.sensed_friction)
+            .unwrap_or(false),
     };
     estimate(trace, &jp, src)
 }
@@ -576,7 +618,9 @@ pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactMode
         ));
     }
     // every trial's slips, replayed reading by reading as online
-    let judged_trials: Vec<Vec<Option<Vector3<f64>>>> = trials
+    // (slip vector, detection time) per finger, and the reference time
+    type Judged = (Vec<Option<(Vector3<f64>, f64)>>, f64);
+    let judged_trials: Vec<Judged> = trials
         .iter()
         .map(|tr| {
             let mut slips: Vec<Option<Vector3<f64>>> = vec![None; n];
@@ -586,7 +630,7 @@ pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactMode
                 .iter()
                 .filter(|s| s.t >= tr.t_start && s.t <= tr.t_end);
             let Some(reference) = win.find(|s| is_reference(s, tr.t_start, p.settle_s)) else {
-                return slips;
+                return (vec![None; n], tr.t_start);
             };
             for s in win {
                 let slipped: Vec<bool> = slips.iter().map(|x| x.is_some()).collect();
@@ -620,13 +664,16 @@ pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactMode
                     }
                 }
             }
-            slips
+            let judged = (0..n).map(|i| slips[i].map(|d| (d, when[i]))).collect();
+            (judged, reference.t)
         })
         .collect();
-    let judge = |tr: &Trial, i: usize| -> Option<Vector3<f64>> {
+    let judged_at = |tr: &Trial, i: usize| -> Option<(Vector3<f64>, f64, f64)> {
         let k = trials.iter().position(|x| std::ptr::eq(x, tr))?;
-        judged_trials[k][i]
+        let (slips, t_ref) = &judged_trials[k];
+        slips[i].map(|(d, t)| (d, t, *t_ref))
     };
+    let judge = |tr: &Trial, i: usize| judged_at(tr, i).map(|(d, _, _)| d);
     // initial contacts: the first reading at or after the start event
     let first = trace
         .tips
@@ -675,16 +722,28 @@ pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactMode
                 .iter()
                 .filter(|t| t.stage == "stage2" && t.searched.contains(&i))
             {
-                let slipped = judge(tr, i).is_some();
+                let at = judged_at(tr, i);
+                let slipped = at.is_some();
                 // a guarded trial's fingers that had not slipped are repeated: void here
                 if tr.guarded && tr.repeat_guarded && !tr.repeat && !slipped {
                     continue;
                 }
                 let angle = math::angle_between(&tr.directions[i], &normal);
-                search.push(SearchStep { angle, slipped });
+                let sensed_angle = at.and_then(|(_, t_slip, t_ref)| {
+                    sensed_slip_angle(&trace.tips, i, t_ref, t_slip, &normal)
+                });
+                search.push(SearchStep {
+                    angle,
+                    slipped,
+                    sensed_angle,
+                });
             }
             let h: Vec<(f64, bool)> = search.iter().map(|s| (s.angle, s.slipped)).collect();
-            let a = math::min_slip_angle(math::angle_between(&search_ref, &normal), &h);
+            let sensed: Vec<f64> = search.iter().filter_map(|s| s.sensed_angle).collect();
+            let a = match math::median_lower(&sensed) {
+                Some(a) if p.sensed_friction => a,
+                _ => math::min_slip_angle(math::angle_between(&search_ref, &normal), &h),
+            };
             // a probe's tilt can reach the cone's complement; no cone angle at or beyond pi/2; a probed
             // finger that was not searched (the thumb) has a normal but no cone estimate
             alpha_mu =
@@ -760,6 +819,11 @@ pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactMode
             settle_s: p.settle_s,
             mode: sd.mode,
             search_steps: sd.search_steps,
+            alpha_rule: if p.sensed_friction {
+                "sensed-median".into()
+            } else {
+                "commanded-min".into()
+            },
         },
         duration: Durations {
             total_s: end.t - start.t,
@@ -786,12 +850,8 @@ pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactMode
 /// and leaves the grasp optimisation infeasible; the median of the searched fingers is robust to one outlier,
 /// and the lower middle keeps it on the conservative side. `None` if no finger was searched.
 pub fn overall_mu(fingers: &[FingerModel]) -> Option<f64> {
-    let mut mus: Vec<f64> = fingers.iter().filter_map(|f| f.mu).collect();
-    if mus.is_empty() {
-        return None;
-    }
-    mus.sort_by(f64::total_cmp);
-    Some(mus[(mus.len() - 1) / 2])
+    let mus: Vec<f64> = fingers.iter().filter_map(|f| f.mu).collect();
+    math::median_lower(&mus)
 }
 
 fn marker_iso(m: &MarkerSample) -> Isometry3<f64> {

@@ -84,6 +84,11 @@ pub struct Args {
     /// Lower force bound of eq. 6 (N; default 1).
     #[arg(long)]
     force_min: Option<f64>,
+    /// A finger's cone angle from the `sensed` force at its stage-2 slips (default) or the smallest `commanded`
+    /// angle that slipped (the paper's Alg. 2; --paper, --previous-defaults). Offline: the recorded one unless
+    /// given.
+    #[arg(long, value_parser = ["sensed", "commanded"])]
+    friction_from: Option<String>,
     /// Where to write the contact model (JSON); without it only the summary is printed.
     #[arg(short = 'o', long)]
     output: Option<PathBuf>,
@@ -96,6 +101,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .as_deref()
         .map(|s| hx::explore::parse_distance("--slip-threshold", s))
         .transpose()?;
+    let sensed_friction = args.friction_from.as_deref().map(|f| f == "sensed");
     let model = match &args.object {
         Some(object) => {
             let base = if args.paper {
@@ -140,6 +146,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             if let Some(a) = slip_threshold {
                 params.slip_threshold = a;
             }
+            if let Some(sf) = sensed_friction {
+                params.sensed_friction = sf;
+            }
             let opts = hx::explore::SimExploreOptions {
                 object: object.clone(),
                 fidelity: args.fidelity.parse()?,
@@ -165,7 +174,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 )
                 .into());
             };
-            hx::explore::reestimate(log, &hx::explore::ReestimateParams { slip_threshold })?
+            hx::explore::reestimate(
+                log,
+                &hx::explore::ReestimateParams {
+                    slip_threshold,
+                    sensed_friction,
+                },
+            )?
         }
     };
     print!("{}", model.summary());
