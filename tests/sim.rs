@@ -464,3 +464,72 @@ fn articulated_finger_lifted_off_stays_off_without_a_jump() {
         "the ring's contact point jumped {largest_step} m in one tick"
     );
 }
+
+/// The exploration's regrasp (hx issue #3), on obj1 held still: every finger presses 0.6 N along its inward
+/// normal under force control, then gets contact-point targets that move 1 mm along the surface (direction `sign * n x z`) at
+/// 20 mm/s, the forces kept. Returns the smallest normal force (N) any finger applies during the move and 50 ms
+/// after it, and the smallest distance (m) a contact point moved along its target's path.
+fn regrasp_along_the_surface(fidelity: Fidelity, sign: f64) -> (f64, f64) {
+    let mut h = SimHand::new(ObjectSpec::load("obj1").unwrap(), fidelity, 1).unwrap();
+    h.pregrasp().unwrap();
+    // the object held still (these forces do not balance): only the fingers' response is measured
+    h.hold_object(Some(h.true_object_pose_world())).unwrap();
+    let normals: Vec<Vector3<f64>> = h.true_normals().iter().map(|n| n.unwrap()).collect();
+    let forces: Vec<Vector3<f64>> = normals.iter().map(|n| -n * 0.6).collect();
+    h.command(&Command {
+        tip_forces: Some(forces.clone()),
+        gravity_compensation: true,
+        ..Default::default()
+    })
+    .unwrap();
+    for _ in 0..300 {
+        h.advance().unwrap();
+    }
+    let start = h.observe().tips;
+    let mut least = f64::INFINITY;
+    for i in 1..=100 {
+        let s = (i as f64 * 2e-5).min(1e-3);
+        let targets = start
+            .iter()
+            .zip(&normals)
+            .map(|(p, n)| p + n.cross(&Vector3::z()).normalize() * (sign * s))
+            .collect();
+        h.command(&Command {
+            tip_forces: Some(forces.clone()),
+            tip_targets: Some(targets),
+            gravity_compensation: true,
+            ..Default::default()
+        })
+        .unwrap();
+        h.advance().unwrap();
+        for (f, n) in h.true_forces().iter().zip(&normals) {
+            least = least.min(-f.dot(n));
+        }
+    }
+    let o = h.observe();
+    let moved = (0..start.len())
+        .map(|k| (o.tips[k] - start[k]).dot(&(normals[k].cross(&Vector3::z()).normalize() * sign)))
+        .fold(f64::INFINITY, f64::min);
+    (least, moved)
+}
+
+/// Position targets moved along the surface keep the fingers pressing, in both fidelities: the tip position
+/// control is the same Cartesian stiffness (`SimConfig::tip_stiffness`) on the articulated hand (before, its joint
+/// PD pulled fingers off the surface: 0.6 N fell to ~0.2 N here, and to 0 in `hx explore` obj1 seed 1).
+#[test]
+fn regrasp_along_the_surface_keeps_pressing() {
+    for fidelity in [Fidelity::Fingertips, Fidelity::Articulated] {
+        for sign in [1.0, -1.0] {
+            let (least, moved) = regrasp_along_the_surface(fidelity, sign);
+            eprintln!("{fidelity:?} {sign}: smallest normal force {least} N, moved {moved} m");
+            assert!(
+                least > 0.2,
+                "{fidelity:?}, targets moved {sign} mm: a finger's normal force fell to {least} N (0.6 N pressed)"
+            );
+            assert!(
+                moved > 0.2e-3,
+                "{fidelity:?}, targets moved {sign} mm: a contact point followed by only {moved} m"
+            );
+        }
+    }
+}

@@ -200,6 +200,9 @@ pub struct SimHand {
     rig: Option<ArticulatedRig>,
     /// Joint position targets resolved from the command (articulated).
     q_targets: Option<DVector<f64>>,
+    /// Tip-centre goals of the articulated hand's tip position control (palm frame): the forward kinematics of
+    /// the IK solution of the command's `tip_targets` (`None`: no tip targets, joint position control if any).
+    tip_goals: Option<Vec<Point3<f64>>>,
     /// Extra joint torques from the command.
     extra_tau: DVector<f64>,
     /// Palm pose in the world at arm height 0.
@@ -452,6 +455,7 @@ impl SimHand {
             tips,
             rig,
             q_targets: None,
+            tip_goals: None,
             extra_tau: DVector::zeros(n),
             palm0,
             arm: 0.0,
@@ -796,6 +800,7 @@ impl SimHand {
         }
         let mut targets = None;
         let mut q_targets = None;
+        let mut tip_goals = None;
         if let Some(qt) = &c.joint_targets {
             check_len("command", "joint_targets", qt.len(), n)?;
             crate::error::check_finite("command", "joint_targets", qt.as_slice())?;
@@ -823,6 +828,7 @@ impl SimHand {
                 for (k, p) in t.iter().enumerate() {
                     q = self.model.ik_finger_with(k, p, &q, &opts)?.q;
                 }
+                tip_goals = Some(self.model.tip_positions(&q));
                 q_targets = Some(q);
             }
         }
@@ -833,6 +839,7 @@ impl SimHand {
         self.forces = forces;
         self.targets = targets;
         self.q_targets = q_targets;
+        self.tip_goals = tip_goals;
         self.extra_tau = extra_tau;
         Ok(())
     }
@@ -883,9 +890,15 @@ impl SimHand {
         let Some(rig) = &self.rig else { return };
         let n = self.model.dof();
         rig.set_arm(&mut self.world, self.arm - self.raise);
+        // tip targets: Cartesian impedance (below), the joint motors as without targets (their free damping);
+        // joint targets alone: the joint motors' PD
+        let motor_targets = match &self.tip_goals {
+            Some(_) => None,
+            None => self.q_targets.as_ref(),
+        };
         rig.set_motors(
             &mut self.world,
-            self.q_targets.as_ref(),
+            motor_targets,
             self.cfg.joint_stiffness,
             self.cfg.joint_damping,
             self.cfg.joint_free_damping,
@@ -898,6 +911,25 @@ impl SimHand {
         }
         let poses = self.model.fk(&self.q);
         let mut j = nalgebra::Matrix6xX::zeros(n);
+        if let Some(goals) = &self.tip_goals {
+            // the fingertips fidelity's Cartesian impedance at the tip centre, J^T (K (x(q_t) - x(q)) - D v):
+            // the same tip force for the same position error whatever the finger's posture (a joint-space PD
+            // is, at the tip, k (J J^T)^-1: anisotropic, and a target moved along the surface pulled the tip off it)
+            let centres = self.model.tip_positions_from_poses(&poses);
+            for (k, (g, c)) in goals.iter().zip(&centres).enumerate() {
+                self.model.jacobian_at_palm_point_into(
+                    &poses,
+                    self.model.fingers[k].tip_link,
+                    c,
+                    &mut j,
+                );
+                let jv = j.fixed_rows::<3>(0);
+                // the tip centre's velocity relative to the palm
+                let v = jv * &self.qd;
+                let f = (g - c) * self.cfg.tip_stiffness - v * self.cfg.tip_damping;
+                tau += jv.transpose() * f;
+            }
+        }
         for (k, f) in self.forces.iter().enumerate() {
             if f.norm() == 0.0 {
                 continue;
