@@ -72,9 +72,9 @@ pub struct SimConfig {
     pub marker_position_noise: f64,
     /// Marker rotation noise, standard deviation per axis (rad).
     pub marker_rotation_noise: f64,
-    /// Cartesian stiffness of the tip position controller (N/m).
+    /// Cartesian stiffness of the tip position controller (N/m), both fidelities (articulated: through `J^T`).
     pub tip_stiffness: f64,
-    /// Cartesian damping of the tip position controller (N s/m).
+    /// Cartesian damping of the tip position controller (N s/m), both fidelities (articulated: through `J^T`).
     pub tip_damping: f64,
     /// Damping of a free tip (joint friction seen at the tip, N s/m).
     pub tip_free_damping: f64,
@@ -84,13 +84,14 @@ pub struct SimConfig {
     pub arm_speed: f64,
     /// Grasp force toward the centre held after the pre-grasp (N per finger).
     pub hold_force: f64,
-    /// Joint position controller stiffness, articulated fidelity (N m/rad). 10 N m/rad gives a tip stiffness
+    /// Joint position controller stiffness, articulated fidelity, for `joint_targets` (tip targets use
+    /// `tip_stiffness`) (N m/rad). 10 N m/rad gives a tip stiffness
     /// of the order of the fingertips fidelity's Cartesian 1000 N/m at the finger's ~0.1 m reach (5 N m/rad let
     /// a lifted obj1 sag 1.3 mm in the grasp; 10: 0.7 mm).
     pub joint_stiffness: f64,
-    /// Joint position controller damping, articulated fidelity (N m s/rad).
+    /// Joint position controller damping, articulated fidelity, for `joint_targets` (N m s/rad).
     pub joint_damping: f64,
-    /// Joint damping without a position target, articulated fidelity (N m s/rad).
+    /// Joint damping without joint targets (force control, or tip targets), articulated fidelity (N m s/rad).
     pub joint_free_damping: f64,
 }
 
