@@ -72,9 +72,9 @@ pub struct SimConfig {
     pub marker_position_noise: f64,
     /// Marker rotation noise, standard deviation per axis (rad).
     pub marker_rotation_noise: f64,
-    /// Cartesian stiffness of the tip position controller (N/m).
+    /// Cartesian stiffness of the tip position controller (N/m), both fidelities (articulated: through `J^T`).
     pub tip_stiffness: f64,
-    /// Cartesian damping of the tip position controller (N s/m).
+    /// Cartesian damping of the tip position controller (N s/m), both fidelities (articulated: through `J^T`).
     pub tip_damping: f64,
     /// Damping of a free tip (joint friction seen at the tip, N s/m).
     pub tip_free_damping: f64,
@@ -84,13 +84,14 @@ pub struct SimConfig {
     pub arm_speed: f64,
     /// Grasp force toward the centre held after the pre-grasp (N per finger).
     pub hold_force: f64,
-    /// Joint position controller stiffness, articulated fidelity (N m/rad). 10 N m/rad gives a tip stiffness
+    /// Joint position controller stiffness, articulated fidelity, for `joint_targets` (tip targets use
+    /// `tip_stiffness`) (N m/rad). 10 N m/rad gives a tip stiffness
     /// of the order of the fingertips fidelity's Cartesian 1000 N/m at the finger's ~0.1 m reach (5 N m/rad let
     /// a lifted obj1 sag 1.3 mm in the grasp; 10: 0.7 mm).
     pub joint_stiffness: f64,
-    /// Joint position controller damping, articulated fidelity (N m s/rad).
+    /// Joint position controller damping, articulated fidelity, for `joint_targets` (N m s/rad).
     pub joint_damping: f64,
-    /// Joint damping without a position target, articulated fidelity (N m s/rad).
+    /// Joint damping without joint targets (force control, or tip targets), articulated fidelity (N m s/rad).
     pub joint_free_damping: f64,
 }
 
@@ -200,6 +201,9 @@ pub struct SimHand {
     rig: Option<ArticulatedRig>,
     /// Joint position targets resolved from the command (articulated).
     q_targets: Option<DVector<f64>>,
+    /// Tip-centre goals of the articulated hand's tip position control (palm frame): the forward kinematics of
+    /// the IK solution of the command's `tip_targets` (`None`: no tip targets, joint position control if any).
+    tip_goals: Option<Vec<Point3<f64>>>,
     /// Extra joint torques from the command.
     extra_tau: DVector<f64>,
     /// Palm pose in the world at arm height 0.
@@ -452,6 +456,7 @@ impl SimHand {
             tips,
             rig,
             q_targets: None,
+            tip_goals: None,
             extra_tau: DVector::zeros(n),
             palm0,
             arm: 0.0,
@@ -796,6 +801,7 @@ impl SimHand {
         }
         let mut targets = None;
         let mut q_targets = None;
+        let mut tip_goals = None;
         if let Some(qt) = &c.joint_targets {
             check_len("command", "joint_targets", qt.len(), n)?;
             crate::error::check_finite("command", "joint_targets", qt.as_slice())?;
@@ -823,6 +829,7 @@ impl SimHand {
                 for (k, p) in t.iter().enumerate() {
                     q = self.model.ik_finger_with(k, p, &q, &opts)?.q;
                 }
+                tip_goals = Some(self.model.tip_positions(&q));
                 q_targets = Some(q);
             }
         }
@@ -833,6 +840,7 @@ impl SimHand {
         self.forces = forces;
         self.targets = targets;
         self.q_targets = q_targets;
+        self.tip_goals = tip_goals;
         self.extra_tau = extra_tau;
         Ok(())
     }
@@ -883,9 +891,15 @@ impl SimHand {
         let Some(rig) = &self.rig else { return };
         let n = self.model.dof();
         rig.set_arm(&mut self.world, self.arm - self.raise);
+        // tip targets: Cartesian impedance (below), the joint motors as without targets (their free damping);
+        // joint targets alone: the joint motors' PD
+        let motor_targets = match &self.tip_goals {
+            Some(_) => None,
+            None => self.q_targets.as_ref(),
+        };
         rig.set_motors(
             &mut self.world,
-            self.q_targets.as_ref(),
+            motor_targets,
             self.cfg.joint_stiffness,
             self.cfg.joint_damping,
             self.cfg.joint_free_damping,
@@ -898,6 +912,25 @@ impl SimHand {
         }
         let poses = self.model.fk(&self.q);
         let mut j = nalgebra::Matrix6xX::zeros(n);
+        if let Some(goals) = &self.tip_goals {
+            // the fingertips fidelity's Cartesian impedance at the tip centre, J^T (K (x(q_t) - x(q)) - D v):
+            // the same tip force for the same position error whatever the finger's posture (a joint-space PD
+            // is, at the tip, k (J J^T)^-1: anisotropic, and a target moved along the surface pulled the tip off it)
+            let centres = self.model.tip_positions_from_poses(&poses);
+            for (k, (g, c)) in goals.iter().zip(&centres).enumerate() {
+                self.model.jacobian_at_palm_point_into(
+                    &poses,
+                    self.model.fingers[k].tip_link,
+                    c,
+                    &mut j,
+                );
+                let jv = j.fixed_rows::<3>(0);
+                // the tip centre's velocity relative to the palm
+                let v = jv * &self.qd;
+                let f = (g - c) * self.cfg.tip_stiffness - v * self.cfg.tip_damping;
+                tau += jv.transpose() * f;
+            }
+        }
         for (k, f) in self.forces.iter().enumerate() {
             if f.norm() == 0.0 {
                 continue;
