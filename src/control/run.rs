@@ -2,7 +2,7 @@
 //! controller, log everything. A run where the object is lost is logged and reported as a failure
 //! ([`Outcome::failed`]), never a crash.
 
-use super::{tip_targets, weight_wrench, GraspForces};
+use super::{limit_to_workspace, tip_targets, weight_wrench, GraspForces};
 use crate::dmp::pose::{apply_offset, offset_between};
 use crate::dmp::PoseDmp;
 use crate::error::Result;
@@ -147,7 +147,9 @@ impl Phase {
 
 /// Runs a manipulation on a pre-grasped `hand`: hold, lift, task (the `dmp` reproduced from the virtual
 /// frame at the start of the task), logging to `log`. `truth` gives the true object pose (palm frame) where
-/// the hand knows it (a simulator). Errors only for invalid input or a log that cannot be written; a lost
+/// the hand knows it (a simulator). `workspace`, the hand's kinematic model if known, keeps the method's
+/// fingertip targets inside the joint ranges ([`super::limit_to_workspace`]; `None`: no such restriction).
+/// Errors only for invalid input or a log that cannot be written; a lost
 /// object is an [`Outcome`] with `failed = true`, also written to the log's `hx.outcome` record.
 pub fn manipulate<H: Hand + ?Sized>(
     hand: &mut H,
@@ -156,6 +158,7 @@ pub fn manipulate<H: Hand + ?Sized>(
     params: &ManipulateParams,
     log: &mut LogWriter,
     truth: &dyn Fn(&H) -> Option<Isometry3<f64>>,
+    workspace: Option<&crate::hand::HandModel>,
 ) -> Result<Outcome> {
     let ch = Channels::new(log)?;
     let layout = hand.layout().clone();
@@ -251,6 +254,10 @@ pub fn manipulate<H: Hand + ?Sized>(
             }
             _ => (tips0.clone(), None),
         };
+        let mut targets = forces.position_targets(&obs.tips, &targets);
+        if let (Some(model), GraspForces::Gfo { .. }) = (workspace, &*forces) {
+            targets = limit_to_workspace(model, &obs.q, &obs.tips, &targets);
+        }
         let (w_ext, arm) = match phase {
             Phase::Hold => (Vector6::zeros(), 0.0),
             Phase::Lift { t0 } => {
@@ -520,6 +527,7 @@ pub fn run_simulated(run: &SimulatedRun) -> Result<Outcome> {
     params.mass = mass;
     params.gravity_palm = hand.palm_pose().rotation.inverse() * Vector3::new(0.0, 0.0, -9.81);
     let mut log = LogWriter::create(&run.output, &info)?;
+    let model = hand.model().clone();
     let outcome = manipulate(
         &mut hand,
         &mut forces,
@@ -527,6 +535,7 @@ pub fn run_simulated(run: &SimulatedRun) -> Result<Outcome> {
         &params,
         &mut log,
         &|h: &SimHand| Some(h.true_object_pose()),
+        Some(&model),
     )?;
     log.finish()?;
     Ok(outcome)
