@@ -527,7 +527,13 @@ pub fn run_simulated(run: &SimulatedRun) -> Result<Outcome> {
     params.mass = mass;
     params.gravity_palm = hand.palm_pose().rotation.inverse() * Vector3::new(0.0, 0.0, -9.81);
     let mut log = LogWriter::create(&run.output, &info)?;
+    // The joint ranges bind where the simulator has joints: the articulated hand. The fingertips fidelity's
+    // tips are free bodies (its joint values are IK reconstructions), so it moves them where no joint could.
     let model = hand.model().clone();
+    let workspace = match run.fidelity {
+        crate::sim::Fidelity::Articulated => Some(&model),
+        crate::sim::Fidelity::Fingertips => None,
+    };
     let outcome = manipulate(
         &mut hand,
         &mut forces,
@@ -535,7 +541,7 @@ pub fn run_simulated(run: &SimulatedRun) -> Result<Outcome> {
         &params,
         &mut log,
         &|h: &SimHand| Some(h.true_object_pose()),
-        Some(&model),
+        workspace,
     )?;
     log.finish()?;
     Ok(outcome)
