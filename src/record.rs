@@ -73,6 +73,8 @@ pub struct RecordSummary {
     pub object: String,
     /// Task name.
     pub task: String,
+    /// Finger names, in the order of the per-finger fields.
+    pub fingers: Vec<String>,
     /// Demonstration length (s).
     pub duration: f64,
     /// Control ticks logged (one message per channel each, marker at its own rate).
@@ -88,6 +90,145 @@ pub struct RecordSummary {
     pub object_translation: f64,
     /// Rotation angle from start to end (rad).
     pub object_rotation: f64,
+    /// Per finger, the largest distance (m) between where the teacher holds the fingertip (its contact point
+    /// carried with the object) and the nearest tip position the finger reaches within its joint limits
+    /// (damped-least-squares IK of the hand's URDF, warm-started at the finger's joints; at 100 Hz). Not 0:
+    /// the task's path takes that contact out of the hand's workspace, and no hold can keep the finger on it.
+    pub out_of_reach: Vec<f64>,
+    /// Joints that reached one of their limits (within 0.01 rad) during the demonstration (articulated
+    /// fidelity: the joint encoders; fingertips: the encoders' IK of the free tips).
+    pub joints_at_limit: Vec<String>,
+    /// Largest force (N) on the object from hand colliders other than the fingertip spheres (finger links or
+    /// the palm: contact points farther than 1.5 tip radii from every tip centre; at 100 Hz). The fingertips
+    /// fidelity has no such colliders (0).
+    pub max_link_force: f64,
+}
+
+impl RecordSummary {
+    /// Why the fingertips could not follow the object, as found: contacts out of the fingers' reach, joints
+    /// at their limits, links other than the fingertips pressing on the object. Empty if none was found.
+    pub fn causes(&self) -> Vec<String> {
+        describe_causes(
+            &self.fingers,
+            &self.out_of_reach,
+            &self.joints_at_limit,
+            self.max_link_force,
+        )
+    }
+}
+
+/// The causes found, in words (see [`RecordSummary::causes`]): reach beyond 1 mm, link forces above 0.5 N.
+fn describe_causes(
+    fingers: &[String],
+    out_of_reach: &[f64],
+    joints_at_limit: &[String],
+    link_force: f64,
+) -> Vec<String> {
+    let mut out = Vec::new();
+    for (k, d) in out_of_reach.iter().enumerate() {
+        if *d > 1e-3 {
+            let name = fingers.get(k).map(String::as_str).unwrap_or("?");
+            out.push(format!(
+                "the {name} finger's contact left its reach by up to {:.1} mm",
+                d * 1e3
+            ));
+        }
+    }
+    if !joints_at_limit.is_empty() {
+        out.push(format!(
+            "joints at their limits: {}",
+            joints_at_limit.join(", ")
+        ));
+    }
+    if link_force > 0.5 {
+        out.push(format!(
+            "finger links other than the tips pressed on the object with up to {link_force:.1} N"
+        ));
+    }
+    out
+}
+
+/// What the teacher's targets ask of the hand, tracked over the demonstration (see [`RecordSummary`]).
+struct Feasibility {
+    out_of_reach: Vec<f64>,
+    at_limit: Vec<bool>,
+    link_force: f64,
+}
+
+impl Feasibility {
+    fn limit_names(&self, joints: &[String]) -> Vec<String> {
+        joints
+            .iter()
+            .zip(&self.at_limit)
+            .filter(|(_, &b)| b)
+            .map(|(n, _)| n.clone())
+            .collect()
+    }
+
+    fn causes(&self, joints: &[String], fingers: &[String]) -> Vec<String> {
+        describe_causes(
+            fingers,
+            &self.out_of_reach,
+            &self.limit_names(joints),
+            self.link_force,
+        )
+    }
+
+    fn new(fingers: usize, joints: usize) -> Self {
+        Feasibility {
+            out_of_reach: vec![0.0; fingers],
+            at_limit: vec![false; joints],
+            link_force: 0.0,
+        }
+    }
+
+    /// One look at the hand: IK of each teacher target (`targets`, tip centres, palm frame), the joints'
+    /// limits, the forces from colliders that are not at a tip sphere.
+    fn update(&mut self, hand: &SimHand, q: &nalgebra::DVector<f64>, targets: &[Point3<f64>]) {
+        let model = hand.model();
+        for (k, t) in targets.iter().enumerate() {
+            if let Ok(r) = model.ik_finger(k, t, q) {
+                self.out_of_reach[k] = self.out_of_reach[k].max(r.error);
+            }
+        }
+        for (i, (lo, hi)) in model.joint_limits().iter().enumerate() {
+            if q[i] < lo + 0.01 || q[i] > hi - 0.01 {
+                self.at_limit[i] = true;
+            }
+        }
+        let w = hand.world();
+        let palm = hand.palm_pose();
+        let centres: Vec<Point3<f64>> = hand.true_tip_centres().iter().map(|p| palm * p).collect();
+        let far = 1.5 * model.tip_radius;
+        let inv_dt = 1.0 / w.settings.dt;
+        for pair in w.pw.narrow_phase.contact_pairs_with(w.object_collider) {
+            let other_is_1 = pair.collider1 != w.object_collider;
+            let other = if other_is_1 {
+                pair.collider1
+            } else {
+                pair.collider2
+            };
+            if other == w.table {
+                continue;
+            }
+            let coll = &w.pw.colliders[other];
+            let mut force = 0.0;
+            for m in pair.manifolds() {
+                for c in &m.points {
+                    if c.data.impulse <= 0.0 {
+                        continue;
+                    }
+                    let local = if other_is_1 { c.local_p1 } else { c.local_p2 };
+                    let p =
+                        crate::sim::conv::point_from_rapier(coll.position().transform_point(local));
+                    if centres.iter().all(|c| (c - p).norm() > far) {
+                        force += c.data.impulse as f64 * inv_dt;
+                    }
+                }
+            }
+            self.link_force = self.link_force.max(force);
+        }
+    }
 }
 
 /// The task's path from where the object starts (palm frame), and where the teacher holds the fingertips.
@@ -305,6 +446,7 @@ pub fn record(opts: &RecordOptions) -> Result<RecordSummary> {
     let mut lost_since: Option<f64> = None;
     let (mut slip, mut fvo_p, mut fvo_r) = (0.0f64, 0.0f64, 0.0f64);
     let mut samples = 0usize;
+    let mut feas = Feasibility::new(fingers.len(), joints.len());
     for k in 0..=steps {
         let o = hand.observe();
         let t = quant((o.t - t0).max(0.0), 1e-6);
@@ -338,6 +480,8 @@ pub fn record(opts: &RecordOptions) -> Result<RecordSummary> {
         )?;
         let aux = k % aux_every == 0;
         if aux {
+            let targets: Vec<Point3<f64>> = path.tips_object.iter().map(|c| truth * c).collect();
+            feas.update(&hand, &o.q, &targets);
             log.write(ch_true, t, &pose_msg(t, &truth))?;
             log.write(ch_desired, t, &pose_msg(t, &desired))?;
         }
@@ -374,8 +518,14 @@ pub fn record(opts: &RecordOptions) -> Result<RecordSummary> {
         if o.touch.iter().filter(|&&b| b).count() < 2 {
             let since = *lost_since.get_or_insert(t);
             if t - since > 0.5 {
+                let causes = feas.causes(&joints, &fingers);
+                let causes = if causes.is_empty() {
+                    String::new()
+                } else {
+                    format!(" ({})", causes.join("; "))
+                };
                 return Err(Error::failed(format!(
-                    "{SRC}: the grasp of {} was lost at t = {t:.3} s of the demonstration (fewer than 2 fingers in touch for 0.5 s); nothing written to {}",
+                    "{SRC}: the grasp of {} was lost at t = {t:.3} s of the demonstration (fewer than 2 fingers in touch for 0.5 s){causes}; nothing written to {}",
                     object.name,
                     opts.output.display()
                 )));
@@ -408,6 +558,7 @@ pub fn record(opts: &RecordOptions) -> Result<RecordSummary> {
     Ok(RecordSummary {
         object: object.name.clone(),
         task: task.file.name.clone(),
+        fingers: fingers.clone(),
         duration: t_end,
         samples,
         max_contact_slip: slip,
@@ -415,5 +566,8 @@ pub fn record(opts: &RecordOptions) -> Result<RecordSummary> {
         frame_vs_object_rotation_max: fvo_r,
         object_translation: motion.translation.vector.norm(),
         object_rotation: motion.rotation.angle(),
+        out_of_reach: feas.out_of_reach.clone(),
+        joints_at_limit: feas.limit_names(&joints),
+        max_link_force: feas.link_force,
     })
 }

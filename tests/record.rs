@@ -45,6 +45,9 @@ fn records_a_demonstration_that_learns_within_1mm_1deg() {
     assert!(s.frame_vs_object_position_max < 3e-3, "{s:?}");
     assert!(s.frame_vs_object_rotation_max < 2f64.to_radians(), "{s:?}");
     assert!(s.max_contact_slip < 3e-3, "{s:?}");
+    // the fingertips fidelity's tips are the only hand colliders
+    assert_eq!(s.max_link_force, 0.0, "{s:?}");
+    assert_eq!(s.out_of_reach.len(), 4);
 
     // what the log holds: the demonstration channels at 1 kHz, the metadata
     let r = LogReader::open(&out).unwrap();
@@ -106,6 +109,33 @@ fn same_seed_same_bytes_and_bad_options_write_nothing() {
         .filter(|n| n.contains(".tmp"))
         .collect();
     assert!(left.is_empty(), "{left:?}");
+}
+
+/// The articulated hand on task 2, obj1 (seed 0): the fingertips do not follow the object (an 11.9 mm contact
+/// slip), and the recording says why: the task's path takes the index's contact out of the finger's reach
+/// (its abduction joint_0.0 at its lower limit), and a link of the middle finger, not its tip, presses on the
+/// object as it turns. The slip is the reach: no hold of the tip can do better.
+#[test]
+fn articulated_task2_names_why_the_tips_cannot_follow() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut o = opts("task2", dir.path().join("a.mcap"), 0);
+    o.fidelity = hx::sim::Fidelity::Articulated;
+    let s = record(&o).unwrap();
+    println!("{s:?}");
+    println!("{:?}", s.causes());
+    assert_eq!(s.fingers[0], "index");
+    assert!(s.max_contact_slip > 5e-3, "{s:?}");
+    assert!(s.out_of_reach[0] > 5e-3, "{s:?}");
+    assert!(s.out_of_reach[0] > 0.7 * s.max_contact_slip, "{s:?}");
+    assert!(
+        s.out_of_reach[2] < 1e-3 && s.out_of_reach[3] < 1e-3,
+        "{s:?}"
+    );
+    assert!(s.joints_at_limit.iter().any(|j| j == "joint_0.0"), "{s:?}");
+    assert!(s.max_link_force > 10.0, "{s:?}");
+    let causes = s.causes();
+    assert!(causes.iter().any(|c| c.contains("index")), "{causes:?}");
+    assert!(causes.iter().any(|c| c.contains("links")), "{causes:?}");
 }
 
 #[test]
