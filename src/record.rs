@@ -99,7 +99,7 @@ pub struct RecordSummary {
     /// fidelity: the joint encoders; fingertips: the encoders' IK of the free tips).
     pub joints_at_limit: Vec<String>,
     /// Largest force (N) on the object from hand colliders other than the fingertip spheres (finger links or
-    /// the palm: contact points farther than 1.5 tip radii from every tip centre; at 100 Hz). The fingertips
+    /// the palm: contact points not on a tip sphere's surface, within 0.5 mm; at 100 Hz). The fingertips
     /// fidelity has no such colliders (0).
     pub max_link_force: f64,
 }
@@ -147,6 +147,10 @@ fn describe_causes(
     }
     out
 }
+
+/// A contact point within this distance (m) of a tip sphere's surface is that fingertip's; any other hand
+/// contact is a link's (or the palm's). Contact points lie on the colliders' surfaces (f32: ~1e-7 m).
+const ON_SPHERE: f64 = 5e-4;
 
 /// What the teacher's targets ask of the hand, tracked over the demonstration (see [`RecordSummary`]).
 struct Feasibility {
@@ -199,7 +203,7 @@ impl Feasibility {
         let w = hand.world();
         let palm = hand.palm_pose();
         let centres: Vec<Point3<f64>> = hand.true_tip_centres().iter().map(|p| palm * p).collect();
-        let far = 1.5 * model.tip_radius;
+        let r = model.tip_radius;
         let inv_dt = 1.0 / w.settings.dt;
         for pair in w.pw.narrow_phase.contact_pairs_with(w.object_collider) {
             let other_is_1 = pair.collider1 != w.object_collider;
@@ -221,7 +225,10 @@ impl Feasibility {
                     let local = if other_is_1 { c.local_p1 } else { c.local_p2 };
                     let p =
                         crate::sim::conv::point_from_rapier(coll.position().transform_point(local));
-                    if centres.iter().all(|c| (c - p).norm() > far) {
+                    if centres
+                        .iter()
+                        .all(|c| ((c - p).norm() - r).abs() > ON_SPHERE)
+                    {
                         force += c.data.impulse as f64 * inv_dt;
                     }
                 }
