@@ -47,6 +47,10 @@ fn baseline_run_logs_the_run_contract_and_is_deterministic() {
                 "3",
                 "--duration",
                 "1",
+                // the run contract on the fast hand: on the default articulated hand the baseline loses obj1
+                // in this task (docs/experiment.md); the method's test below runs on the default hand
+                "--fidelity",
+                "fingertips",
                 "-o",
                 "run.mcap",
                 "--dmp",
@@ -63,6 +67,7 @@ fn baseline_run_logs_the_run_contract_and_is_deterministic() {
     assert_eq!(info.extra["method"], "baseline");
     assert_eq!(info.extra["task"], "task2");
     assert_eq!(info.extra["object"], "obj1");
+    assert_eq!(info.extra["fidelity"], "fingertips");
     assert_eq!(
         r.metadata_record("hx.outcome").unwrap()["outcome"],
         "success"

@@ -52,7 +52,8 @@ pub struct Command {
     /// Fingertip forces to apply to the object (palm frame, N), mapped to torques by `J^T`.
     pub tip_forces: Option<Vec<Vector3<f64>>>,
     /// Fingertip contact-point targets (palm frame, m): the same points as [`Observation::tips`] (a hand that
-    /// tracks its tip centres converts them), reached by per-finger IK and joint position control.
+    /// tracks its tip centres converts them), reached by a Cartesian spring-damper at the tip (the simulator:
+    /// 1000 N/m, 8 N s/m, through `J^T` on the articulated hand, toward the IK solution within the joint limits).
     pub tip_targets: Option<Vec<Point3<f64>>>,
     /// Joint position targets (rad), tracked by the hand's joint position controller.
     pub joint_targets: Option<DVector<f64>>,

@@ -18,10 +18,11 @@ use nalgebra::{
 };
 use rapier3d::prelude::*;
 
-/// How the hand is simulated.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// How the hand is simulated. The articulated hand is the default; the fingertips fidelity is for fast sweeps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Fidelity {
     /// The hand as rapier multibodies from the URDF, one per finger (`docs/sim.md`).
+    #[default]
     Articulated,
     /// Rotation-locked fingertip spheres driven by Cartesian forces.
     Fingertips,

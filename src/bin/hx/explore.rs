@@ -25,7 +25,7 @@ pub struct Args {
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Simulator fidelity: fingertips or articulated.
-    #[arg(long, default_value = "fingertips")]
+    #[arg(long, default_value = "articulated")]
     fidelity: String,
     /// The paper's procedure without hx's extensions (one stage-1 trial, thumb reference, no probes).
     #[arg(long)]

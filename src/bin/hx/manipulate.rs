@@ -36,7 +36,7 @@ pub struct Args {
     #[arg(long)]
     task: Option<String>,
     /// Simulator fidelity.
-    #[arg(long, default_value = "fingertips")]
+    #[arg(long, default_value = "articulated")]
     fidelity: String,
     /// Lower bound of the GFO normal forces (N); the default is about the baseline's initial squeeze (3
     /// object weights for the 0.1-0.14 kg objects), so both methods grip about as hard.

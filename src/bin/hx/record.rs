@@ -20,7 +20,10 @@ pub struct Args {
     /// Seed of the object's variation (placement, friction; 0 = nominal) and of the sensor noise.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Hand fidelity: articulated or fingertips.
+    /// Hand fidelity: fingertips (the default here) or articulated. Unlike the other commands, demonstrations
+    /// default to the fingertips hand: the built-in tasks ask more joint range than the articulated Allegro has
+    /// from its pre-grasp (task2 on obj1: the index's joint_0.0 at its limit from ~7 s, its contact 11 mm out of
+    /// reach), and its finger links then press on the object; see docs/dmp.md.
     #[arg(long, default_value = "fingertips")]
     fidelity: String,
     /// Initial spring force per finger, in object weights.
@@ -79,6 +82,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             s.frame_vs_object_position_max * 1e3,
             s.frame_vs_object_rotation_max.to_degrees()
         );
+    }
+    // why the tips could not follow, or where the demonstration leaves this hand's joint range
+    for c in s.causes() {
+        eprintln!("hx: warning: {c}");
     }
     Ok(())
 }

@@ -13,7 +13,7 @@ pub struct Args {
     #[arg(long, default_value_t = 5.0)]
     seconds: f64,
     /// Hand fidelity: articulated or fingertips.
-    #[arg(long, default_value = "fingertips")]
+    #[arg(long, default_value = "articulated")]
     fidelity: String,
     /// Noise seed (same seed, same log).
     #[arg(long, default_value_t = 0)]
