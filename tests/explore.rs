@@ -552,6 +552,21 @@ fn model_file_roundtrip_and_validation() {
     let mut w = v.clone();
     w["version"] = serde_json::json!(7);
     bad(&w, "version");
+    let mut w = v.clone();
+    w["params"]["alpha_rule"] = serde_json::json!("smallest");
+    bad(&w, "params.alpha_rule");
+    let mut w = v.clone();
+    w["fingers"][0]["search"][0]["sensed_angle"] = serde_json::json!(4.0);
+    bad(&w, "fingers[0].search[0].sensed_angle");
+    // a file without `alpha_rule` (before the sensed rule) reads as the commanded rule
+    let mut w = v.clone();
+    w["params"].as_object_mut().unwrap().remove("alpha_rule");
+    let p = dir.path().join("old.json");
+    std::fs::write(&p, serde_json::to_string(&w).unwrap()).unwrap();
+    assert_eq!(
+        ContactModel::load(&p).unwrap().params.alpha_rule,
+        "commanded-min"
+    );
     // NaN cannot be written in JSON; a string or null where a number belongs is a parse error naming the file
     v["mu"] = serde_json::json!("NaN");
     let p = dir.path().join("nan.json");

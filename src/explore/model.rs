@@ -484,21 +484,23 @@ impl ContactModel {
             ));
         }
         check_finite(src, "params.settle_s", &[self.params.settle_s])?;
-        if self.params.alpha_rule != "commanded-min" && self.params.alpha_rule != "sensed-median" {
-            return Err(Error::invalid_found(
-                src,
+        let names = [
+            (
                 "params.alpha_rule",
-                "`commanded-min` or `sensed-median`",
                 &self.params.alpha_rule,
-            ));
-        }
-        if self.params.mode != "sequential" && self.params.mode != "parallel" {
-            return Err(Error::invalid_found(
-                src,
-                "params.mode",
-                "`sequential` or `parallel`",
-                &self.params.mode,
-            ));
+                ["commanded-min", "sensed-median"],
+            ),
+            ("params.mode", &self.params.mode, ["sequential", "parallel"]),
+        ];
+        for (field, value, [a, b]) in names {
+            if value != a && value != b {
+                return Err(Error::invalid_found(
+                    src,
+                    field,
+                    format!("`{a}` or `{b}`"),
+                    value,
+                ));
+            }
         }
         let d = &self.duration;
         check_finite(
