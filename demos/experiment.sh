@@ -7,13 +7,16 @@
 #   SHARD i/n runs only the jobs k with k mod n = i (k = 0..29), e.g. from a Slurm array
 #   (SHARD=$SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT) or GNU parallel; evaluate afterwards with
 #   `hx evaluate OUT/runs/*.mcap --out OUT/results` (run without SHARD, the script does it itself).
-#   REPS (default 10) and JOBS (default: nproc) override the repetitions and parallel jobs.
+#   REPS (default 10) and JOBS (default: nproc) override the repetitions and parallel jobs; FIDELITY
+#   (articulated or fingertips; default: hx's, the articulated hand) the simulated hand of the explorations
+#   and runs (the demonstrations are recorded with `hx record`'s default).
 set -eu
 HX=${1:-target/release/hx}
 OUT=${2:-results/experiment}
 SHARD=${3:-0/1}
 REPS=${REPS:-10}
 JOBS=${JOBS:-$(nproc 2>/dev/null || echo 2)}
+FID=${FIDELITY:+--fidelity $FIDELITY}
 i=${SHARD%/*}
 n=${SHARD#*/}
 mkdir -p "$OUT/runs" "$OUT/contact" "$OUT/logs"
@@ -21,14 +24,14 @@ job() { # object seed
   obj=$1; seed=$2
   log="$OUT/logs/$obj-$seed.txt"
   {
-    if $HX explore --object "$obj" --seed "$seed" -o "$OUT/contact/$obj-$seed.json"; then :; else
+    if $HX explore --object "$obj" --seed "$seed" $FID -o "$OUT/contact/$obj-$seed.json"; then :; else
       echo "exploration of $obj seed $seed failed: the exploration runs of this job are skipped"; fi
     for task in task1 task2; do
       if [ -f "$OUT/contact/$obj-$seed.json" ]; then
-        $HX manipulate --dmp "$OUT/$task.dmp.json" --task "$task" --object "$obj" --seed "$seed" \
+        $HX manipulate --dmp "$OUT/$task.dmp.json" --task "$task" --object "$obj" --seed "$seed" $FID \
           --contact "$OUT/contact/$obj-$seed.json" -o "$OUT/runs/$obj-$task-exploration-$seed.mcap" || true
       fi
-      $HX manipulate --dmp "$OUT/$task.dmp.json" --task "$task" --object "$obj" --seed "$seed" \
+      $HX manipulate --dmp "$OUT/$task.dmp.json" --task "$task" --object "$obj" --seed "$seed" $FID \
         --baseline vsf -o "$OUT/runs/$obj-$task-baseline-$seed.mcap" || true
     done
   } > "$log" 2>&1
