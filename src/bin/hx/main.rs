@@ -1,26 +1,15 @@
-//! The hx command line: parses arguments, calls the library, prints. One module per subcommand.
-//!
-//! Subcommand modules live in `src/bin/hx/` and are included with `#[path = "hx/CMD.rs"] mod CMD;`.
+//! The hx command line: parses arguments, calls the library, prints. One module per subcommand, beside this
+//! file in `src/bin/hx/`.
 
-#[path = "hx/evaluate.rs"]
 mod evaluate;
-#[path = "hx/explore.rs"]
 mod explore;
-#[path = "hx/gfo.rs"]
 mod gfo;
-#[path = "hx/hand.rs"]
 mod hand;
-#[path = "hx/inspect.rs"]
 mod inspect;
-#[path = "hx/learn.rs"]
 mod learn;
-#[path = "hx/manipulate.rs"]
 mod manipulate;
-#[path = "hx/record.rs"]
 mod record;
-#[path = "hx/reproduce.rs"]
 mod reproduce;
-#[path = "hx/sim.rs"]
 mod sim;
 
 use clap::{Parser, Subcommand};
