@@ -14,13 +14,13 @@ fn bench(c: &mut Criterion) {
         c.bench_function(&format!("explore_plane_hand_{}", mode.name()), |b| {
             b.iter(|| {
                 let mut h = PlaneHand::tilted([-15.0, 5.0, 20.0], 0.4);
-                black_box(explore(&mut h, &p, "box", None, &mut |_| {}).unwrap())
+                black_box(explore(&mut h, &p, "box", &mut |_| {}).unwrap())
             })
         });
     }
     let p = ExploreParams::default();
     let mut h = PlaneHand::tilted([-15.0, 5.0, 20.0], 0.4);
-    let ex = explore(&mut h, &p, "box", None, &mut |_| {}).unwrap();
+    let ex = explore(&mut h, &p, "box", &mut |_| {}).unwrap();
     c.bench_function("estimate_from_trace", |b| {
         b.iter(|| black_box(estimate(&ex.trace, &p.judge(), "trace").unwrap()))
     });

@@ -12,7 +12,6 @@ pub mod hand;
 pub mod inspect;
 pub mod log;
 pub mod output;
-pub mod record;
 pub mod sim;
 
 pub use error::{Error, Result};

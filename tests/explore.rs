@@ -2,19 +2,13 @@
 
 use hx::explore::synthetic::PlaneHand;
 use hx::explore::*;
+use hx::sim::{explore_simulated, SimExploreOptions};
 use nalgebra::Vector3;
 
-fn truth_of(h: &PlaneHand) -> GroundTruth {
-    GroundTruth {
-        normals: h.true_normals().iter().map(|n| [n.x, n.y, n.z]).collect(),
-        mu: h.mu,
-    }
-}
-
+/// Explores with the plane hand's ground truth (its `HandSensors` hooks) recorded in the model.
 fn run(h: &mut PlaneHand, p: &ExploreParams) -> hx::Result<Exploration> {
-    let truth = truth_of(h);
     let mut lines = vec![];
-    let r = explore(h, p, "box", Some(&truth), &mut |pr| lines.push(pr.clone()));
+    let r = explore(h, p, "box", &mut |pr| lines.push(pr.clone()));
     if r.is_ok() {
         assert!(lines.iter().any(|l| l.stage == "stage1"));
         assert!(lines.iter().any(|l| l.stage == "stage2"));
@@ -488,7 +482,7 @@ fn object_moving_too_far_stops_without_a_model() {
         ..Default::default()
     };
     let mut trace = Trace::default();
-    let e = explore_into(&mut h, &p, "box", None, &mut trace, &mut |_| {}).unwrap_err();
+    let e = explore_into(&mut h, &p, "box", &mut trace, &mut |_| {}).unwrap_err();
     assert_eq!(e.exit_code(), 1);
     assert!(e.to_string().contains("object moved"), "{e}");
     assert!(trace.events.iter().any(|e| e.kind == "abort"));
@@ -999,7 +993,7 @@ fn diagnose_false_slips() {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(1e9);
-    let r = explore_into(&mut w, &p, &object, None, &mut trace, &mut |p| {
+    let r = explore_into(&mut w, &p, &object, &mut trace, &mut |p| {
         eprintln!("[{}] {}", p.stage, p.message)
     });
     if let Err(e) = &r {
@@ -1089,7 +1083,7 @@ fn a_trial_pushing_the_object_ends_at_the_motion_limit() {
             ..Default::default()
         };
         let mut trace = Trace::default();
-        let r = explore_into(&mut h, &p, "box", None, &mut trace, &mut |_| {});
+        let r = explore_into(&mut h, &p, "box", &mut trace, &mut |_| {});
         (r, trace, p)
     };
     let (r, trace, _) = push(None);

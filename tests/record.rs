@@ -4,7 +4,7 @@ use hx::dmp::pose::apply_offset;
 use hx::dmp::source::SourceOptions;
 use hx::dmp::{Encoding, LearnOptions};
 use hx::log::{msg, LogReader};
-use hx::record::{record, RecordOptions};
+use hx::sim::{record, RecordOptions};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use std::path::{Path, PathBuf};
 

@@ -9,9 +9,15 @@
 //!   the hand (`Command::tip_targets`).
 //! - `u_g`: gravity compensation of the fingers (`Command::gravity_compensation`).
 //!
-//! The pure law is here; [`run`] drives any [`crate::hand::Hand`] through lift and task and logs the run.
+//! The pure law is here; [`manipulate`] drives any [`crate::hand::Hand`] through lift and task and logs the
+//! run.
 
-pub mod run;
+mod manipulation;
+
+pub use manipulation::{
+    manipulate, task_name, ManipulateParams, Method, Outcome, DEFAULT_VSF_SQUEEZE_PER_WEIGHT,
+    OUTCOME_METADATA,
+};
 
 use crate::error::{Error, Result};
 use crate::explore::ContactModel;

@@ -1,6 +1,7 @@
 //! The exploration log (MCAP via [`crate::log`]): writing a [`Trace`] and reading one back for offline
 //! re-estimation.
 
+use super::estimate::{reestimate_trace, ReestimateParams};
 use super::model::ContactModel;
 use super::trace::*;
 use crate::error::{Error, Result};

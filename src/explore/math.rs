@@ -193,6 +193,9 @@ pub fn balance_bounded(
     Some(units.iter().zip(&c).map(|(u, k)| u * *k).collect())
 }
 
+/// The paper's slip threshold a_slip of eq. 5 (m).
+pub const DEFAULT_SLIP_THRESHOLD: f64 = 1.3e-3;
+
 /// Slip test of eq. 5: `H(||v|| > a_slip)` on a thumb-relative displacement.
 pub fn is_slip(displacement: &Vector3<f64>, a_slip: f64) -> bool {
     displacement.norm() > a_slip

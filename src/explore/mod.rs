@@ -7,28 +7,33 @@
 //! - [`estimate`]: the pure function from an observation stream ([`Trace`]) to a [`ContactModel`]; the
 //!   online model is built with it, and [`reestimate`] applies it to a recorded log.
 //! - [`ContactModel`]: the versioned contact model file, validated on read.
-//! - [`explore_simulated`]: pre-grasp and explore an object on the simulated hand, with its truth.
 //! - [`synthetic::PlaneHand`]: a small quasi-static test hand with known normals and friction.
 //!
 //! See `docs/explore.md` for the procedure, the parameters, the log channels and the file format.
 
+mod estimate;
 mod logio;
 pub mod math;
 mod model;
-mod run;
-mod simulated;
+mod params;
+mod probe;
+mod procedure;
+mod regrasp;
+mod stage1;
+mod stage2;
 pub mod synthetic;
 mod trace;
+mod trial;
 
+pub use estimate::{estimate, overall_mu, reestimate_trace, ReestimateParams};
 pub use logio::{read_log, reestimate, write_log};
+pub use math::DEFAULT_SLIP_THRESHOLD;
 pub use model::*;
-pub use run::{
-    explore, explore_into, parse_distance, probe_direction, Exploration, ExploreParams, Progress,
-    SearchMode, DEFAULT_SLIP_THRESHOLD,
-};
-pub use simulated::{explore_simulated, SimExploration, SimExploreOptions};
+pub use params::{parse_distance, ExploreParams, SearchMode};
+pub use probe::probe_direction;
+pub use procedure::{explore, explore_into, Exploration, Progress};
 pub use trace::{
-    anchors_moved, coulomb_consistent, estimate, is_reference, overall_mu, reading_slips,
-    reestimate_trace, refined_slip, slip_at, slip_relative, stage1_outcome, CommandSample,
-    EventRecord, JudgeParams, MarkerSample, ReestimateParams, TipSample, Trace,
+    anchors_moved, coulomb_consistent, is_reference, reading_slips, refined_slip, slip_at,
+    slip_relative, stage1_outcome, CommandSample, EventRecord, JudgeParams, MarkerSample,
+    TipSample, Trace,
 };

@@ -217,6 +217,15 @@ impl HandSensors for PlaneHand {
         self.t += dt;
         Ok(true)
     }
+
+    /// Outward normals of the facets at the contacts.
+    fn true_contact_normals(&self) -> Option<Vec<Option<Vector3<f64>>>> {
+        Some(self.true_normals().iter().map(|n| Some(-n)).collect())
+    }
+
+    fn true_mu(&self) -> Option<f64> {
+        Some(self.mu)
+    }
 }
 
 impl Hand for PlaneHand {

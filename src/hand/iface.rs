@@ -1,13 +1,17 @@
 //! The one interface through which exploration and manipulation drive a hand.
 //!
 //! The simulated hand (`sim`) implements [`Hand`]; a logged hand (replay of an MCAP) implements the read side,
-//! [`HandSensors`]. Code that explores or manipulates never knows which it drives.
+//! [`HandSensors`]. Code that explores or manipulates never knows which it drives: what differs between hands
+//! is asked of the trait as capabilities ([`HandSensors::kinematics`], [`HandSensors::gravity_palm`],
+//! [`HandSensors::tip_target_convention`], the ground-truth hooks), each with a default for a hand that
+//! cannot tell.
 //!
 //! Conventions: every position, force and pose is expressed in the **palm frame** (the hand's root link),
 //! SI units (m, N, N m, rad, s). Fingers are indexed in the order of [`HandLayout::fingers`]; for the Allegro
 //! hand that is index, middle, ring, thumb.
 
 use crate::error::Result;
+use crate::hand::HandModel;
 use nalgebra::{DVector, Isometry3, Point3, Vector3};
 
 /// What a hand is made of, as the control code needs it.
@@ -65,7 +69,53 @@ pub struct Command {
     pub arm_height: Option<f64>,
 }
 
+/// Whether a hand's joint ranges bind its fingertips.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointLimits {
+    /// The fingertips sit on real joints, which stop at their limits (a real hand, the articulated
+    /// simulator): a controller must keep its targets inside the joint ranges.
+    Physical,
+    /// The fingertips move where no joint could (free tip bodies whose joint values are reconstructions):
+    /// the ranges are informative only.
+    Informative,
+}
+
+/// A hand's kinematic model and how its joint ranges act.
+#[derive(Debug, Clone, Copy)]
+pub struct Kinematics<'a> {
+    /// The kinematic model (forward kinematics, Jacobians, joint ranges).
+    pub model: &'a HandModel,
+    /// Whether the joint ranges bind the fingertips.
+    pub limits: JointLimits,
+}
+
+/// What the points of [`Command::tip_targets`] are for a hand.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TipTargetConvention {
+    /// Contact points, the same points as [`Observation::tips`] (the trait's convention).
+    ContactPoints,
+    /// Fingertip sphere centres, this far (m) behind the contact point along the pressing direction.
+    TipCentres {
+        /// Tip sphere radius (m).
+        radius: f64,
+    },
+}
+
+impl TipTargetConvention {
+    /// How far behind the contact point, along the pressing direction, a target is placed (m).
+    pub fn offset(self) -> f64 {
+        match self {
+            TipTargetConvention::ContactPoints => 0.0,
+            TipTargetConvention::TipCentres { radius } => radius,
+        }
+    }
+}
+
 /// The read side of a hand: a real hand's sensors, a simulator, or a replayed log.
+///
+/// Besides its sensors a hand may know more of itself (its kinematics, gravity in its frame) or, in a
+/// simulator, of the world (the ground truth). Those are hooks with defaults for a hand that cannot tell; the
+/// ground truth is for logs and reports only, never for control.
 pub trait HandSensors {
     /// Fingers, joints, thumb and control period.
     fn layout(&self) -> &HandLayout;
@@ -73,6 +123,31 @@ pub trait HandSensors {
     fn observe(&self) -> Observation;
     /// Moves time on by one control period. Returns `Ok(false)` when there is nothing more (end of a log).
     fn advance(&mut self) -> Result<bool>;
+    /// The hand's kinematic model, if known, and whether its joint ranges bind the fingertips.
+    fn kinematics(&self) -> Option<Kinematics<'_>> {
+        None
+    }
+    /// Gravity in the palm frame now (m/s^2), if the hand knows its orientation.
+    fn gravity_palm(&self) -> Option<Vector3<f64>> {
+        None
+    }
+    /// What the points of [`Command::tip_targets`] are.
+    fn tip_target_convention(&self) -> TipTargetConvention {
+        TipTargetConvention::ContactPoints
+    }
+    /// Ground truth: the object's pose in the palm frame, where the hand knows it (a simulator).
+    fn true_object_pose(&self) -> Option<Isometry3<f64>> {
+        None
+    }
+    /// Ground truth: the object's outward unit normals at the current contacts (palm frame), one per finger,
+    /// `None` where a finger is not in contact; `None` where the hand does not know them.
+    fn true_contact_normals(&self) -> Option<Vec<Option<Vector3<f64>>>> {
+        None
+    }
+    /// Ground truth: the object's friction coefficient against the fingertips, where known.
+    fn true_mu(&self) -> Option<f64> {
+        None
+    }
 }
 
 /// A hand that can be commanded.

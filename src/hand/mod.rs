@@ -10,6 +10,9 @@ pub mod report;
 
 pub use config::{FingerSpec, HandConfig};
 pub use hand_model::{Finger, HandModel};
-pub use iface::{Command, Hand, HandLayout, HandSensors, Observation};
+pub use iface::{
+    Command, Hand, HandLayout, HandSensors, JointLimits, Kinematics, Observation,
+    TipTargetConvention,
+};
 pub use kinematics::{IkOptions, IkResult};
 pub use model::{Geometry, Inertial, Joint, JointKind, KinematicTree, Link, Shape};

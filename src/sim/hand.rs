@@ -5,134 +5,21 @@
 //! pre-grasp and the encoder readings use its IK (joint values follow the tips at 100 Hz), joint targets are
 //! mapped to tip targets by its FK and joint torques to tip forces by `f = (J J^T)^-1 J tau`.
 
+use super::actuation::check_len;
 use super::articulated::ArticulatedRig;
-use super::conv::{point_from_rapier, vec_from_rapier, vec_to_rapier};
+pub use super::config::{Fidelity, SimConfig};
+use super::conv::{point_from_rapier, vec_from_rapier};
 use super::noise::Noise;
 use super::object::{mid_range, ObjectSpec};
-use super::world::{PhysicsSettings, World};
+use super::world::World;
 use crate::error::{Error, Result};
-use crate::hand::{Command, Hand, HandLayout, HandModel, HandSensors, Observation};
+use crate::hand::{
+    Command, Hand, HandLayout, HandModel, HandSensors, JointLimits, Kinematics, Observation,
+};
 use nalgebra::{
-    DVector, Isometry3, Matrix3, Matrix3xX, Point3, Rotation3, Translation3, UnitQuaternion,
-    Vector3,
+    DVector, Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3,
 };
 use rapier3d::prelude::*;
-
-/// How the hand is simulated. The articulated hand is the default; the fingertips fidelity is for fast sweeps.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Fidelity {
-    /// The hand as rapier multibodies from the URDF, one per finger (`docs/sim.md`).
-    #[default]
-    Articulated,
-    /// Rotation-locked fingertip spheres driven by Cartesian forces.
-    Fingertips,
-}
-
-impl std::str::FromStr for Fidelity {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<Self> {
-        match s {
-            "articulated" => Ok(Fidelity::Articulated),
-            "fingertips" => Ok(Fidelity::Fingertips),
-            _ => Err(Error::invalid_found(
-                "--fidelity",
-                "fidelity",
-                "articulated or fingertips",
-                s,
-            )),
-        }
-    }
-}
-
-impl Fidelity {
-    /// Its name on the command line.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Fidelity::Articulated => "articulated",
-            Fidelity::Fingertips => "fingertips",
-        }
-    }
-}
-
-/// Sensor and controller settings of the simulated hand.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SimConfig {
-    /// Physics settings (dt is the control period too).
-    pub physics: PhysicsSettings,
-    /// Force sensor noise, standard deviation per axis (N).
-    pub force_noise: f64,
-    /// Touch threshold on the measured force magnitude (N).
-    pub touch_threshold: f64,
-    /// Encoder noise, standard deviation (rad).
-    pub encoder_noise: f64,
-    /// Fingertip position noise, standard deviation per axis (m) (the encoders' effect through FK).
-    pub tip_noise: f64,
-    /// Marker tracker rate (Hz).
-    pub marker_rate: f64,
-    /// Marker position noise, standard deviation per axis (m).
-    pub marker_position_noise: f64,
-    /// Marker rotation noise, standard deviation per axis (rad).
-    pub marker_rotation_noise: f64,
-    /// Cartesian stiffness of the tip position controller (N/m), both fidelities (articulated: through `J^T`).
-    pub tip_stiffness: f64,
-    /// Cartesian damping of the tip position controller (N s/m), both fidelities (articulated: through `J^T`).
-    pub tip_damping: f64,
-    /// Damping of a free tip (joint friction seen at the tip, N s/m).
-    pub tip_free_damping: f64,
-    /// Effective mass of a finger at its tip (kg).
-    pub tip_mass: f64,
-    /// Largest arm speed (m/s).
-    pub arm_speed: f64,
-    /// Grasp force toward the centre held after the pre-grasp (N per finger).
-    pub hold_force: f64,
-    /// Joint position controller stiffness, articulated fidelity, for `joint_targets` (tip targets use
-    /// `tip_stiffness`) (N m/rad). 10 N m/rad gives a tip stiffness
-    /// of the order of the fingertips fidelity's Cartesian 1000 N/m at the finger's ~0.1 m reach (5 N m/rad let
-    /// a lifted obj1 sag 1.3 mm in the grasp; 10: 0.7 mm).
-    pub joint_stiffness: f64,
-    /// Joint position controller damping, articulated fidelity, for `joint_targets` (N m s/rad).
-    pub joint_damping: f64,
-    /// Joint damping without joint targets (force control, or tip targets), articulated fidelity (N m s/rad).
-    pub joint_free_damping: f64,
-}
-
-impl Default for SimConfig {
-    fn default() -> Self {
-        SimConfig {
-            physics: PhysicsSettings::default(),
-            force_noise: 0.01,
-            touch_threshold: 0.1,
-            encoder_noise: 2e-4,
-            tip_noise: 5e-5,
-            marker_rate: 30.0,
-            marker_position_noise: 5e-4,
-            marker_rotation_noise: 0.5f64.to_radians(),
-            tip_stiffness: 1000.0,
-            tip_damping: 8.0,
-            tip_free_damping: 0.2,
-            tip_mass: 0.03,
-            arm_speed: 0.05,
-            hold_force: 1.0,
-            joint_stiffness: 10.0,
-            joint_damping: 0.1,
-            joint_free_damping: 0.005,
-        }
-    }
-}
-
-impl SimConfig {
-    /// The default settings of a fidelity: [`SimConfig::default`], with [`PhysicsSettings::articulated`] for the
-    /// articulated hand.
-    pub fn for_fidelity(fidelity: Fidelity) -> SimConfig {
-        match fidelity {
-            Fidelity::Fingertips => SimConfig::default(),
-            Fidelity::Articulated => SimConfig {
-                physics: PhysicsSettings::articulated(),
-                ..SimConfig::default()
-            },
-        }
-    }
-}
 
 /// How far above the pre-grasp pose the articulated hand starts at least (m): it preshapes there, then descends.
 const PRESHAPE_RAISE: f64 = 0.05;
@@ -185,58 +72,58 @@ fn approach_q(
     Ok(q)
 }
 
-struct Tip {
-    body: RigidBodyHandle,
-    collider: ColliderHandle,
+pub(super) struct Tip {
+    pub(super) body: RigidBodyHandle,
+    pub(super) collider: ColliderHandle,
 }
 
 /// The simulated hand + table + object. Implements [`Hand`]; ground truth is on this type only.
 pub struct SimHand {
-    model: HandModel,
-    object: ObjectSpec,
-    fidelity: Fidelity,
-    cfg: SimConfig,
-    world: World,
-    layout: HandLayout,
-    tips: Vec<Tip>,
-    rig: Option<ArticulatedRig>,
+    pub(super) model: HandModel,
+    pub(super) object: ObjectSpec,
+    pub(super) fidelity: Fidelity,
+    pub(super) cfg: SimConfig,
+    pub(super) world: World,
+    pub(super) layout: HandLayout,
+    pub(super) tips: Vec<Tip>,
+    pub(super) rig: Option<ArticulatedRig>,
     /// Joint position targets resolved from the command (articulated).
-    q_targets: Option<DVector<f64>>,
+    pub(super) q_targets: Option<DVector<f64>>,
     /// Tip-centre goals of the articulated hand's tip position control (palm frame): the forward kinematics of
     /// the IK solution of the command's `tip_targets` (`None`: no tip targets, joint position control if any).
-    tip_goals: Option<Vec<Point3<f64>>>,
+    pub(super) tip_goals: Option<Vec<Point3<f64>>>,
     /// Extra joint torques from the command.
-    extra_tau: DVector<f64>,
+    pub(super) extra_tau: DVector<f64>,
     /// Palm pose in the world at arm height 0.
-    palm0: Isometry3<f64>,
-    arm: f64,
-    arm_target: f64,
-    step: u64,
-    noise: Noise,
-    cmd: Command,
+    pub(super) palm0: Isometry3<f64>,
+    pub(super) arm: f64,
+    pub(super) arm_target: f64,
+    pub(super) step: u64,
+    pub(super) noise: Noise,
+    pub(super) cmd: Command,
     /// Tip targets (palm frame) resolved from the command.
-    targets: Option<Vec<Point3<f64>>>,
+    pub(super) targets: Option<Vec<Point3<f64>>>,
     /// Per finger, the vector from the contact point to the tip-sphere centre (palm frame, noise-free), as last
     /// sensed while touching (zero before the first touch): turns contact-point targets into centre targets,
     /// and a free finger reports its contact point with it, so that a finger whose touch flag drops for a
     /// moment is neither commanded a tip radius into the object nor seen to jump (docs/sim.md).
-    held_offsets: Vec<Vector3<f64>>,
+    pub(super) held_offsets: Vec<Vector3<f64>>,
     /// Tip forces (palm frame) resolved from the command.
-    forces: Vec<Vector3<f64>>,
-    q: DVector<f64>,
-    qd: DVector<f64>,
-    true_forces: Vec<Vector3<f64>>,
-    normals: Vec<Option<Vector3<f64>>>,
-    obs: Observation,
-    q_pre: DVector<f64>,
+    pub(super) forces: Vec<Vector3<f64>>,
+    pub(super) q: DVector<f64>,
+    pub(super) qd: DVector<f64>,
+    pub(super) true_forces: Vec<Vector3<f64>>,
+    pub(super) normals: Vec<Option<Vector3<f64>>>,
+    pub(super) obs: Observation,
+    pub(super) q_pre: DVector<f64>,
     /// Joints the closing starts from: the pre-grasp ones, or the wider approach preshape (articulated).
-    q_approach: DVector<f64>,
+    pub(super) q_approach: DVector<f64>,
     /// Height above the pre-grasp pose the articulated hand starts and preshapes at (m).
-    raise: f64,
+    pub(super) raise: f64,
     /// Where an outside hand moves the object next (world), if one holds it (a teacher's).
-    object_held: Option<Isometry3<f64>>,
+    pub(super) object_held: Option<Isometry3<f64>>,
     /// External forces on the fingertips (world, N), e.g. a teacher's hand guiding the fingers.
-    tip_external: Option<Vec<Vector3<f64>>>,
+    pub(super) tip_external: Option<Vec<Vector3<f64>>>,
 }
 
 /// Palm axes in the object frame for the pre-grasp: palm z (fingers) along object x (toward the finger side),
@@ -631,7 +518,7 @@ impl SimHand {
         }
     }
 
-    fn tip_centres_world(&self) -> Vec<Point3<f64>> {
+    pub(super) fn tip_centres_world(&self) -> Vec<Point3<f64>> {
         match &self.rig {
             Some(r) => r.tip_centres(&self.world, &self.model),
             None => self
@@ -642,47 +529,11 @@ impl SimHand {
         }
     }
 
-    fn tip_collider(&self, k: usize) -> ColliderHandle {
+    pub(super) fn tip_collider(&self, k: usize) -> ColliderHandle {
         match &self.rig {
             Some(r) => r.tip_colliders[k],
             None => self.tips[k].collider,
         }
-    }
-
-    /// Ground truth: object pose in the world.
-    pub fn true_object_pose_world(&self) -> Isometry3<f64> {
-        self.world.object_pose()
-    }
-
-    /// Ground truth: object pose in the palm frame.
-    pub fn true_object_pose(&self) -> Isometry3<f64> {
-        self.palm_pose().inverse() * self.world.object_pose()
-    }
-
-    /// Ground truth: outward object normals at the current contacts (palm frame), `None` where not in contact.
-    pub fn true_normals(&self) -> Vec<Option<Vector3<f64>>> {
-        let r = self.palm_pose().rotation;
-        self.normals
-            .iter()
-            .map(|n| n.map(|n| r.inverse() * n))
-            .collect()
-    }
-
-    /// Ground truth: the object's friction coefficient.
-    pub fn true_mu(&self) -> f64 {
-        self.object.mu
-    }
-
-    /// Ground truth: noise-free contact forces the fingers apply to the object (palm frame, N).
-    pub fn true_forces(&self) -> Vec<Vector3<f64>> {
-        let r = self.palm_pose().rotation;
-        self.true_forces.iter().map(|f| r.inverse() * f).collect()
-    }
-
-    /// Ground truth: fingertip sphere centres (palm frame).
-    pub fn true_tip_centres(&self) -> Vec<Point3<f64>> {
-        let inv = self.palm_pose().inverse();
-        self.tip_centres_world().iter().map(|p| inv * p).collect()
     }
 
     /// Simulated time (s).
@@ -768,309 +619,6 @@ impl SimHand {
         };
         centres.into_iter().zip(vel).collect()
     }
-
-    fn resolve_command(&mut self) -> Result<()> {
-        let nf = self.model.fingers.len();
-        let n = self.model.dof();
-        let c = &self.cmd;
-        let mut forces = vec![Vector3::zeros(); nf];
-        if let Some(f) = &c.tip_forces {
-            check_len("command", "tip_forces", f.len(), nf)?;
-            for (k, v) in f.iter().enumerate() {
-                crate::error::check_finite("command", &format!("tip_forces[{k}]"), v.as_slice())?;
-                forces[k] += v;
-            }
-        }
-        let mut extra_tau = DVector::zeros(n);
-        if let (Some(tau), true) = (&c.joint_torques, self.rig.is_some()) {
-            check_len("command", "joint_torques", tau.len(), n)?;
-            crate::error::check_finite("command", "joint_torques", tau.as_slice())?;
-            extra_tau = tau.clone();
-        } else if let Some(tau) = &c.joint_torques {
-            check_len("command", "joint_torques", tau.len(), n)?;
-            crate::error::check_finite("command", "joint_torques", tau.as_slice())?;
-            // f = (J J^T)^-1 J tau: the tip force whose J^T image is closest to tau.
-            let poses = self.model.fk(&self.q);
-            let mut j = Matrix3xX::zeros(n);
-            for (k, f) in forces.iter_mut().enumerate() {
-                self.model.tip_jacobian_into(&poses, k, &mut j);
-                let jjt = &j * j.transpose() + Matrix3::identity() * 1e-9;
-                if let Some(inv) = jjt.try_inverse() {
-                    *f += inv * (&j * tau);
-                }
-            }
-        }
-        let mut targets = None;
-        let mut q_targets = None;
-        let mut tip_goals = None;
-        if let Some(qt) = &c.joint_targets {
-            check_len("command", "joint_targets", qt.len(), n)?;
-            crate::error::check_finite("command", "joint_targets", qt.as_slice())?;
-            targets = Some(self.model.tip_positions(qt));
-            q_targets = Some(qt.clone());
-        }
-        if let Some(t) = &c.tip_targets {
-            check_len("command", "tip_targets", t.len(), nf)?;
-            for (k, p) in t.iter().enumerate() {
-                crate::error::check_finite(
-                    "command",
-                    &format!("tip_targets[{k}]"),
-                    p.coords.as_slice(),
-                )?;
-            }
-            targets = Some(t.clone());
-            if self.rig.is_some() {
-                // per-finger IK, warm-started from the current joint values
-                let opts = crate::hand::IkOptions {
-                    restarts: false,
-                    max_iterations: 30,
-                    ..Default::default()
-                };
-                let mut q = q_targets.unwrap_or_else(|| self.q.clone());
-                for (k, p) in t.iter().enumerate() {
-                    q = self.model.ik_finger_with(k, p, &q, &opts)?.q;
-                }
-                tip_goals = Some(self.model.tip_positions(&q));
-                q_targets = Some(q);
-            }
-        }
-        if let Some(h) = c.arm_height {
-            crate::error::check_finite("command", "arm_height", &[h])?;
-            self.arm_target = h;
-        }
-        self.forces = forces;
-        self.targets = targets;
-        self.q_targets = q_targets;
-        self.tip_goals = tip_goals;
-        self.extra_tau = extra_tau;
-        Ok(())
-    }
-
-    fn apply_actuation(&mut self) {
-        let dt = self.cfg.physics.dt;
-        if let Some(p) = &self.object_held {
-            self.world.pw.bodies[self.world.object]
-                .set_next_kinematic_position(super::conv::pose_to_rapier(p));
-        }
-        // the arm: rate-limited toward its target
-        let da =
-            (self.arm_target - self.arm).clamp(-self.cfg.arm_speed * dt, self.cfg.arm_speed * dt);
-        let arm_v = da / dt;
-        self.arm += da;
-        if self.rig.is_some() {
-            self.actuate_articulated();
-            return;
-        }
-        let palm = self.palm_pose();
-        let rot = palm.rotation;
-        let g = Vector3::new(0.0, 0.0, -9.81);
-        for (k, tip) in self.tips.iter().enumerate() {
-            let body = &self.world.pw.bodies[tip.body];
-            let p = point_from_rapier(body.translation());
-            let v = vec_from_rapier(body.linvel());
-            let v_rel = v - Vector3::new(0.0, 0.0, arm_v);
-            let mut f = rot * self.forces[k];
-            match &self.targets {
-                Some(t) => {
-                    f += (palm * t[k] - p) * self.cfg.tip_stiffness - v_rel * self.cfg.tip_damping;
-                }
-                None => f -= v_rel * self.cfg.tip_free_damping,
-            }
-            if !self.cmd.gravity_compensation {
-                f += g * self.cfg.tip_mass;
-            }
-            if let Some(ext) = &self.tip_external {
-                f += ext[k];
-            }
-            let body = &mut self.world.pw.bodies[tip.body];
-            body.reset_forces(false);
-            body.add_force(vec_to_rapier(&f), false);
-        }
-    }
-
-    fn actuate_articulated(&mut self) {
-        let Some(rig) = &self.rig else { return };
-        let n = self.model.dof();
-        rig.set_arm(&mut self.world, self.arm - self.raise);
-        // tip targets: Cartesian impedance (below), the joint motors as without targets (their free damping);
-        // joint targets alone: the joint motors' PD
-        let motor_targets = match &self.tip_goals {
-            Some(_) => None,
-            None => self.q_targets.as_ref(),
-        };
-        rig.set_motors(
-            &mut self.world,
-            motor_targets,
-            self.cfg.joint_stiffness,
-            self.cfg.joint_damping,
-            self.cfg.joint_free_damping,
-        );
-        let palm = self.palm_pose();
-        let mut tau = self.extra_tau.clone();
-        if self.cmd.gravity_compensation {
-            let g = palm.rotation.inverse() * Vector3::new(0.0, 0.0, -9.81);
-            tau += self.model.gravity_torques(&self.q, &g);
-        }
-        let poses = self.model.fk(&self.q);
-        let mut j = nalgebra::Matrix6xX::zeros(n);
-        if let Some(goals) = &self.tip_goals {
-            // the fingertips fidelity's Cartesian impedance at the tip centre, J^T (K (x(q_t) - x(q)) - D v):
-            // the same tip force for the same position error whatever the finger's posture (a joint-space PD
-            // is, at the tip, k (J J^T)^-1: anisotropic, and a target moved along the surface pulled the tip off it)
-            let centres = self.model.tip_positions_from_poses(&poses);
-            for (k, (g, c)) in goals.iter().zip(&centres).enumerate() {
-                self.model.jacobian_at_palm_point_into(
-                    &poses,
-                    self.model.fingers[k].tip_link,
-                    c,
-                    &mut j,
-                );
-                let jv = j.fixed_rows::<3>(0);
-                // the tip centre's velocity relative to the palm
-                let v = jv * &self.qd;
-                let f = (g - c) * self.cfg.tip_stiffness - v * self.cfg.tip_damping;
-                tau += jv.transpose() * f;
-            }
-        }
-        for (k, f) in self.forces.iter().enumerate() {
-            if f.norm() == 0.0 {
-                continue;
-            }
-            // J^T f with the Jacobian at the contact point (the tip centre when not in contact)
-            let point = self.obs.tips[k];
-            self.model.jacobian_at_palm_point_into(
-                &poses,
-                self.model.fingers[k].tip_link,
-                &point,
-                &mut j,
-            );
-            tau += j.fixed_rows::<3>(0).transpose() * f;
-        }
-        if let Some(ext) = &self.tip_external {
-            // an external force at a tip-sphere centre acts on the joints through J^T
-            let centres = rig.tip_centres(&self.world, &self.model);
-            let inv = palm.inverse();
-            for (k, f) in ext.iter().enumerate() {
-                self.model.jacobian_at_palm_point_into(
-                    &poses,
-                    self.model.fingers[k].tip_link,
-                    &(inv * centres[k]),
-                    &mut j,
-                );
-                tau += j.fixed_rows::<3>(0).transpose() * (inv.rotation * f);
-            }
-        }
-        rig.apply_torques(&mut self.world, &tau);
-    }
-
-    fn sense(&mut self) {
-        let dt = self.cfg.physics.dt;
-        let palm = self.palm_pose();
-        let inv = palm.inverse();
-        let nf = self.model.fingers.len();
-        let r = self.model.tip_radius;
-        let centres_world = self.tip_centres_world();
-        let mut tips = Vec::with_capacity(nf);
-        let mut forces = Vec::with_capacity(nf);
-        let mut touch = Vec::with_capacity(nf);
-        #[allow(clippy::needless_range_loop)]
-        for k in 0..nf {
-            let c = self.world.contact(self.tip_collider(k));
-            self.true_forces[k] = c.force;
-            self.normals[k] = c.normal;
-            let f_palm = inv.rotation * c.force
-                + Vector3::new(
-                    self.noise.normal(self.cfg.force_noise),
-                    self.noise.normal(self.cfg.force_noise),
-                    self.noise.normal(self.cfg.force_noise),
-                );
-            let touching = f_palm.norm() > self.cfg.touch_threshold;
-            let mut p = centres_world[k];
-            if let (true, Some(n)) = (touching, c.normal) {
-                p -= n * r;
-                self.held_offsets[k] = inv.rotation * (n * r);
-            } else {
-                // a finger out of touch reports the point of its sphere that last touched, the same point its
-                // contact-point targets are taken for (`Hand::command`), not its centre: no tip-radius jump in
-                // the contact point when the touch flag drops (both fidelities; zero before the first touch)
-                p -= palm.rotation * self.held_offsets[k];
-            }
-            let noise = Vector3::new(
-                self.noise.normal(self.cfg.tip_noise),
-                self.noise.normal(self.cfg.tip_noise),
-                self.noise.normal(self.cfg.tip_noise),
-            );
-            tips.push(inv * p + noise);
-            forces.push(f_palm);
-            touch.push(touching);
-        }
-        // encoders: the joints follow the tips by IK at 100 Hz
-        let every = ((0.01 / dt).round() as u64).max(1);
-        if let Some(rig) = &self.rig {
-            let (q, qd) = rig.joint_state(&self.world);
-            self.q = q;
-            self.qd = qd;
-        } else if self.step.is_multiple_of(every) && self.step > 0 {
-            let opts = crate::hand::IkOptions {
-                restarts: false,
-                max_iterations: 3,
-                tolerance: 1e-5,
-                ..Default::default()
-            };
-            let mut q = self.q.clone();
-            for (k, cw) in centres_world.iter().enumerate() {
-                if let Ok(res) = self.model.ik_finger_with(k, &(inv * cw), &q, &opts) {
-                    q = res.q;
-                }
-            }
-            self.qd = (&q - &self.q) / (every as f64 * dt);
-            self.q = q;
-        }
-        let q_meas = self
-            .q
-            .map(|x| x + self.noise.normal(self.cfg.encoder_noise));
-        // marker tracker
-        let marker_every = ((1.0 / self.cfg.marker_rate / dt).round() as u64).max(1);
-        let mut marker = self.obs.marker;
-        if self.step.is_multiple_of(marker_every) {
-            let truth = inv * self.world.object_pose();
-            let dp = Vector3::new(
-                self.noise.normal(self.cfg.marker_position_noise),
-                self.noise.normal(self.cfg.marker_position_noise),
-                self.noise.normal(self.cfg.marker_position_noise),
-            );
-            let dr = Vector3::new(
-                self.noise.normal(self.cfg.marker_rotation_noise),
-                self.noise.normal(self.cfg.marker_rotation_noise),
-                self.noise.normal(self.cfg.marker_rotation_noise),
-            );
-            marker = Some(Isometry3::from_parts(
-                Translation3::from(truth.translation.vector + dp),
-                UnitQuaternion::new(dr) * truth.rotation,
-            ));
-        }
-        self.obs = Observation {
-            t: self.step as f64 * dt,
-            q: q_meas,
-            qd: self.qd.clone(),
-            tips,
-            forces,
-            touch,
-            marker,
-        };
-    }
-}
-
-fn check_len(source: &str, field: &str, found: usize, expected: usize) -> Result<()> {
-    if found != expected {
-        return Err(Error::invalid_found(
-            source,
-            field,
-            format!("{expected} entries"),
-            found,
-        ));
-    }
-    Ok(())
 }
 
 impl HandSensors for SimHand {
@@ -1088,6 +636,35 @@ impl HandSensors for SimHand {
         self.step += 1;
         self.sense();
         Ok(true)
+    }
+
+    /// The URDF's model. Its joint ranges bind on the articulated fidelity; the fingertips fidelity's tips are
+    /// free bodies (its joint values are IK reconstructions), so there they are informative only.
+    fn kinematics(&self) -> Option<Kinematics<'_>> {
+        let limits = match self.fidelity {
+            Fidelity::Articulated => JointLimits::Physical,
+            Fidelity::Fingertips => JointLimits::Informative,
+        };
+        Some(Kinematics {
+            model: &self.model,
+            limits,
+        })
+    }
+
+    fn gravity_palm(&self) -> Option<Vector3<f64>> {
+        Some(self.palm_pose().rotation.inverse() * Vector3::new(0.0, 0.0, -9.81))
+    }
+
+    fn true_object_pose(&self) -> Option<Isometry3<f64>> {
+        Some(SimHand::true_object_pose(self))
+    }
+
+    fn true_contact_normals(&self) -> Option<Vec<Option<Vector3<f64>>>> {
+        Some(self.true_normals())
+    }
+
+    fn true_mu(&self) -> Option<f64> {
+        Some(SimHand::true_mu(self))
     }
 }
 

@@ -3,20 +3,32 @@
 //! - [`object`]: objects as data (convex parts, mass, friction, placement, grasp points, true normals).
 //! - [`noise`]: the deterministic seeded noise generator.
 //! - [`conv`]: the one conversion layer between nalgebra (`f64`) and rapier's glam types (`f32`).
+//! - [`scene`]: the one set-up of a simulated experiment (object, variation, hand, pre-grasp, run info), from
+//!   which `hx sim` ([`run_sim`]), `hx record` ([`record`]), `hx explore` ([`explore_simulated`]) and
+//!   `hx manipulate` ([`run_simulated`]) start.
 
+mod actuation;
+pub mod articulated;
+mod config;
 pub mod conv;
+mod explore;
+pub mod hand;
+mod hold;
+mod manipulate;
 pub mod noise;
 pub mod object;
-
-pub use noise::Noise;
-pub use object::{ObjectSpec, Part, Placement};
-pub mod articulated;
-pub mod hand;
+pub mod record;
+pub mod scene;
+mod sense;
+pub mod variation;
 pub mod world;
 
+pub use explore::{explore_simulated, SimExploration, SimExploreOptions};
 pub use hand::{Fidelity, SimConfig, SimHand};
+pub use hold::{run_sim, SimRunOptions, SimSummary};
+pub use manipulate::{run_simulated, SimulatedRun};
+pub use noise::Noise;
+pub use object::{ObjectSpec, Part, Placement};
+pub use record::{record, RecordOptions, RecordSummary};
+pub use scene::{ObjectVariation, Scene, SceneOptions};
 pub use world::{PhysicsSettings, World};
-pub mod run;
-pub mod variation;
-
-pub use run::{run_sim, SimRunOptions, SimSummary};

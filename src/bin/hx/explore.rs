@@ -149,7 +149,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             if let Some(sf) = sensed_friction {
                 params.sensed_friction = sf;
             }
-            let opts = hx::explore::SimExploreOptions {
+            let opts = hx::sim::SimExploreOptions {
                 object: object.clone(),
                 fidelity: args.fidelity.parse()?,
                 seed: args.seed,
@@ -157,7 +157,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 log: args.log.clone(),
                 command_line: std::env::args().collect::<Vec<_>>().join(" "),
             };
-            let out = hx::explore::explore_simulated(&opts, &mut |p| {
+            let out = hx::sim::explore_simulated(&opts, &mut |p| {
                 println!("[{}] {}", p.stage, p.message)
             })?;
             if let Some(l) = &args.log {

@@ -1,10 +1,8 @@
 //! `hx manipulate`: lift the object and execute a learned task on the simulated hand, with the method's
 //! GFO forces (`--contact`) or the virtual-spring baseline (`--baseline vsf`); writes the run log.
 
-use hx::control::run::{
-    run_simulated, task_name, ManipulateParams, Method, SimulatedRun,
-    DEFAULT_VSF_SQUEEZE_PER_WEIGHT,
-};
+use hx::control::{task_name, ManipulateParams, Method, DEFAULT_VSF_SQUEEZE_PER_WEIGHT};
+use hx::sim::{run_simulated, SimulatedRun};
 use std::path::PathBuf;
 
 /// Arguments of `hx manipulate`.

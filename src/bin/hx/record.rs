@@ -1,7 +1,7 @@
 //! `hx record`: a simulated kinesthetic demonstration.
 
-use hx::record::{record, RecordOptions};
 use hx::sim::Fidelity;
+use hx::sim::{record, RecordOptions};
 use std::path::PathBuf;
 
 /// Record a demonstration on the simulated hand: the object is grasped with virtual springs and a teacher moves
@@ -27,7 +27,7 @@ pub struct Args {
     #[arg(long, default_value = "fingertips")]
     fidelity: String,
     /// Initial spring force per finger, in object weights.
-    #[arg(long, default_value_t = hx::control::run::DEFAULT_VSF_SQUEEZE_PER_WEIGHT)]
+    #[arg(long, default_value_t = hx::control::DEFAULT_VSF_SQUEEZE_PER_WEIGHT)]
     squeeze: f64,
     /// Stiffness of the teacher's hold of each fingertip on its contact, along the surface (N/m).
     #[arg(long, default_value_t = 2000.0)]

@@ -8,8 +8,10 @@
 //! The demonstration is what the fingertips did, not what the teacher wanted: the learner reads
 //! `/frame/virtual`, computed from the sensed contacts.
 
-use crate::control::run::DEFAULT_VSF_SQUEEZE_PER_WEIGHT;
+use super::scene::{Scene, SceneOptions};
+use super::{Fidelity, SimHand};
 use crate::control::GraspForces;
+use crate::control::DEFAULT_VSF_SQUEEZE_PER_WEIGHT;
 use crate::dmp::pose::apply_offset;
 use crate::dmp::Task;
 use crate::error::{Error, Result};
@@ -18,8 +20,7 @@ use crate::hand::{Command, Hand, HandSensors};
 use crate::log::msg::{
     self, Event, Fingertips, FrameTransform, FrameTransforms, JointState, Pose, TipCommand,
 };
-use crate::log::{LogWriter, RunInfo};
-use crate::sim::{Fidelity, ObjectSpec, SimHand};
+use crate::log::LogWriter;
 use nalgebra::{Isometry3, Point3, Vector3, Vector6};
 use std::path::PathBuf;
 
@@ -312,21 +313,18 @@ pub fn record(opts: &RecordOptions) -> Result<RecordSummary> {
         opts.squeeze_per_weight,
     )?;
     let task = Task::resolve(&opts.task)?;
-    let object = crate::sim::variation::vary(&ObjectSpec::load(&opts.object)?, opts.seed);
-    let mut info = RunInfo::new(opts.command_line.clone());
-    info.seed = Some(opts.seed);
-    info.inputs.insert("object".into(), object.source.clone());
+    let scene = Scene::new(&SceneOptions::trial(&opts.object, opts.fidelity, opts.seed))?;
+    let mut info = scene.run_info(&opts.command_line);
+    let Scene {
+        object, mut hand, ..
+    } = scene;
     info.inputs.insert("task".into(), opts.task.clone());
     for (k, v) in [
         ("kind", "demonstration".to_string()),
-        ("object", object.name.clone()),
         ("task", task.file.name.clone()),
-        ("fidelity", opts.fidelity.as_str().to_string()),
-        ("true_mu", object.mu.to_string()),
     ] {
         info.extra.insert(k.to_string(), v);
     }
-    let mut hand = SimHand::new(object.clone(), opts.fidelity, opts.seed)?;
     hand.pregrasp()?;
     let dt = hand.layout().dt;
     let fingers = hand.layout().fingers.clone();

@@ -2,7 +2,7 @@
 //! everything and summarise.
 
 use super::hand::{Fidelity, SimHand};
-use super::object::ObjectSpec;
+use super::scene::{ObjectVariation, Scene, SceneOptions};
 use crate::error::Result;
 use crate::frame::{virtual_frame, Centre};
 use crate::hand::{Command, HandSensors, Observation};
@@ -73,15 +73,8 @@ struct Logger {
 }
 
 impl Logger {
-    fn create(path: &std::path::Path, opts: &SimRunOptions, obj: &ObjectSpec) -> Result<Logger> {
-        let mut info = RunInfo::new(&opts.command_line);
-        info.seed = Some(opts.seed);
-        info.inputs.insert("object".into(), obj.source.clone());
-        info.extra.insert("object".into(), obj.name.clone());
-        info.extra
-            .insert("fidelity".into(), opts.fidelity.as_str().into());
-        info.extra.insert("true_mu".into(), format!("{}", obj.mu));
-        let mut w = LogWriter::create(path, &info)?;
+    fn create(path: &std::path::Path, info: &RunInfo) -> Result<Logger> {
+        let mut w = LogWriter::create(path, info)?;
         let ch = Channels {
             joints: w.channel::<JointState>("/hand/joint_states")?,
             tips: w.channel::<Fingertips>("/hand/tips")?,
@@ -168,12 +161,19 @@ pub fn run_sim(opts: &SimRunOptions) -> Result<SimSummary> {
         ));
     }
     crate::error::check_finite("hx sim", "--lift", &[opts.lift])?;
-    let obj = ObjectSpec::load(&opts.object)?;
-    let mut hand = SimHand::new(obj.clone(), opts.fidelity, opts.seed)?;
+    let scene = Scene::new(&SceneOptions {
+        variation: ObjectVariation::Nominal,
+        ..SceneOptions::trial(&opts.object, opts.fidelity, opts.seed)
+    })?;
     let mut log = match &opts.log {
-        Some(p) => Some(Logger::create(p, opts, &obj)?),
+        Some(p) => Some(Logger::create(p, &scene.run_info(&opts.command_line))?),
         None => None,
     };
+    let Scene {
+        object: obj,
+        mut hand,
+        ..
+    } = scene;
     if let Some(l) = log.as_mut() {
         l.write(&hand, &hand.observe())?;
     }

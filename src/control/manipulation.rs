@@ -1,0 +1,552 @@
+//! A manipulation run over any [`Hand`]: hold, lift with the arm, execute the learned task with the hybrid
+//! controller, log everything. A run where the object is lost is logged and reported as a failure
+//! ([`Outcome::failed`]), never a crash.
+
+use super::{limit_to_workspace, tip_targets, weight_wrench, GraspForces, TickForces};
+use crate::dmp::pose::{apply_offset, offset_between};
+use crate::dmp::PoseDmp;
+use crate::error::Result;
+use crate::frame::{virtual_frame, Centre};
+use crate::hand::{Command, Hand, JointLimits, Observation};
+use crate::log::msg::{
+    self, Event, Fingertips, FrameTransform, FrameTransforms, JointState, Pose, TipCommand,
+};
+use crate::log::{ChannelId, LogWriter};
+use nalgebra::{Isometry3, Point3, Vector3, Vector6};
+use std::collections::BTreeMap;
+
+/// Name of the metadata record written at the end of a run with its outcome.
+pub const OUTCOME_METADATA: &str = "hx.outcome";
+
+/// Settings of a manipulation run (SI units).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ManipulateParams {
+    /// Hold before lifting (s).
+    pub hold_s: f64,
+    /// Height the arm lifts the object (m).
+    pub lift_height: f64,
+    /// Duration of the lift (s); the object's weight enters the GFO gradually over it.
+    pub lift_s: f64,
+    /// Hold after lifting, before the task (s).
+    pub settle_s: f64,
+    /// Task duration (s).
+    pub duration: f64,
+    /// Offset of the goal from the demonstrated one (palm frame; translation added, rotation pre-multiplied).
+    pub goal_offset: Option<Isometry3<f64>>,
+    /// Object mass for the weight wrench (kg).
+    pub mass: f64,
+    /// Gravity in the palm frame (m/s^2) for a hand that does not know it ([`crate::hand::HandSensors::gravity_palm`]).
+    pub gravity_palm: Vector3<f64>,
+    /// The run fails when fewer fingers than this are in touch ...
+    pub min_fingers_in_touch: usize,
+    /// ... for longer than this (s).
+    pub lost_touch_s: f64,
+    /// The run fails when the tracked object is further than this from where the hand should hold it (m).
+    pub max_object_error: f64,
+    /// Rate of the pose channels and joint states in the log (Hz); tips and commands are logged every tick.
+    pub log_rate: f64,
+    /// Write the GFO's wall-clock solve time of every tick into `/hand/command` (`solve_time_s`). Off by
+    /// default: it is a measurement of the machine, so a log with it is not byte-identical between two runs
+    /// of the same seed; without it the field is 0 and the log is deterministic. The outcome reports the
+    /// mean and maximum solve times either way.
+    pub log_solve_time: bool,
+}
+
+impl Default for ManipulateParams {
+    fn default() -> Self {
+        ManipulateParams {
+            hold_s: 0.3,
+            lift_height: 0.05,
+            lift_s: 1.5,
+            settle_s: 0.5,
+            duration: 16.0,
+            goal_offset: None,
+            mass: 0.1,
+            gravity_palm: Vector3::new(0.0, 0.0, -9.81),
+            min_fingers_in_touch: 2,
+            lost_touch_s: 0.5,
+            max_object_error: 0.03,
+            log_rate: 100.0,
+            log_solve_time: false,
+        }
+    }
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outcome {
+    /// The object was lost.
+    pub failed: bool,
+    /// Why, if it failed.
+    pub reason: Option<String>,
+    /// Control ticks run.
+    pub ticks: usize,
+    /// Simulated (or real) time at the end (s).
+    pub end_time: f64,
+    /// Ticks per force status (`solved`, `infeasible-relaxed`, `failed-relaxed`, `infeasible-fallback`,
+    /// `failed-fallback`, `vsf`).
+    pub statuses: BTreeMap<String, usize>,
+    /// Mean and largest solver time (s).
+    pub solve_time_mean_s: f64,
+    /// Largest solver time (s).
+    pub solve_time_max_s: f64,
+}
+
+struct Channels {
+    joints: ChannelId,
+    tips: ChannelId,
+    command: ChannelId,
+    marker: ChannelId,
+    truth: ChannelId,
+    desired: ChannelId,
+    virt: ChannelId,
+    events: ChannelId,
+    tf: ChannelId,
+    /// Joint names of the joint states.
+    joint_names: Vec<String>,
+    /// Every how many ticks the joint states and poses are logged.
+    log_every: usize,
+    /// Log the solver's wall-clock time (not deterministic).
+    log_solve_time: bool,
+    /// The last marker pose logged (a new one is logged when it changes).
+    last_marker: Option<Isometry3<f64>>,
+}
+
+/// What one control tick logs.
+struct TickRecord<'a> {
+    t: f64,
+    tick: usize,
+    obs: &'a Observation,
+    forces: &'a TickForces,
+    frame: &'a Isometry3<f64>,
+    desired_object: Option<&'a Isometry3<f64>>,
+    /// The true object pose on the ticks that log poses, where the hand knows it.
+    truth: Option<Isometry3<f64>>,
+}
+
+impl Channels {
+    fn new(
+        w: &mut LogWriter,
+        joint_names: Vec<String>,
+        log_every: usize,
+        log_solve_time: bool,
+    ) -> Result<Self> {
+        Ok(Channels {
+            joint_names,
+            log_every,
+            log_solve_time,
+            last_marker: None,
+            joints: w.channel::<JointState>(msg::JOINT_STATES)?,
+            tips: w.channel::<Fingertips>(msg::TIPS)?,
+            command: w.channel::<TipCommand>(msg::COMMAND)?,
+            marker: w.channel::<Pose>(msg::OBJECT_MARKER)?,
+            truth: w.channel::<Pose>(msg::OBJECT_TRUE)?,
+            desired: w.channel::<Pose>(msg::OBJECT_DESIRED)?,
+            virt: w.channel::<Pose>(msg::VIRTUAL_FRAME)?,
+            events: w.channel::<Event>(msg::EVENTS)?,
+            tf: w.channel::<FrameTransforms>(msg::TF)?,
+        })
+    }
+
+    /// Logs one tick: fingertips and command every tick, the marker (and `/tf`) when it changes, joint states
+    /// and poses every `log_every` ticks.
+    fn tick(&mut self, log: &mut LogWriter, r: &TickRecord) -> Result<()> {
+        let (t, obs) = (r.t, r.obs);
+        log.write(
+            self.tips,
+            t,
+            &Fingertips {
+                t,
+                position: obs.tips.iter().map(|p| arr(&p.coords)).collect(),
+                force: obs.forces.iter().map(arr).collect(),
+                touch: obs.touch.clone(),
+            },
+        )?;
+        log.write(
+            self.command,
+            t,
+            &TipCommand {
+                t,
+                force: r.forces.forces.iter().map(arr).collect(),
+                status: r.forces.status.to_string(),
+                solve_time_s: if self.log_solve_time {
+                    r.forces.solve_time_s
+                } else {
+                    0.0
+                },
+            },
+        )?;
+        if let Some(m) = obs.marker {
+            if self.last_marker != Some(m) {
+                log.write(self.marker, t, &Pose::from_isometry(t, &m))?;
+                log.write(
+                    self.tf,
+                    t,
+                    &FrameTransforms {
+                        transforms: vec![
+                            FrameTransform::new(t, "palm", "object_marker", &m),
+                            FrameTransform::new(t, "palm", "virtual_frame", r.frame),
+                        ],
+                    },
+                )?;
+                self.last_marker = Some(m);
+            }
+        }
+        if r.tick.is_multiple_of(self.log_every) {
+            log.write(
+                self.joints,
+                t,
+                &JointState {
+                    t,
+                    name: self.joint_names.clone(),
+                    position: obs.q.iter().copied().collect(),
+                    velocity: obs.qd.iter().copied().collect(),
+                    effort: Vec::new(),
+                },
+            )?;
+            log.write(self.virt, t, &Pose::from_isometry(t, r.frame))?;
+            if let Some(x) = &r.truth {
+                log.write(self.truth, t, &Pose::from_isometry(t, x))?;
+            }
+            if let Some(d) = r.desired_object {
+                log.write(self.desired, t, &Pose::from_isometry(t, d))?;
+            }
+        }
+        Ok(())
+    }
+}
+
+fn arr(v: &Vector3<f64>) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+/// Virtual frame, fingertips and marker pose at the start of the task.
+struct TaskStart(Isometry3<f64>, Vec<Point3<f64>>, Isometry3<f64>);
+
+impl TaskStart {
+    /// The fingertip targets and the desired object pose when the demonstrated motion has gone from
+    /// `demo_start` to `demo_now`, re-based on the task's start.
+    fn desired(
+        &self,
+        demo_start: &Isometry3<f64>,
+        demo_now: &Isometry3<f64>,
+    ) -> (Vec<Point3<f64>>, Option<Isometry3<f64>>) {
+        let TaskStart(xs, tips_s, ms) = self;
+        let xd = apply_offset(xs, &offset_between(demo_start, demo_now));
+        let desired_object = xd * xs.inverse() * ms;
+        (tip_targets(xs, tips_s, &xd), Some(desired_object))
+    }
+}
+
+#[derive(Clone, Copy)]
+enum Phase {
+    Hold,
+    Lift { t0: f64 },
+    Settle,
+    Task,
+}
+
+impl Phase {
+    /// The phase at time `t`, `elapsed` into this one; `None` when the task is over.
+    fn next(self, elapsed: f64, t: f64, params: &ManipulateParams) -> Option<Phase> {
+        match self {
+            Phase::Hold if elapsed >= params.hold_s => Some(Phase::Lift { t0: t }),
+            Phase::Lift { .. } if elapsed >= params.lift_s => Some(Phase::Settle),
+            Phase::Settle if elapsed >= params.settle_s => Some(Phase::Task),
+            Phase::Task if elapsed >= params.duration => None,
+            _ => Some(self),
+        }
+    }
+
+    /// The external wrench the grasp forces carry at `t` (the object's weight `weight`, entering over the
+    /// lift) and the arm's height (m).
+    fn load(self, t: f64, weight: &Vector6<f64>, params: &ManipulateParams) -> (Vector6<f64>, f64) {
+        match self {
+            Phase::Hold => (Vector6::zeros(), 0.0),
+            Phase::Lift { t0 } => {
+                let s = ((t - t0) / params.lift_s).clamp(0.0, 1.0);
+                (weight * s, params.lift_height * s)
+            }
+            Phase::Settle | Phase::Task => (*weight, params.lift_height),
+        }
+    }
+}
+
+impl Phase {
+    fn name(&self) -> &'static str {
+        match self {
+            Phase::Hold => "hold",
+            Phase::Lift { .. } => "lift",
+            Phase::Settle => "settle",
+            Phase::Task => "task",
+        }
+    }
+}
+
+/// Runs a manipulation on a pre-grasped `hand`: hold, lift, task (the `dmp` reproduced from the virtual
+/// frame at the start of the task), logging to `log`. What the hand knows of itself decides the rest: on a
+/// hand whose joint ranges bind ([`JointLimits::Physical`]) the method's fingertip targets are kept inside
+/// them ([`super::limit_to_workspace`]); gravity comes from [`crate::hand::HandSensors::gravity_palm`] where the hand
+/// knows it (else `params.gravity_palm`); the true object pose is logged where the hand knows it.
+/// Errors only for invalid input or a log that cannot be written; a lost
+/// object is an [`Outcome`] with `failed = true`, also written to the log's `hx.outcome` record.
+pub fn manipulate<H: Hand + ?Sized>(
+    hand: &mut H,
+    forces: &mut GraspForces,
+    dmp: &PoseDmp,
+    params: &ManipulateParams,
+    log: &mut LogWriter,
+) -> Result<Outcome> {
+    let layout = hand.layout().clone();
+    let dt = layout.dt;
+    let log_every = ((1.0 / params.log_rate) / dt).round().max(1.0) as usize;
+    let mut ch = Channels::new(log, layout.joints.clone(), log_every, params.log_solve_time)?;
+    let obs0 = hand.observe();
+    let tips0 = obs0.tips.clone();
+    let mut frame = virtual_frame(&tips0, Centre::MidRange)?;
+    let marker0 = obs0.marker;
+    let gravity = hand.gravity_palm().unwrap_or(params.gravity_palm);
+    let weight = weight_wrench(params.mass, &gravity);
+    let workspace = hand
+        .kinematics()
+        .filter(|k| k.limits == JointLimits::Physical)
+        .map(|k| k.model.clone());
+
+    // The desired virtual frame trajectory, demonstrated motion re-based on the task's start (set later).
+    let goal = match &params.goal_offset {
+        Some(off) => apply_offset(&dmp.goal, off),
+        None => dmp.goal,
+    };
+    let rollout = dmp.rollout(&dmp.start, &goal, params.duration, 1.0 / dt);
+    let mut outcome = Outcome::started(obs0.t);
+    let mut solve_sum = 0.0;
+    let mut phase = Phase::Hold;
+    let mut phase_start = obs0.t;
+    let mut task_start: Option<TaskStart> = None;
+    let mut lost_since: Option<f64> = None;
+    let mut tick = 0usize;
+    let events = ch.events;
+    let event = |log: &mut LogWriter, t: f64, stage: &str, kind: &str, data: serde_json::Value| {
+        log.write(
+            events,
+            t,
+            &Event {
+                t,
+                stage: stage.to_string(),
+                kind: kind.to_string(),
+                finger: None,
+                data,
+            },
+        )
+    };
+    event(log, obs0.t, "hold", "start", serde_json::Value::Null)?;
+
+    loop {
+        let obs: Observation = hand.observe();
+        let t = obs.t;
+        // Phase transitions.
+        let Some(next) = phase.next(t - phase_start, t, params) else {
+            event(log, t, "task", "end", serde_json::Value::Null)?;
+            break;
+        };
+        if next.name() != phase.name() {
+            event(log, t, phase.name(), "end", serde_json::Value::Null)?;
+            event(log, t, next.name(), "start", serde_json::Value::Null)?;
+            phase_start = t;
+            if let Phase::Task = next {
+                // The task starts from the virtual frame and marker pose the hand holds now.
+                let m = obs.marker.or(marker0).unwrap_or(frame);
+                task_start = Some(TaskStart(frame, obs.tips.clone(), m));
+            }
+        }
+        phase = next;
+
+        if let Ok(f) = virtual_frame(&obs.tips, Centre::MidRange) {
+            frame = f;
+        }
+        // The desired virtual frame and fingertip targets of this tick.
+        let (targets, desired_object) = match (&phase, &task_start) {
+            (Phase::Task, Some(start)) => {
+                let k = (((t - phase_start) / dt).round() as usize).min(rollout.poses.len() - 1);
+                start.desired(&dmp.start, &rollout.poses[k])
+            }
+            _ => (tips0.clone(), None),
+        };
+        let mut targets = forces.position_targets(&obs.tips, &targets);
+        if let (Some(model), GraspForces::Gfo { .. }) = (&workspace, &*forces) {
+            targets = limit_to_workspace(model, &obs.q, &obs.tips, &targets);
+        }
+        let (w_ext, arm) = phase.load(t, &weight, params);
+        let tf = forces.forces(&obs.tips, &frame, &w_ext)?;
+        *outcome.statuses.entry(tf.status.to_string()).or_insert(0) += 1;
+        solve_sum += tf.solve_time_s;
+        outcome.solve_time_max_s = outcome.solve_time_max_s.max(tf.solve_time_s);
+
+        let truth = if tick.is_multiple_of(log_every) {
+            hand.true_object_pose()
+        } else {
+            None
+        };
+        ch.tick(
+            log,
+            &TickRecord {
+                t,
+                tick,
+                obs: &obs,
+                forces: &tf,
+                frame: &frame,
+                desired_object: desired_object.as_ref(),
+                truth,
+            },
+        )?;
+
+        // Is the object lost?
+        if let Some(reason) = loss_reason(
+            &obs,
+            params,
+            &mut lost_since,
+            desired_object.or(marker0),
+            &phase,
+        ) {
+            outcome.failed = true;
+            outcome.reason = Some(reason);
+        }
+        if outcome.failed {
+            event(
+                log,
+                t,
+                phase.name(),
+                "failure",
+                serde_json::json!({"reason": outcome.reason}),
+            )?;
+            break;
+        }
+
+        hand.command(&Command {
+            tip_forces: Some(tf.forces),
+            tip_targets: Some(targets),
+            gravity_compensation: true,
+            arm_height: Some(arm),
+            ..Default::default()
+        })?;
+        if !hand.advance()? {
+            break;
+        }
+        tick += 1;
+    }
+    outcome.ticks = tick;
+    outcome.end_time = hand.observe().t;
+    outcome.solve_time_mean_s = if tick > 0 {
+        solve_sum / tick as f64
+    } else {
+        0.0
+    };
+    log.metadata(OUTCOME_METADATA, outcome.metadata())?;
+    Ok(outcome)
+}
+
+impl Outcome {
+    /// A run that has not failed yet, at `t`.
+    fn started(t: f64) -> Outcome {
+        Outcome {
+            failed: false,
+            reason: None,
+            ticks: 0,
+            end_time: t,
+            statuses: BTreeMap::new(),
+            solve_time_mean_s: 0.0,
+            solve_time_max_s: 0.0,
+        }
+    }
+
+    /// The run log's `hx.outcome` record: `outcome`, `failure_reason`, `ticks.<status>`.
+    fn metadata(&self) -> BTreeMap<String, String> {
+        let mut m = BTreeMap::new();
+        m.insert(
+            "outcome".to_string(),
+            if self.failed { "failure" } else { "success" }.to_string(),
+        );
+        if let Some(r) = &self.reason {
+            m.insert("failure_reason".to_string(), r.clone());
+        }
+        for (k, v) in &self.statuses {
+            m.insert(format!("ticks.{k}"), v.to_string());
+        }
+        m
+    }
+}
+
+/// Why the object counts as lost at this tick, if it does: fewer than `min_fingers_in_touch` fingers in
+/// touch for longer than `lost_touch_s` (`lost_since` tracks since when), or the tracked object further than
+/// `max_object_error` from `expected`, where the hand should hold it (carried by the palm until the task,
+/// then the desired pose).
+fn loss_reason(
+    obs: &Observation,
+    params: &ManipulateParams,
+    lost_since: &mut Option<f64>,
+    expected: Option<Isometry3<f64>>,
+    phase: &Phase,
+) -> Option<String> {
+    let t = obs.t;
+    let in_touch = obs.touch.iter().filter(|&&b| b).count();
+    if in_touch < params.min_fingers_in_touch {
+        let since = *lost_since.get_or_insert(t);
+        if t - since > params.lost_touch_s {
+            return Some(format!(
+                "fewer than {} fingers in touch for more than {} s (at t = {:.3} s, {} phase)",
+                params.min_fingers_in_touch,
+                params.lost_touch_s,
+                t,
+                phase.name()
+            ));
+        }
+    } else {
+        *lost_since = None;
+    }
+    let (m, e) = (obs.marker?, expected?);
+    let d = (m.translation.vector - e.translation.vector).norm();
+    (d > params.max_object_error).then(|| {
+        format!(
+            "object lost: tracked {:.1} cm from where the hand should hold it (limit {:.1} cm) at t = {:.3} s, {} phase",
+            d * 100.0,
+            params.max_object_error * 100.0,
+            t,
+            phase.name()
+        )
+    })
+}
+
+/// Default initial spring force per finger of the baseline, in object weights: 3 W lifts every object of
+/// `data/objects` in the nominal case (1 W, the `hx::grasp` default, does not lift obj1 at all), so the
+/// baseline is a working grasp, as the paper's hand-tuned springs were.
+pub const DEFAULT_VSF_SQUEEZE_PER_WEIGHT: f64 = 3.0;
+
+/// Which grasp forces a simulated run uses.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Method {
+    /// The method: GFO informed by this contact model file.
+    Exploration(std::path::PathBuf),
+    /// The baseline: virtual springs.
+    Baseline,
+}
+
+impl Method {
+    /// `exploration` or `baseline` (the run log's `method`).
+    pub fn name(&self) -> &'static str {
+        match self {
+            Method::Exploration(_) => "exploration",
+            Method::Baseline => "baseline",
+        }
+    }
+}
+
+/// Task name from a DMP file name: `task2.dmp.json` -> `task2`.
+pub fn task_name(dmp: &std::path::Path) -> String {
+    let name = dmp
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    name.trim_end_matches(".json")
+        .trim_end_matches(".dmp")
+        .to_string()
+}

@@ -1,0 +1,132 @@
+//! Probes (extension): the fingers that did not slip in stage 1, the thumb among them, are tilted away from
+//! their centre-bound direction until they slip, which gives their normals by eq. 2.
+
+use super::math;
+use super::params::PROBE_AZIMUTHS;
+use super::procedure::{Explorer, Findings};
+use super::trace::stage1_outcome;
+use crate::error::Result;
+use crate::hand::Hand;
+use nalgebra::Vector3;
+
+/// The probe direction: `f_c` tilted by `tilt` toward the azimuth `azimuth` about it (rad). The azimuth is
+/// measured from `e1 = f_c x a`, `a` the palm axis least aligned with `f_c`, toward `e2 = f_c x e1`.
+pub fn probe_direction(f_c: &Vector3<f64>, tilt: f64, azimuth: f64) -> Vector3<f64> {
+    let f = f_c.normalize();
+    let axes = [Vector3::x(), Vector3::y(), Vector3::z()];
+    let a = axes
+        .iter()
+        .min_by(|p, q| f.dot(p).abs().total_cmp(&f.dot(q).abs()))
+        .copied()
+        .unwrap_or_else(Vector3::x);
+    let e1 = f.cross(&a).normalize();
+    let e2 = f.cross(&e1);
+    (f * tilt.cos() + (e1 * azimuth.cos() + e2 * azimuth.sin()) * tilt.sin()).normalize()
+}
+
+impl<H: Hand + ?Sized> Explorer<'_, H> {
+    /// The probe tilt: `probe_tilt_factor` times the smallest stage-1 slip angle, at most `probe_tilt_max`;
+    /// with the cone searched first, at most the measured cone (median of the searched fingers' smallest
+    /// slipping angles, the lower middle, which bounds the cone from above) plus `probe_cone_margin`.
+    pub(super) fn probe_tilt(&self, fd: &Findings, cone_first: bool) -> f64 {
+        let n = self.n;
+        let theta_min = (0..n)
+            .filter(|&i| fd.slip1[i])
+            .map(|i| math::angle_between(&fd.f_c[i], &fd.normals[i]))
+            .fold(f64::INFINITY, f64::min);
+        let mut tilt = (self.p.probe_tilt_factor * theta_min).min(self.p.probe_tilt_max);
+        if let (true, Some(margin)) = (cone_first, self.p.probe_cone_margin) {
+            let mut alphas: Vec<f64> = (0..n)
+                .filter(|&i| fd.searched_first[i])
+                .map(|i| {
+                    let theta = math::angle_between(&fd.f_c[i], &fd.normals[i]);
+                    let angles = math::search_angles(theta, &fd.online[i].2, self.p.search_steps);
+                    let h: Vec<(f64, bool)> = angles
+                        .iter()
+                        .copied()
+                        .zip(fd.online[i].2.iter().copied())
+                        .collect();
+                    math::min_slip_angle(theta, &h)
+                })
+                .collect();
+            alphas.sort_by(f64::total_cmp);
+            if let Some(a) = alphas.get(alphas.len().saturating_sub(1) / 2) {
+                tilt = tilt.min(a + margin);
+            }
+        }
+        tilt
+    }
+
+    /// Probes (extension): tilts the force of each finger that did not slip in stage 1 (the thumb too with
+    /// `probe_thumb`) away from its centre-bound direction, at the azimuths in turn, until it slips; the slip
+    /// gives its normal by eq. 2.
+    pub(super) fn probes(&mut self, fd: &mut Findings, cone_first: bool) -> Result<()> {
+        let n = self.n;
+        let thumb = self.thumb;
+        let names = self.hand.layout().fingers.clone();
+        let tilt = self.probe_tilt(fd, cone_first);
+        let mut targets: Vec<usize> = (0..n).filter(|&i| !fd.slip1[i] && i != thumb).collect();
+        if self.p.probe_thumb {
+            targets.push(thumb);
+        }
+        let mut index = 0;
+        for &j in &targets {
+            let anchors = self.anchors_for(&[j]);
+            let refs = self.regrasp_refs(&[j], &anchors);
+            for az in PROBE_AZIMUTHS.iter().take(self.p.probe_azimuths) {
+                let d = probe_direction(&fd.f_c[j], tilt, az.to_radians());
+                let mut dirs = fd.normals.clone();
+                dirs[j] = d;
+                let fcj = fd.f_c[j];
+                let safe = move |_: usize, s: &Vector3<f64>| {
+                    stage1_outcome(&d, Some(*s)).map(|o| o.1).unwrap_or(fcj)
+                };
+                let before = self.obs.tips.clone();
+                let s = self.trial(
+                    "probe",
+                    index,
+                    dirs,
+                    &[j],
+                    &anchors,
+                    self.p.trial_hold_s,
+                    false,
+                    &safe,
+                )?;
+                index += 1;
+                let got = stage1_outcome(&d, s[j]);
+                if let Some((_, nrm)) = got {
+                    fd.normals[j] = nrm;
+                    self.normals[j] = Some(nrm);
+                    fd.probed[j] = true;
+                    fd.search_ref[j] = d;
+                }
+                if j == thumb || self.p.regrasp_local {
+                    // the thumb slid: back to its point before the probe, the others hold; it
+                    // presses along f_c again (see stage 2)
+                    let mut press = fd.normals.clone();
+                    press[thumb] = fd.f_c[thumb];
+                    self.regrasp_to("probe", &press, &anchors, &before)?;
+                } else {
+                    self.regrasp("probe", &fd.normals, &refs)?;
+                }
+                self.say(
+                    "probe",
+                    format!(
+                        "{} tilted {:.1} deg at azimuth {az:.0} deg: {}",
+                        names[j],
+                        tilt.to_degrees(),
+                        if got.is_some() {
+                            "slipped, normal estimated"
+                        } else {
+                            "no slip"
+                        }
+                    ),
+                );
+                if got.is_some() {
+                    break;
+                }
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,422 @@
+//! The exploration procedure (Alg. 1-2) driving any [`Hand`]: the explorer's state, its tick (command, step,
+//! record, safety checks), the balanced forces of eq. 6, and the order of the stages ([`super::stage1`],
+//! [`super::probe`], [`super::stage2`], with [`super::trial`] and [`super::regrasp`] between them).
+
+use super::estimate::estimate;
+use super::math;
+use super::model::{ContactModel, GroundTruth};
+use super::params::ExploreParams;
+use super::trace::*;
+use crate::error::{Error, Result};
+use crate::hand::{Command, Hand, HandSensors, Observation};
+use nalgebra::{Point3, Vector3};
+use serde_json::json;
+
+/// A progress report: one per stage (and per stage-2 trial).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Progress {
+    /// `"stage1"`, `"stage2"` or `"explore"`.
+    pub stage: String,
+    /// What happened, for a human.
+    pub message: String,
+}
+
+/// The result of an exploration.
+#[derive(Debug, Clone)]
+pub struct Exploration {
+    /// The contact model (built from `trace` by [`estimate`]).
+    pub model: ContactModel,
+    /// Everything observed, commanded and decided (what the log holds).
+    pub trace: Trace,
+}
+
+pub(super) struct Explorer<'a, H: Hand + ?Sized> {
+    pub(super) hand: &'a mut H,
+    pub(super) p: &'a ExploreParams,
+    pub(super) trace: &'a mut Trace,
+    pub(super) progress: &'a mut dyn FnMut(&Progress),
+    pub(super) n: usize,
+    pub(super) thumb: usize,
+    pub(super) obs: Observation,
+    pub(super) sample: TipSample,
+    pub(super) init: Vec<Point3<f64>>,
+    pub(super) marker0: Option<nalgebra::Isometry3<f64>>,
+    pub(super) thumb0: Point3<f64>,
+    pub(super) lost_since: Vec<Option<f64>>,
+    /// Each finger's normal estimate once it has one (from a stage-1 slip or a probe).
+    pub(super) normals: Vec<Option<Vector3<f64>>>,
+    /// The next trial repeats a guarded one (event field `repeat`).
+    pub(super) repeat: bool,
+    /// The last trial was ended by the motion guard.
+    pub(super) guarded: bool,
+}
+
+fn sample_of(o: &Observation) -> TipSample {
+    TipSample {
+        t: o.t,
+        position: o.tips.iter().map(|p| arr(&p.coords)).collect(),
+        force: o.forces.iter().map(arr).collect(),
+        touch: o.touch.clone(),
+    }
+}
+
+/// Runs the whole exploration (stage 1 then stage 2) on `hand`, which must already hold the object with
+/// every finger in touch. `object` names the object in the model; the hand's ground truth at the start, where
+/// it knows it (a simulator: [`HandSensors::true_contact_normals`], [`HandSensors::true_mu`]), is recorded
+/// and the model's errors computed against it. `trace` receives every observation, command and
+/// event, also when the exploration fails (so the log of a failed run can be written); the model is
+/// returned only on success.
+pub fn explore_into<H: Hand + ?Sized>(
+    hand: &mut H,
+    params: &ExploreParams,
+    object: &str,
+    trace: &mut Trace,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<ContactModel> {
+    params.validate()?;
+    let layout = hand.layout().clone();
+    let n = layout.fingers.len();
+    let thumb = layout.thumb;
+    if n < 2 || thumb >= n {
+        return Err(Error::invalid_found(
+            "hand layout",
+            "fingers",
+            "at least 2 fingers and a thumb among them",
+            format!("{n} fingers, thumb {thumb}"),
+        ));
+    }
+    let truth = ground_truth_of(&*hand);
+    if let Some(g) = &truth {
+        g.validate("ground truth", n)?;
+    }
+    let obs = hand.observe();
+    if obs.tips.len() != n || obs.touch.len() != n || obs.forces.len() != n {
+        return Err(Error::invalid_found(
+            "hand observation",
+            "tips",
+            format!("{n} fingertips"),
+            obs.tips.len(),
+        ));
+    }
+    if let Some(i) = obs.touch.iter().position(|t| !t) {
+        return Err(Error::failed(format!(
+            "exploration needs every finger in touch at the start; {} is not",
+            layout.fingers[i]
+        )));
+    }
+    let sample = sample_of(&obs);
+    let mut ex = Explorer {
+        n,
+        thumb,
+        init: obs.tips.clone(),
+        marker0: obs.marker,
+        thumb0: obs.tips[thumb],
+        lost_since: vec![None; n],
+        normals: vec![None; n],
+        repeat: false,
+        guarded: false,
+        sample,
+        obs,
+        hand,
+        p: params,
+        trace,
+        progress,
+    };
+    ex.record_obs();
+    ex.event(
+        "explore",
+        "start",
+        None,
+        serde_json::to_value(StartData {
+            object: object.to_string(),
+            fingers: layout.fingers.clone(),
+            thumb,
+            mode: params.mode.name().into(),
+            search_steps: params.search_steps,
+            slip_threshold: Some(params.slip_threshold),
+            settle_s: Some(params.settle_s),
+            sensed_friction: Some(params.sensed_friction),
+            stage1_rounds: Some(params.stage1_rounds),
+            rigid_reference: Some(params.rigid_reference),
+            probe: Some(params.probe),
+        })
+        .map_err(|e| Error::failed(format!("start event: {e}")))?,
+    );
+    if let Some(g) = &truth {
+        ex.event(
+            "explore",
+            "ground_truth",
+            None,
+            serde_json::to_value(g).map_err(|e| Error::failed(format!("truth event: {e}")))?,
+        );
+    }
+    let r = ex.run();
+    if let Err(e) = &r {
+        let reason = e.to_string();
+        ex.event("explore", "abort", None, json!({ "reason": reason }));
+        return Err(Error::failed(format!("exploration stopped: {reason}")));
+    }
+    ex.event("explore", "end", None, json!({}));
+    let model = estimate(ex.trace, &params.judge(), "exploration")?;
+    let online = r?;
+    // The online decisions and the model come from the same function: a mismatch is a bug.
+    for (i, f) in model.fingers.iter().enumerate() {
+        let got: Vec<bool> = f.search.iter().map(|s| s.slipped).collect();
+        if f.slipped_stage1 != online[i].0 || f.probe.is_some() != online[i].1 || got != online[i].2
+        {
+            return Err(Error::failed(format!(
+                "internal: online slip decisions of {} differ from the estimate",
+                f.name
+            )));
+        }
+    }
+    (ex.progress)(&Progress {
+        stage: "explore".into(),
+        message: format!(
+            "done in {:.2} s sim time (stage 1 {:.2} s, probes {:.2} s, stage 2 {:.2} s, {} trials), mu = {}",
+            model.duration.total_s,
+            model.duration.stage1_s,
+            model.duration.probe_s,
+            model.duration.stage2_s,
+            model.trials,
+            model
+                .mu
+                .map(|m| format!("{m:.3}"))
+                .unwrap_or_else(|| "unknown (no slip)".into())
+        ),
+    });
+    Ok(model)
+}
+
+/// [`explore_into`] with a fresh trace, returned with the model.
+pub fn explore<H: Hand + ?Sized>(
+    hand: &mut H,
+    params: &ExploreParams,
+    object: &str,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<Exploration> {
+    let mut trace = Trace::default();
+    let model = explore_into(hand, params, object, &mut trace, progress)?;
+    Ok(Exploration { model, trace })
+}
+
+/// The hand's ground truth at the contacts, where it knows it: inward unit normals and mu.
+fn ground_truth_of<H: HandSensors + ?Sized>(hand: &H) -> Option<GroundTruth> {
+    let normals = hand
+        .true_contact_normals()?
+        .into_iter()
+        .collect::<Option<Vec<_>>>()?;
+    let mu = hand.true_mu()?;
+    Some(GroundTruth {
+        normals: normals
+            .iter()
+            .map(|n| {
+                let n = -n.normalize();
+                [n.x, n.y, n.z]
+            })
+            .collect(),
+        mu,
+    })
+}
+
+/// The virtual frame origin (eq. 1, mid-range) of the contacts: the target of the centre-bound forces and
+/// the reference point of the balanced wrench.
+pub(super) fn centre_of(tips: &[Point3<f64>]) -> Result<Point3<f64>> {
+    let f = crate::frame::virtual_frame(tips, crate::frame::Centre::MidRange)?;
+    Ok(Point3::from(f.translation.vector))
+}
+
+/// Per finger: (slipped in stage 1, a probe slipped, stage-2 slip outcomes).
+pub(super) type Online = Vec<(bool, bool, Vec<bool>)>;
+
+/// What the stages have found so far, per finger.
+pub(super) struct Findings {
+    /// Centre-bound directions toward the virtual frame origin (Alg. 1).
+    pub(super) f_c: Vec<Vector3<f64>>,
+    /// Normal estimates: `f_c` until a stage-1 slip or a probe gives one (eq. 2).
+    pub(super) normals: Vec<Vector3<f64>>,
+    /// Slipped in stage 1.
+    pub(super) slip1: Vec<bool>,
+    /// A probe slipped.
+    pub(super) probed: Vec<bool>,
+    /// Searched before the probes (cone first).
+    pub(super) searched_first: Vec<bool>,
+    /// Reference direction of each finger's stage-2 search: `f_c`, or the probe direction that slipped.
+    pub(super) search_ref: Vec<Vector3<f64>>,
+    /// The online decisions.
+    pub(super) online: Online,
+    /// Index of the next stage-2 trial.
+    pub(super) index2: usize,
+}
+
+impl<H: Hand + ?Sized> Explorer<'_, H> {
+    pub(super) fn event(
+        &mut self,
+        stage: &str,
+        kind: &str,
+        finger: Option<usize>,
+        data: serde_json::Value,
+    ) {
+        self.trace.events.push(EventRecord {
+            t: self.obs.t,
+            stage: stage.into(),
+            kind: kind.into(),
+            finger,
+            data,
+        });
+    }
+
+    pub(super) fn say(&mut self, stage: &str, message: String) {
+        (self.progress)(&Progress {
+            stage: stage.into(),
+            message,
+        });
+    }
+
+    pub(super) fn record_obs(&mut self) {
+        self.trace.tips.push(self.sample.clone());
+        if let Some(m) = &self.obs.marker {
+            let q = m.rotation.quaternion();
+            self.trace.markers.push(MarkerSample {
+                t: self.obs.t,
+                position: arr(&m.translation.vector),
+                orientation: [q.i, q.j, q.k, q.w],
+            });
+        }
+    }
+
+    /// Commands, advances one period, observes, records and checks safety.
+    pub(super) fn step(&mut self, cmd: &Command, status: &str) -> Result<()> {
+        let forces = cmd
+            .tip_forces
+            .clone()
+            .unwrap_or_else(|| vec![Vector3::zeros(); self.n]);
+        self.trace.commands.push(CommandSample {
+            t: self.obs.t,
+            force: forces.iter().map(arr).collect(),
+            status: status.into(),
+        });
+        self.hand.command(cmd)?;
+        if !self.hand.advance()? {
+            return Err(Error::failed("the hand stopped (no more data)"));
+        }
+        let obs = self.hand.observe();
+        if obs.tips.len() != self.n || obs.touch.len() != self.n || obs.forces.len() != self.n {
+            return Err(Error::failed(format!(
+                "the hand reported {} fingertips, expected {}",
+                obs.tips.len(),
+                self.n
+            )));
+        }
+        if obs
+            .tips
+            .iter()
+            .any(|p| !p.coords.iter().all(|v| v.is_finite()))
+        {
+            return Err(Error::failed(
+                "the hand reported a non-finite fingertip position",
+            ));
+        }
+        self.obs = obs;
+        self.sample = sample_of(&self.obs);
+        self.record_obs();
+        self.safety()
+    }
+
+    pub(super) fn safety(&mut self) -> Result<()> {
+        let t = self.obs.t;
+        for i in 0..self.n {
+            if self.obs.touch[i] {
+                self.lost_since[i] = None;
+            } else {
+                let since = *self.lost_since[i].get_or_insert(t);
+                if t - since >= self.p.touch_grace_s {
+                    return Err(Error::failed(format!(
+                        "finger {} lost touch at t = {since:.3} s",
+                        self.hand.layout().fingers[i]
+                    )));
+                }
+            }
+        }
+        let moved = match (&self.marker0, &self.obs.marker) {
+            (Some(m0), Some(m)) => (m.translation.vector - m0.translation.vector).norm(),
+            _ => (self.obs.tips[self.thumb] - self.thumb0).norm(),
+        };
+        if moved > self.p.max_object_displacement {
+            return Err(Error::failed(format!(
+                "the object moved {:.1} mm (limit {:.1} mm) at t = {t:.3} s",
+                moved * 1e3,
+                self.p.max_object_displacement * 1e3
+            )));
+        }
+        Ok(())
+    }
+
+    /// True when `dir` is finger `i`'s normal estimate (it presses along it).
+    pub(super) fn along_normal(&self, i: usize, dir: &Vector3<f64>) -> bool {
+        self.normals[i].is_some_and(|n| math::angle_between(&n, dir) < 1e-9)
+    }
+
+    /// Balanced forces (eq. 6) along `dirs`; a finger flagged in `low` (pressing along its normal) has
+    /// the lower bound `force_min_normal` instead of `force_min`.
+    pub(super) fn balanced(
+        &self,
+        dirs: &[Vector3<f64>],
+        low: &[bool],
+    ) -> Result<Vec<Vector3<f64>>> {
+        let c = centre_of(&self.obs.tips)?;
+        let mut rel: Vec<Vector3<f64>> = self.obs.tips.iter().map(|p| p - c).collect();
+        if self.p.torque_lever {
+            // the torque in units of force at the contacts' mean lever arm (see `torque_lever`)
+            let l = (rel.iter().map(|r| r.norm_squared()).sum::<f64>() / rel.len() as f64).sqrt();
+            if l > 1e-6 {
+                for r in rel.iter_mut() {
+                    *r /= l;
+                }
+            }
+        }
+        let lows: Vec<f64> = (0..self.n)
+            .map(|i| {
+                if low.get(i).copied().unwrap_or(false) {
+                    self.p.force_min_normal.min(self.p.force_min)
+                } else {
+                    self.p.force_min
+                }
+            })
+            .collect();
+        if lows.iter().all(|&l| l == self.p.force_min) {
+            let b = crate::grasp::balance(dirs, &rel, self.p.force_min, self.p.force_max)?;
+            return Ok(b.forces);
+        }
+        math::balance_bounded(dirs, &rel, &lows, self.p.force_max)
+            .ok_or_else(|| Error::failed("internal: force balancing failed"))
+    }
+
+    /// The whole procedure: stage 1, then (extensions) the cone of the stage-1 slippers and the probes, then
+    /// stage 2. Returns the online decisions, checked against the estimate afterwards.
+    pub(super) fn run(&mut self) -> Result<Online> {
+        let mut fd = self.stage1()?;
+        // Cone first (extension): search the stage-1 slippers before the probes, so the probes can be
+        // tilted just past the measured cone instead of by the (larger) stage-1 slip angle.
+        let cone_first = self.p.probe && self.p.probe_cone_margin.is_some();
+        if cone_first {
+            self.search_stage1_slippers(&mut fd)?;
+        }
+        if self.p.probe {
+            self.probes(&mut fd, cone_first)?;
+        }
+        self.stage2(&mut fd)?;
+        Ok(fd.online)
+    }
+}
+
+/// The names of fingers `v` for a progress line, `none` when empty.
+pub(super) fn finger_list(names: &[String], v: &[usize]) -> String {
+    if v.is_empty() {
+        return "none".to_string();
+    }
+    v.iter()
+        .map(|&i| names[i].as_str())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
