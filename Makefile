@@ -2,7 +2,7 @@
 CARGO ?= cargo
 HX = target/release/hx
 
-.PHONY: build release test fmt fmt-check clippy bench demo demos experiment clean
+.PHONY: build release test test-fast fmt fmt-check clippy bench demo demos experiment clean
 
 build:
 	$(CARGO) build
@@ -19,10 +19,17 @@ fmt-check:
 clippy:
 	$(CARGO) clippy --all-targets -- -D warnings
 
-# fmt check, clippy with warnings denied, all tests.
+# fmt check, clippy with warnings denied, all tests (unit, integration, doc); the benches are compiled, not run
+# (`make bench` runs them).
 test: fmt-check clippy
-	$(CARGO) test --all-targets
+	$(CARGO) test --lib --bins --tests
+	$(CARGO) test --benches --no-run
 	$(CARGO) test --doc
+
+# The quick path while developing: unit tests and the integration tests that simulate no physics.
+FAST_TESTS = --test frame --test grasp --test hand --test log --test dmp --test eval --test explore
+test-fast:
+	$(CARGO) test --lib $(FAST_TESTS)
 
 bench:
 	$(CARGO) bench

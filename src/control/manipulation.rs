@@ -301,6 +301,7 @@ pub fn manipulate<H: Hand + ?Sized>(
     let dt = layout.dt;
     let log_every = ((1.0 / params.log_rate) / dt).round().max(1.0) as usize;
     let mut ch = Channels::new(log, layout.joints.clone(), log_every, params.log_solve_time)?;
+    let events = ch.events;
     let obs0 = hand.observe();
     let tips0 = obs0.tips.clone();
     let mut frame = virtual_frame(&tips0, Centre::MidRange)?;
@@ -325,19 +326,8 @@ pub fn manipulate<H: Hand + ?Sized>(
     let mut task_start: Option<TaskStart> = None;
     let mut lost_since: Option<f64> = None;
     let mut tick = 0usize;
-    let events = ch.events;
     let event = |log: &mut LogWriter, t: f64, stage: &str, kind: &str, data: serde_json::Value| {
-        log.write(
-            events,
-            t,
-            &Event {
-                t,
-                stage: stage.to_string(),
-                kind: kind.to_string(),
-                finger: None,
-                data,
-            },
-        )
+        log.write(events, t, &Event::new(t, stage, kind, data))
     };
     event(log, obs0.t, "hold", "start", serde_json::Value::Null)?;
 

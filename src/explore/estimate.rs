@@ -7,7 +7,7 @@ use super::math;
 use super::model::*;
 use super::trace::{
     arr, is_reference, pt, reading_slips, refined_slip, sensed_slip_angle, stage1_outcome, v3,
-    EventRecord, JudgeParams, MarkerSample, StartData, TipSample, Trace,
+    Event, Fingertips, JudgeParams, Pose, StartData, Trace,
 };
 use crate::error::{Error, Result};
 use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
@@ -103,7 +103,7 @@ pub fn reestimate_trace(
 }
 
 /// The `explore` `start` event and what it carries.
-fn start_data<'t>(trace: &'t Trace, src: &str) -> Result<(&'t EventRecord, StartData)> {
+fn start_data<'t>(trace: &'t Trace, src: &str) -> Result<(&'t Event, StartData)> {
     let start = trace
         .events
         .iter()
@@ -234,7 +234,7 @@ pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactMode
 
 /// Checks the stream against the start event's `n` fingers: not aborted, ended, readings of `n` fingers
 /// with finite positions. Returns the `explore` `end` event.
-fn check_stream<'t>(trace: &'t Trace, src: &str, n: usize) -> Result<&'t EventRecord> {
+fn check_stream<'t>(trace: &'t Trace, src: &str, n: usize) -> Result<&'t Event> {
     if let Some(a) = trace.events.iter().find(|e| e.kind == "abort") {
         return Err(Error::failed(format!(
             "{src}: the exploration was aborted at t = {:.3} s: {}",
@@ -573,7 +573,7 @@ pub fn overall_mu(fingers: &[FingerModel]) -> Option<f64> {
     math::median_lower(&mus)
 }
 
-fn marker_iso(m: &MarkerSample) -> Isometry3<f64> {
+fn marker_iso(m: &Pose) -> Isometry3<f64> {
     let q = m.orientation;
     Isometry3::from_parts(
         Translation3::new(m.position[0], m.position[1], m.position[2]),
@@ -583,7 +583,7 @@ fn marker_iso(m: &MarkerSample) -> Isometry3<f64> {
 
 /// Object displacement relative to its pose at `t0`, from the marker if there is one, else the thumb tip.
 fn displacement(trace: &Trace, thumb: usize, t0: f64, t1: f64) -> Displacement {
-    let ms: Vec<&MarkerSample> = trace
+    let ms: Vec<&Pose> = trace
         .markers
         .iter()
         .filter(|m| m.t >= t0 && m.t <= t1)
@@ -606,7 +606,7 @@ fn displacement(trace: &Trace, thumb: usize, t0: f64, t1: f64) -> Displacement {
             source: "marker".into(),
         };
     }
-    let ts: Vec<&TipSample> = trace
+    let ts: Vec<&Fingertips> = trace
         .tips
         .iter()
         .filter(|s| s.t >= t0 && s.t <= t1)

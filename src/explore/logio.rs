@@ -3,7 +3,7 @@
 
 use super::estimate::{reestimate_trace, ReestimateParams};
 use super::model::ContactModel;
-use super::trace::*;
+use super::trace::{Event, Fingertips, Pose, TipCommand, Trace};
 use crate::error::{Error, Result};
 use crate::log::{msg, LogReader, LogWriter, RunInfo};
 use std::path::Path;
@@ -14,68 +14,32 @@ const TOPIC_MARKER: &str = msg::OBJECT_MARKER;
 const TOPIC_EVENTS: &str = msg::EVENTS;
 
 enum Item<'a> {
-    Tips(&'a TipSample),
-    Command(&'a CommandSample),
-    Marker(&'a MarkerSample),
-    Event(&'a EventRecord),
+    Tips(&'a Fingertips),
+    Command(&'a TipCommand),
+    Marker(&'a Pose),
+    Event(&'a Event),
 }
 
-/// Writes `trace` as an MCAP log at `path` (atomically: a temporary file renamed into place).
+/// Writes `trace` as an MCAP log at `path` (atomically: a temporary file renamed into place), its records in
+/// time order (stable: the order within a topic is kept).
 pub fn write_log(path: &Path, trace: &Trace, info: &RunInfo) -> Result<()> {
     let mut w = LogWriter::create(path, info)?;
-    let tips = w.channel::<msg::Fingertips>(TOPIC_TIPS)?;
-    let cmd = w.channel::<msg::TipCommand>(TOPIC_COMMAND)?;
-    let marker = w.channel::<msg::Pose>(TOPIC_MARKER)?;
-    let ev = w.channel::<msg::Event>(TOPIC_EVENTS)?;
+    let tips = w.channel::<Fingertips>(TOPIC_TIPS)?;
+    let cmd = w.channel::<TipCommand>(TOPIC_COMMAND)?;
+    let marker = w.channel::<Pose>(TOPIC_MARKER)?;
+    let ev = w.channel::<Event>(TOPIC_EVENTS)?;
     let mut items: Vec<(f64, Item)> = Vec::new();
     items.extend(trace.tips.iter().map(|s| (s.t, Item::Tips(s))));
     items.extend(trace.commands.iter().map(|s| (s.t, Item::Command(s))));
     items.extend(trace.markers.iter().map(|s| (s.t, Item::Marker(s))));
     items.extend(trace.events.iter().map(|s| (s.t, Item::Event(s))));
-    // stable: the order within a topic is kept
     items.sort_by(|a, b| a.0.total_cmp(&b.0));
     for (t, it) in items {
         match it {
-            Item::Tips(s) => w.write(
-                tips,
-                t,
-                &msg::Fingertips {
-                    t,
-                    position: s.position.clone(),
-                    force: s.force.clone(),
-                    touch: s.touch.clone(),
-                },
-            )?,
-            Item::Command(s) => w.write(
-                cmd,
-                t,
-                &msg::TipCommand {
-                    t,
-                    force: s.force.clone(),
-                    status: s.status.clone(),
-                    solve_time_s: 0.0,
-                },
-            )?,
-            Item::Marker(s) => w.write(
-                marker,
-                t,
-                &msg::Pose {
-                    t,
-                    position: s.position,
-                    orientation: s.orientation,
-                },
-            )?,
-            Item::Event(s) => w.write(
-                ev,
-                t,
-                &msg::Event {
-                    t,
-                    stage: s.stage.clone(),
-                    kind: s.kind.clone(),
-                    finger: s.finger,
-                    data: s.data.clone(),
-                },
-            )?,
+            Item::Tips(s) => w.write(tips, t, s)?,
+            Item::Command(s) => w.write(cmd, t, s)?,
+            Item::Marker(s) => w.write(marker, t, s)?,
+            Item::Event(s) => w.write(ev, t, s)?,
         }
     }
     w.finish()
@@ -93,56 +57,23 @@ pub fn read_log(path: &Path) -> Result<Trace> {
             ));
         }
     }
-    let tips = r
-        .read::<msg::Fingertips>(TOPIC_TIPS)?
-        .into_iter()
-        .map(|(_, m)| TipSample {
-            t: m.t,
-            position: m.position,
-            force: m.force,
-            touch: m.touch,
-        })
-        .collect();
-    let events = r
-        .read::<msg::Event>(TOPIC_EVENTS)?
-        .into_iter()
-        .map(|(_, m)| EventRecord {
-            t: m.t,
-            stage: m.stage,
-            kind: m.kind,
-            finger: m.finger,
-            data: m.data,
-        })
-        .collect();
-    let commands = if r.has_topic(TOPIC_COMMAND) {
-        r.read::<msg::TipCommand>(TOPIC_COMMAND)?
-            .into_iter()
-            .map(|(_, m)| CommandSample {
-                t: m.t,
-                force: m.force,
-                status: m.status,
-            })
-            .collect()
-    } else {
-        vec![]
-    };
-    let markers = if r.has_topic(TOPIC_MARKER) {
-        r.read::<msg::Pose>(TOPIC_MARKER)?
-            .into_iter()
-            .map(|(_, m)| MarkerSample {
-                t: m.t,
-                position: m.position,
-                orientation: m.orientation,
-            })
-            .collect()
-    } else {
-        vec![]
-    };
+    fn records<M: crate::log::Message>(r: &LogReader, topic: &str) -> Result<Vec<M>> {
+        Ok(r.read::<M>(topic)?.into_iter().map(|(_, m)| m).collect())
+    }
+    let optional = |topic: &str| r.has_topic(topic);
     Ok(Trace {
-        tips,
-        commands,
-        markers,
-        events,
+        tips: records(&r, TOPIC_TIPS)?,
+        commands: if optional(TOPIC_COMMAND) {
+            records(&r, TOPIC_COMMAND)?
+        } else {
+            vec![]
+        },
+        markers: if optional(TOPIC_MARKER) {
+            records(&r, TOPIC_MARKER)?
+        } else {
+            vec![]
+        },
+        events: records(&r, TOPIC_EVENTS)?,
     })
 }
 

@@ -34,6 +34,5 @@ pub use probe::probe_direction;
 pub use procedure::{explore, explore_into, Exploration, Progress};
 pub use trace::{
     anchors_moved, coulomb_consistent, is_reference, reading_slips, refined_slip, slip_at,
-    slip_relative, stage1_outcome, CommandSample, EventRecord, JudgeParams, MarkerSample,
-    TipSample, Trace,
+    slip_relative, stage1_outcome, JudgeParams, Trace,
 };

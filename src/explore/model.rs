@@ -407,101 +407,12 @@ impl ContactModel {
             ));
         }
         for (i, f) in self.fingers.iter().enumerate() {
-            let p = |s: &str| format!("fingers[{i}].{s}");
-            if f.name != self.hand.fingers[i] {
-                return Err(Error::invalid_found(
-                    src,
-                    p("name"),
-                    format!("`{}` (hand.fingers[{i}])", self.hand.fingers[i]),
-                    &f.name,
-                ));
-            }
-            check_finite(src, &p("contact_object"), &f.contact_object)?;
-            check_finite(src, &p("contact_palm"), &f.contact_palm)?;
-            unit_check(
-                src,
-                &p("initial_force_direction"),
-                &f.initial_force_direction,
-            )?;
-            unit_check(src, &p("normal"), &f.normal)?;
-            unit_check(src, &p("normal_object"), &f.normal_object)?;
-            if let Some(s) = &f.slip_vector {
-                check_finite(src, &p("slip_vector"), s)?;
-            }
-            if let Some(pr) = &f.probe {
-                unit_check(src, &p("probe.direction"), &pr.direction)?;
-                check_finite(src, &p("probe.slip_vector"), &pr.slip_vector)?;
-                if !(0.0..=std::f64::consts::PI).contains(&pr.tilt) {
-                    return Err(Error::invalid_found(
-                        src,
-                        p("probe.tilt"),
-                        "an angle in [0, pi] rad",
-                        pr.tilt,
-                    ));
-                }
-            }
-            for (k, s) in f.search.iter().enumerate() {
-                let angles = [("angle", Some(s.angle)), ("sensed_angle", s.sensed_angle)];
-                for (name, a) in angles {
-                    let Some(a) = a else { continue };
-                    let field = p(&format!("search[{k}].{name}"));
-                    check_finite(src, &field, &[a])?;
-                    if !(0.0..=std::f64::consts::PI).contains(&a) {
-                        return Err(Error::invalid_found(
-                            src,
-                            field,
-                            "an angle in [0, pi] rad",
-                            a,
-                        ));
-                    }
-                }
-            }
-            if let Some(a) = f.alpha_mu {
-                check_finite(src, &p("alpha_mu"), &[a])?;
-                if !(0.0..std::f64::consts::FRAC_PI_2).contains(&a) {
-                    return Err(Error::invalid_found(
-                        src,
-                        p("alpha_mu"),
-                        "an angle in [0, pi/2) rad",
-                        a,
-                    ));
-                }
-            }
-            if let Some(m) = f.mu {
-                check_mu(src, &p("mu"), m)?;
-            }
+            f.validate(src, i, &self.hand.fingers[i])?;
         }
         if let Some(m) = self.mu {
             check_mu(src, "mu", m)?;
         }
-        check_finite(src, "params.slip_threshold", &[self.params.slip_threshold])?;
-        if self.params.slip_threshold <= 0.0 {
-            return Err(Error::invalid_found(
-                src,
-                "params.slip_threshold",
-                "a positive distance (m)",
-                self.params.slip_threshold,
-            ));
-        }
-        check_finite(src, "params.settle_s", &[self.params.settle_s])?;
-        let names = [
-            (
-                "params.alpha_rule",
-                &self.params.alpha_rule,
-                ["commanded-min", "sensed-median"],
-            ),
-            ("params.mode", &self.params.mode, ["sequential", "parallel"]),
-        ];
-        for (field, value, [a, b]) in names {
-            if value != a && value != b {
-                return Err(Error::invalid_found(
-                    src,
-                    field,
-                    format!("`{a}` or `{b}`"),
-                    value,
-                ));
-            }
-        }
+        self.params.validate(src)?;
         let d = &self.duration;
         check_finite(
             src,
@@ -525,6 +436,112 @@ impl ContactModel {
                     "errors",
                     format!("one entry per finger ({n})"),
                     e.normal_deg.len(),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+impl FingerModel {
+    /// Checks one finger's entry, `fingers[i]`, whose name must be `expected_name` (hand.fingers[i]).
+    fn validate(&self, src: &str, i: usize, expected_name: &str) -> Result<()> {
+        let f = self;
+        let p = |s: &str| format!("fingers[{i}].{s}");
+        if f.name != expected_name {
+            return Err(Error::invalid_found(
+                src,
+                p("name"),
+                format!("`{}` (hand.fingers[{i}])", expected_name),
+                &f.name,
+            ));
+        }
+        check_finite(src, &p("contact_object"), &f.contact_object)?;
+        check_finite(src, &p("contact_palm"), &f.contact_palm)?;
+        unit_check(
+            src,
+            &p("initial_force_direction"),
+            &f.initial_force_direction,
+        )?;
+        unit_check(src, &p("normal"), &f.normal)?;
+        unit_check(src, &p("normal_object"), &f.normal_object)?;
+        if let Some(s) = &f.slip_vector {
+            check_finite(src, &p("slip_vector"), s)?;
+        }
+        if let Some(pr) = &f.probe {
+            unit_check(src, &p("probe.direction"), &pr.direction)?;
+            check_finite(src, &p("probe.slip_vector"), &pr.slip_vector)?;
+            if !(0.0..=std::f64::consts::PI).contains(&pr.tilt) {
+                return Err(Error::invalid_found(
+                    src,
+                    p("probe.tilt"),
+                    "an angle in [0, pi] rad",
+                    pr.tilt,
+                ));
+            }
+        }
+        for (k, s) in f.search.iter().enumerate() {
+            let angles = [("angle", Some(s.angle)), ("sensed_angle", s.sensed_angle)];
+            for (name, a) in angles {
+                let Some(a) = a else { continue };
+                let field = p(&format!("search[{k}].{name}"));
+                check_finite(src, &field, &[a])?;
+                if !(0.0..=std::f64::consts::PI).contains(&a) {
+                    return Err(Error::invalid_found(
+                        src,
+                        field,
+                        "an angle in [0, pi] rad",
+                        a,
+                    ));
+                }
+            }
+        }
+        if let Some(a) = f.alpha_mu {
+            check_finite(src, &p("alpha_mu"), &[a])?;
+            if !(0.0..std::f64::consts::FRAC_PI_2).contains(&a) {
+                return Err(Error::invalid_found(
+                    src,
+                    p("alpha_mu"),
+                    "an angle in [0, pi/2) rad",
+                    a,
+                ));
+            }
+        }
+        if let Some(m) = f.mu {
+            check_mu(src, &p("mu"), m)?;
+        }
+        Ok(())
+    }
+}
+
+impl ModelParams {
+    /// Checks the estimation parameters.
+    fn validate(&self, src: &str) -> Result<()> {
+        check_finite(src, "params.slip_threshold", &[self.slip_threshold])?;
+        if self.slip_threshold <= 0.0 {
+            return Err(Error::invalid_found(
+                src,
+                "params.slip_threshold",
+                "a positive distance (m)",
+                self.slip_threshold,
+            ));
+        }
+        check_finite(src, "params.settle_s", &[self.settle_s])?;
+        let names = [
+            (
+                "params.alpha_rule",
+                &self.alpha_rule,
+                ["commanded-min", "sensed-median"],
+            ),
+            ("params.mode", &self.mode, ["sequential", "parallel"]),
+        ];
+        for (field, value, [a, b]) in names {
+            if value != a && value != b {
+                return Err(Error::invalid_found(
+                    src,
+                    field,
+                    format!("`{a}` or `{b}`"),
+                    value,
                 ));
             }
         }

@@ -66,7 +66,7 @@ pub struct ExploreParams {
     /// Upper bound of the force magnitudes of eq. 6 (N).
     pub force_max: f64,
     /// Lower bound of eq. 6 for a finger pressing along its estimated normal (N, > 0; capped at
-    /// `force_min`; default 0.6 N, the paper's and [`ExploreParams::previous`]'s = `force_min`): such a finger only has to stay in touch, and a
+    /// `force_min`; default 0.6 N, the paper's and [`ExploreParams::core`]'s = `force_min`): such a finger only has to stay in touch, and a
     /// small force limits the couple its off-centre normal force puts on the object (see
     /// [`math::balance_bounded`]).
     pub force_min_normal: f64,
@@ -200,15 +200,15 @@ impl ExploreParams {
             holding_reference: false,
             regrasp_local: false,
             refine_slip: false,
-            ..ExploreParams::previous()
+            ..ExploreParams::core()
         }
     }
 
-    /// The defaults before the anti-rotation extensions and the motion guard became the default (hx's
-    /// extensions as of the first obj1 sweep): eq. 6 unweighted with one lower bound, no Coulomb check,
-    /// probes tilted by the stage-1 slip angle before stage 2, stage 1 held its whole 3 s, no motion guard
-    /// (`hx explore --previous-defaults`).
-    pub fn previous() -> ExploreParams {
+    /// hx's core procedure (`hx explore --core`): the paper's with the rigid anchor reference, the probes and
+    /// the refined slips, but eq. 6 unweighted with one lower bound, no Coulomb check, probes tilted by the
+    /// stage-1 slip angle before stage 2, stage 1 held its whole 3 s, no motion guard and the commanded
+    /// friction rule.
+    pub fn core() -> ExploreParams {
         ExploreParams {
             force_min_normal: 1.0,
             torque_lever: false,

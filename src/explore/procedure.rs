@@ -38,7 +38,7 @@ pub(super) struct Explorer<'a, H: Hand + ?Sized> {
     pub(super) n: usize,
     pub(super) thumb: usize,
     pub(super) obs: Observation,
-    pub(super) sample: TipSample,
+    pub(super) sample: Fingertips,
     pub(super) init: Vec<Point3<f64>>,
     pub(super) marker0: Option<nalgebra::Isometry3<f64>>,
     pub(super) thumb0: Point3<f64>,
@@ -51,8 +51,8 @@ pub(super) struct Explorer<'a, H: Hand + ?Sized> {
     pub(super) guarded: bool,
 }
 
-fn sample_of(o: &Observation) -> TipSample {
-    TipSample {
+fn sample_of(o: &Observation) -> Fingertips {
+    Fingertips {
         t: o.t,
         position: o.tips.iter().map(|p| arr(&p.coords)).collect(),
         force: o.forces.iter().map(arr).collect(),
@@ -257,7 +257,7 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
         finger: Option<usize>,
         data: serde_json::Value,
     ) {
-        self.trace.events.push(EventRecord {
+        self.trace.events.push(Event {
             t: self.obs.t,
             stage: stage.into(),
             kind: kind.into(),
@@ -277,7 +277,7 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
         self.trace.tips.push(self.sample.clone());
         if let Some(m) = &self.obs.marker {
             let q = m.rotation.quaternion();
-            self.trace.markers.push(MarkerSample {
+            self.trace.markers.push(Pose {
                 t: self.obs.t,
                 position: arr(&m.translation.vector),
                 orientation: [q.i, q.j, q.k, q.w],
@@ -291,10 +291,11 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
             .tip_forces
             .clone()
             .unwrap_or_else(|| vec![Vector3::zeros(); self.n]);
-        self.trace.commands.push(CommandSample {
+        self.trace.commands.push(TipCommand {
             t: self.obs.t,
             force: forces.iter().map(arr).collect(),
             status: status.into(),
+            solve_time_s: 0.0,
         });
         self.hand.command(cmd)?;
         if !self.hand.advance()? {

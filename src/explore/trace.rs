@@ -3,71 +3,24 @@
 //! [`super::estimate`].
 
 use super::math;
+pub use crate::log::msg::{Event, Fingertips, Pose, TipCommand};
 use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
 
-/// One reading of the fingertips (`/hand/tips`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct TipSample {
-    /// Time (s).
-    pub t: f64,
-    /// Contact points, palm frame (m).
-    pub position: Vec<[f64; 3]>,
-    /// Measured forces (N).
-    pub force: Vec<[f64; 3]>,
-    /// Touch flags.
-    pub touch: Vec<bool>,
-}
-
-/// One fingertip force command (`/hand/command`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct CommandSample {
-    /// Time (s).
-    pub t: f64,
-    /// Commanded forces (N), palm frame.
-    pub force: Vec<[f64; 3]>,
-    /// `"force"` or `"regrasp"` (position control to the initial contacts plus these forces).
-    pub status: String,
-}
-
-/// One object pose from the marker tracker (`/object/marker`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct MarkerSample {
-    /// Time (s).
-    pub t: f64,
-    /// Position (m).
-    pub position: [f64; 3],
-    /// Quaternion `[x, y, z, w]`.
-    pub orientation: [f64; 4],
-}
-
-/// One exploration event (`/events`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct EventRecord {
-    /// Time (s).
-    pub t: f64,
-    /// `"explore"`, `"stage1"` or `"stage2"`.
-    pub stage: String,
-    /// `start`, `end`, `abort`, `ground_truth`, `trial_start`, `trial_end`, `slip`, `regrasp_start`,
-    /// `regrasp_end`.
-    pub kind: String,
-    /// The finger concerned (slip events).
-    pub finger: Option<usize>,
-    /// Kind-specific data (see docs/explore.md).
-    pub data: serde_json::Value,
-}
-
-/// The whole observation stream of an exploration.
+/// The whole observation stream of an exploration: the log's records, as the log writes and reads them
+/// ([`crate::log::msg`]).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct Trace {
-    /// `/hand/tips`.
-    pub tips: Vec<TipSample>,
-    /// `/hand/command`.
-    pub commands: Vec<CommandSample>,
-    /// `/object/marker`.
-    pub markers: Vec<MarkerSample>,
-    /// `/events`.
-    pub events: Vec<EventRecord>,
+    /// `/hand/tips`: contact points (palm frame, m), sensed forces (N), touch flags.
+    pub tips: Vec<Fingertips>,
+    /// `/hand/command`: commanded forces; status `force` or `regrasp` (position control back to the
+    /// contacts plus these forces).
+    pub commands: Vec<TipCommand>,
+    /// `/object/marker`: the marker tracker's object poses.
+    pub markers: Vec<Pose>,
+    /// `/events`: `explore` `start` / `end` / `abort` / `ground_truth`, `trial_start`, `trial_end`, `slip`,
+    /// `regrasp_start`, `regrasp_end` (docs/explore.md).
+    pub events: Vec<Event>,
 }
 
 /// The parameters that decide a model from a trace.
@@ -96,7 +49,7 @@ pub const SENSED_WINDOW_S: f64 = 0.05;
 /// commanded 2-4 deg beyond the cone to a slide below the slip threshold for a whole trial, and the commanded
 /// estimate came out ~0.08 high in mu.
 pub fn sensed_slip_angle(
-    tips: &[TipSample],
+    tips: &[Fingertips],
     i: usize,
     t_from: f64,
     t_slip: f64,
@@ -125,8 +78,8 @@ pub(crate) fn arr(v: &Vector3<f64>) -> [f64; 3] {
 /// The per-sample slip test (eq. 5, thumb-relative): `Some(displacement)` if `finger` has moved more than
 /// `a_slip` from `reference`, relative to the thumb.
 pub fn slip_at(
-    reference: &TipSample,
-    sample: &TipSample,
+    reference: &Fingertips,
+    sample: &Fingertips,
     finger: usize,
     thumb: usize,
     a_slip: f64,
@@ -138,15 +91,15 @@ pub fn slip_at(
 /// moved more than `a_slip` from `reference` beyond the object's rigid motion fitted to the `anchors`
 /// ([`math::rigid_residual`]; one anchor, the thumb, is the paper's thumb-relative test).
 pub fn slip_relative(
-    reference: &TipSample,
-    sample: &TipSample,
+    reference: &Fingertips,
+    sample: &Fingertips,
     finger: usize,
     anchors: &[usize],
     a_slip: f64,
 ) -> Option<Vector3<f64>> {
     // a reading without touch has no contact point (the hand reports the tip centre, a tip radius off):
     // no slip is judged on it
-    let touching = |s: &TipSample, j: usize| s.touch.get(j).copied().unwrap_or(false);
+    let touching = |s: &Fingertips, j: usize| s.touch.get(j).copied().unwrap_or(false);
     if !touching(sample, finger)
         || !touching(reference, finger)
         || anchors
@@ -175,8 +128,8 @@ pub fn slip_relative(
 /// against it comes from the object's motion (e.g. its rotation after another finger's slip).
 #[allow(clippy::too_many_arguments)]
 pub fn reading_slips(
-    reference: &TipSample,
-    sample: &TipSample,
+    reference: &Fingertips,
+    sample: &Fingertips,
     searched: &[usize],
     anchors: &[usize],
     holding: bool,
@@ -232,14 +185,14 @@ pub fn coulomb_consistent(force: &Vector3<f64>, d: &Vector3<f64>) -> bool {
 /// tip noise of both over 1.3 mm (a few degrees); the fit averages the whole slide. Falls back to `d` with
 /// fewer than 3 readings or no clear axis. The slip decisions are not changed, only eq. 2's input.
 pub fn refined_slip(
-    tips: &[TipSample],
+    tips: &[Fingertips],
     t_ref: f64,
     t_slip: f64,
     finger: usize,
     anchors: &[usize],
     d: &Vector3<f64>,
 ) -> Vector3<f64> {
-    let win: Vec<&TipSample> = tips
+    let win: Vec<&Fingertips> = tips
         .iter()
         .filter(|s| s.t >= t_ref && s.t <= t_slip)
         .collect();
@@ -291,7 +244,7 @@ pub fn is_reference_time(t: f64, t_start: f64, settle_s: f64) -> bool {
 
 /// True when `s` can be the slip reference of a trial started at `t_start`: at or after the settling
 /// time, with every finger in touch (a reading without touch reports a tip centre, not a contact point).
-pub fn is_reference(s: &TipSample, t_start: f64, settle_s: f64) -> bool {
+pub fn is_reference(s: &Fingertips, t_start: f64, settle_s: f64) -> bool {
     is_reference_time(s.t, t_start, settle_s) && s.touch.iter().all(|&t| t)
 }
 
@@ -299,8 +252,8 @@ pub fn is_reference(s: &TipSample, t_start: f64, settle_s: f64) -> bool {
 /// the anchors press inside their cones and move with the object, so this is the object moving (the
 /// absolute tip motion, not relative to the thumb; a reading without touch is not judged).
 pub fn anchors_moved(
-    reference: &TipSample,
-    sample: &TipSample,
+    reference: &Fingertips,
+    sample: &Fingertips,
     anchors: &[usize],
     limit: f64,
 ) -> bool {

@@ -45,7 +45,7 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
             }),
         );
         let initial_dirs = dirs.clone();
-        let mut reference: Option<TipSample> = None;
+        let mut reference: Option<Fingertips> = None;
         let mut slips: Vec<Option<Vector3<f64>>> = vec![None; self.n];
         let mut when = vec![0.0; self.n];
         let mut low: Vec<bool> = (0..self.n)

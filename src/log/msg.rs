@@ -179,6 +179,19 @@ pub struct Event {
     pub data: Value,
 }
 
+impl Event {
+    /// An event of no particular finger.
+    pub fn new(t: f64, stage: &str, kind: &str, data: Value) -> Event {
+        Event {
+            t,
+            stage: stage.to_string(),
+            kind: kind.to_string(),
+            finger: None,
+            data,
+        }
+    }
+}
+
 impl Message for Event {
     const SCHEMA_NAME: &'static str = "hx.Event";
     fn schema() -> Value {

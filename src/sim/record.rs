@@ -10,17 +10,16 @@
 
 use super::scene::{Scene, SceneOptions};
 use super::{Fidelity, SimHand};
-use crate::control::GraspForces;
-use crate::control::DEFAULT_VSF_SQUEEZE_PER_WEIGHT;
+use crate::control::{GraspForces, TickForces, DEFAULT_VSF_SQUEEZE_PER_WEIGHT};
 use crate::dmp::pose::apply_offset;
 use crate::dmp::Task;
 use crate::error::{Error, Result};
 use crate::frame::{virtual_frame, Centre};
-use crate::hand::{Command, Hand, HandSensors};
+use crate::hand::{Command, Hand, HandSensors, Observation};
 use crate::log::msg::{
     self, Event, Fingertips, FrameTransform, FrameTransforms, JointState, Pose, TipCommand,
 };
-use crate::log::LogWriter;
+use crate::log::{ChannelId, LogWriter};
 use nalgebra::{Isometry3, Point3, Vector3, Vector6};
 use std::path::PathBuf;
 
@@ -50,6 +49,23 @@ pub struct RecordOptions {
 }
 
 impl RecordOptions {
+    /// Checks the teacher's settings.
+    fn check(&self) -> Result<()> {
+        const SRC: &str = "hx record";
+        crate::error::check_positive(
+            SRC,
+            "--finger-stiffness",
+            "a finite positive stiffness (N/m)",
+            self.finger_stiffness,
+        )?;
+        crate::error::check_positive(
+            SRC,
+            "--squeeze",
+            "a finite positive number of object weights",
+            self.squeeze_per_weight,
+        )
+    }
+
     /// Defaults for `task` on `object` written to `output`.
     pub fn new(task: &str, object: &str, output: PathBuf) -> Self {
         RecordOptions {
@@ -262,6 +278,197 @@ impl Path<'_> {
     }
 }
 
+/// Fingertip-sphere centres in the frame of the object at `object` (world).
+fn tips_object(hand: &SimHand, object: &Isometry3<f64>) -> Vec<Point3<f64>> {
+    let inv = object.inverse();
+    hand.true_tip_states_world()
+        .iter()
+        .map(|(p, _)| inv * p)
+        .collect()
+}
+
+/// The simulated teacher and the hand's springs, one control tick at a time.
+struct Teacher<'a> {
+    path: Path<'a>,
+    springs: &'a mut GraspForces,
+    /// The virtual frame at the grasp, for a tick whose contacts give none.
+    frame0: Isometry3<f64>,
+    dt: f64,
+    /// Stiffness (N/m) and damping (N s/m) of the teacher's hold of each fingertip.
+    finger_k: f64,
+    finger_d: f64,
+}
+
+impl Teacher<'_> {
+    /// One control tick at demonstration time `t`: the springs' forces (no position targets, gravity
+    /// compensation), the teacher's grip moving the object along the path, and the teacher's hold of each
+    /// fingertip on its contact, along the surface only (where a finger is in contact), so that the contact
+    /// force stays the hand's spring force.
+    fn tick(&mut self, hand: &mut SimHand, t: f64) -> Result<TickForces> {
+        let dt = self.dt;
+        let o = hand.observe();
+        let frame = virtual_frame(&o.tips, Centre::MidRange).unwrap_or(self.frame0);
+        let tf = self.springs.forces(&o.tips, &frame, &Vector6::zeros())?;
+        // The teacher moves the object along the path (an infinitely stiff grip) ...
+        let now = self.path.object_world(t);
+        let next = self.path.object_world(t + dt);
+        hand.hold_object(Some(next))?;
+        // ... and holds each fingertip on its contact, carried with the object.
+        let normals = hand.true_normals();
+        let palm = self.path.palm;
+        let guide = hand
+            .true_tip_states_world()
+            .iter()
+            .zip(&self.path.tips_object)
+            .zip(&normals)
+            .map(|(((p, vp), c), n)| {
+                let target = now * c;
+                let vt = (next * c - target) / dt;
+                let f = (target - p) * self.finger_k + (vt - vp) * self.finger_d;
+                match n {
+                    Some(n) => {
+                        let n = palm.rotation * n;
+                        f - n * n.dot(&f)
+                    }
+                    None => f,
+                }
+            })
+            .collect();
+        hand.set_tip_external_forces(Some(guide))?;
+        // Position control off: the fingers carry only their spring forces (and gravity compensation).
+        hand.command(&Command {
+            tip_forces: Some(tf.forces.clone()),
+            tip_targets: None,
+            gravity_compensation: true,
+            ..Default::default()
+        })?;
+        hand.advance()?;
+        Ok(tf)
+    }
+}
+
+/// The demonstration log and its channels.
+struct DemoLog {
+    log: LogWriter,
+    joints: ChannelId,
+    tips: ChannelId,
+    cmd: ChannelId,
+    marker: ChannelId,
+    truth: ChannelId,
+    desired: ChannelId,
+    virt: ChannelId,
+    events: ChannelId,
+    tf: ChannelId,
+    /// The last marker pose logged (a new one is logged when it changes).
+    last_marker: Option<Isometry3<f64>>,
+}
+
+impl DemoLog {
+    fn create(mut log: LogWriter) -> Result<DemoLog> {
+        Ok(DemoLog {
+            joints: log.channel::<JointState>(msg::JOINT_STATES)?,
+            tips: log.channel::<Fingertips>(msg::TIPS)?,
+            cmd: log.channel::<TipCommand>(msg::COMMAND)?,
+            marker: log.channel::<Pose>(msg::OBJECT_MARKER)?,
+            truth: log.channel::<Pose>(msg::OBJECT_TRUE)?,
+            desired: log.channel::<Pose>(msg::OBJECT_DESIRED)?,
+            virt: log.channel::<Pose>(msg::VIRTUAL_FRAME)?,
+            events: log.channel::<Event>(msg::EVENTS)?,
+            tf: log.channel::<FrameTransforms>(msg::TF)?,
+            log,
+            last_marker: None,
+        })
+    }
+
+    fn write<M: crate::log::Message>(&mut self, ch: ChannelId, t: f64, m: &M) -> Result<()> {
+        self.log.write(ch, t, m)
+    }
+
+    fn event(&mut self, t: f64, kind: &str, data: serde_json::Value) -> Result<()> {
+        let e = Event {
+            t,
+            stage: "demonstration".into(),
+            kind: kind.into(),
+            finger: None,
+            data,
+        };
+        self.write(self.events, t, &e)
+    }
+
+    /// The demonstration's readings of one tick, at the sensors' resolution: joint states and fingertips.
+    fn readings(&mut self, t: f64, o: &Observation, joints: &[String]) -> Result<()> {
+        let js = JointState {
+            t,
+            name: joints.to_vec(),
+            position: o.q.iter().map(|x| quant(*x, ANGLE_RESOLUTION)).collect(),
+            velocity: o.qd.iter().map(|x| quant(*x, ANGLE_RESOLUTION)).collect(),
+            effort: Vec::new(),
+        };
+        self.write(self.joints, t, &js)?;
+        let tips = Fingertips {
+            t,
+            position: o
+                .tips
+                .iter()
+                .map(|p| arr(&p.coords, POSITION_RESOLUTION))
+                .collect(),
+            force: o.forces.iter().map(|f| arr(f, FORCE_RESOLUTION)).collect(),
+            touch: o.touch.clone(),
+        };
+        self.write(self.tips, t, &tips)
+    }
+
+    /// The springs' forces of a tick.
+    fn command(&mut self, t: f64, tf: &TickForces) -> Result<()> {
+        let c = TipCommand {
+            t,
+            force: tf.forces.iter().map(|f| arr(f, FORCE_RESOLUTION)).collect(),
+            status: tf.status.to_string(),
+            solve_time_s: 0.0,
+        };
+        self.write(self.cmd, t, &c)
+    }
+
+    /// A new marker pose `m`, with `/tf` (world -> palm, palm -> object, marker and virtual frame).
+    fn marker(
+        &mut self,
+        t: f64,
+        m: &Isometry3<f64>,
+        palm: &Isometry3<f64>,
+        truth: &Isometry3<f64>,
+        frame: Option<&Isometry3<f64>>,
+    ) -> Result<()> {
+        if self.last_marker == Some(*m) {
+            return Ok(());
+        }
+        self.write(self.marker, t, &pose_msg(t, m))?;
+        let mut tfs = vec![
+            FrameTransform::new(t, "world", "palm", palm),
+            FrameTransform::new(t, "palm", "object", truth),
+            FrameTransform::new(t, "palm", "object_marker", m),
+        ];
+        if let Some(f) = frame {
+            tfs.push(FrameTransform::new(t, "palm", "virtual_frame", f));
+        }
+        self.write(self.tf, t, &FrameTransforms { transforms: tfs })?;
+        self.last_marker = Some(*m);
+        Ok(())
+    }
+}
+
+/// The error of a demonstration whose grasp was lost at `t`, with what the record found of its causes.
+fn grasp_lost(object: &str, t: f64, causes: &[String], opts: &RecordOptions) -> Error {
+    let causes = if causes.is_empty() {
+        String::new()
+    } else {
+        format!(" ({})", causes.join("; "))
+    };
+    Error::failed(format!(
+        "hx record: the grasp of {object} was lost at t = {t:.3} s of the demonstration (fewer than 2 fingers in touch for 0.5 s){causes}; nothing written to {}",
+        opts.output.display()
+    ))
+}
+
 /// Resolution of logged positions (m): 1 um, 50 times below the fingertips' noise (50 um; marker 0.5 mm).
 pub const POSITION_RESOLUTION: f64 = 1e-6;
 /// Resolution of logged joint angles (rad), joint velocities (rad/s) and quaternion components: 200 times
@@ -299,19 +506,7 @@ fn pose_msg(t: f64, iso: &Isometry3<f64>) -> Pose {
 /// Records a demonstration on the simulated hand (see the module doc) and writes the log. Fails (no log
 /// written) when the grasp is lost: fewer than 2 fingers in touch for more than 0.5 s.
 pub fn record(opts: &RecordOptions) -> Result<RecordSummary> {
-    const SRC: &str = "hx record";
-    crate::error::check_positive(
-        SRC,
-        "--finger-stiffness",
-        "a finite positive stiffness (N/m)",
-        opts.finger_stiffness,
-    )?;
-    crate::error::check_positive(
-        SRC,
-        "--squeeze",
-        "a finite positive number of object weights",
-        opts.squeeze_per_weight,
-    )?;
+    opts.check()?;
     let task = Task::resolve(&opts.task)?;
     let scene = Scene::new(&SceneOptions::trial(&opts.object, opts.fidelity, opts.seed))?;
     let mut info = scene.run_info(&opts.command_line);
@@ -319,21 +514,17 @@ pub fn record(opts: &RecordOptions) -> Result<RecordSummary> {
         object, mut hand, ..
     } = scene;
     info.inputs.insert("task".into(), opts.task.clone());
-    for (k, v) in [
-        ("kind", "demonstration".to_string()),
-        ("task", task.file.name.clone()),
-    ] {
-        info.extra.insert(k.to_string(), v);
-    }
+    info.extra.insert("kind".into(), "demonstration".into());
+    info.extra.insert("task".into(), task.file.name.clone());
     hand.pregrasp()?;
     let dt = hand.layout().dt;
     let fingers = hand.layout().fingers.clone();
     let joints = hand.layout().joints.clone();
 
     // The springs, set at the grasp.
-    let obs = hand.observe();
-    let frame0 = virtual_frame(&obs.tips, Centre::MidRange)?;
-    let pts: Vec<Vector3<f64>> = obs.tips.iter().map(|p| p.coords).collect();
+    let tips0 = hand.observe().tips;
+    let frame0 = virtual_frame(&tips0, Centre::MidRange)?;
+    let pts: Vec<Vector3<f64>> = tips0.iter().map(|p| p.coords).collect();
     let mut springs = GraspForces::Vsf(crate::grasp::VirtualSprings::with_squeeze(
         &pts,
         &frame0.translation.vector,
@@ -341,100 +532,37 @@ pub fn record(opts: &RecordOptions) -> Result<RecordSummary> {
     )?);
     let palm = hand.palm_pose();
     let start_world = hand.true_object_pose_world();
-    let tips_object = |hand: &SimHand, object: &Isometry3<f64>| -> Vec<Point3<f64>> {
-        let inv = object.inverse();
-        hand.true_tip_states_world()
-            .iter()
-            .map(|(p, _)| inv * p)
-            .collect()
-    };
-    let mut path = Path {
-        task: &task,
-        palm,
-        start: palm.inverse() * start_world,
-        tips_object: tips_object(&hand, &start_world),
-    };
     let finger_k = opts.finger_stiffness;
-    let finger_d = 2.0 * (finger_k * hand.config().tip_mass).sqrt();
-    let no_wrench = Vector6::zeros();
-
-    // One control tick: springs (forces only, no position targets); the teacher moves the object and the tips.
-    let tick = |hand: &mut SimHand, path: &Path, springs: &mut GraspForces, t: f64| {
-        let o = hand.observe();
-        let frame = virtual_frame(&o.tips, Centre::MidRange).unwrap_or(frame0);
-        let tf = springs.forces(&o.tips, &frame, &no_wrench)?;
-        // The teacher moves the object along the path (an infinitely stiff grip) ...
-        let now = path.object_world(t);
-        let next = path.object_world(t + dt);
-        hand.hold_object(Some(next))?;
-        // The teacher's fingers hold each fingertip on its contact, carried with the object: along the surface
-        // only (where a finger is in contact), so the contact force stays the hand's spring force.
-        let normals = hand.true_normals();
-        let guide = hand
-            .true_tip_states_world()
-            .iter()
-            .zip(&path.tips_object)
-            .zip(&normals)
-            .map(|(((p, vp), c), n)| {
-                let target = now * c;
-                let vt = (next * c - target) / dt;
-                let f = (target - p) * finger_k + (vt - vp) * finger_d;
-                match n {
-                    Some(n) => {
-                        let n = palm.rotation * n;
-                        f - n * n.dot(&f)
-                    }
-                    None => f,
-                }
-            })
-            .collect();
-        hand.set_tip_external_forces(Some(guide))?;
-        // Position control off: the fingers carry only their spring forces (and gravity compensation).
-        hand.command(&Command {
-            tip_forces: Some(tf.forces.clone()),
-            tip_targets: None,
-            gravity_compensation: true,
-            ..Default::default()
-        })?;
-        hand.advance()?;
-        Ok::<_, Error>(tf)
+    let mut teacher = Teacher {
+        path: Path {
+            task: &task,
+            palm,
+            start: palm.inverse() * start_world,
+            tips_object: tips_object(&hand, &start_world),
+        },
+        springs: &mut springs,
+        frame0,
+        dt,
+        finger_k,
+        finger_d: 2.0 * (finger_k * hand.config().tip_mass).sqrt(),
     };
 
     // Settle: the springs close, the teacher holds the object where it is.
     let settle = (opts.settle_s.max(0.0) / dt).round() as usize;
     for _ in 0..settle {
-        tick(&mut hand, &path, &mut springs, 0.0)?;
+        teacher.tick(&mut hand, 0.0)?;
     }
     // The demonstration starts from where the object and the fingers are now.
     let start_world = hand.true_object_pose_world();
-    path.start = palm.inverse() * start_world;
-    path.tips_object = tips_object(&hand, &start_world);
+    teacher.path.start = palm.inverse() * start_world;
+    teacher.path.tips_object = tips_object(&hand, &start_world);
 
-    let mut log = LogWriter::create_with(&opts.output, &info, opts.compression_level)?;
-    let ch_joints = log.channel::<JointState>(msg::JOINT_STATES)?;
-    let ch_tips = log.channel::<Fingertips>(msg::TIPS)?;
-    let ch_cmd = log.channel::<TipCommand>(msg::COMMAND)?;
-    let ch_marker = log.channel::<Pose>(msg::OBJECT_MARKER)?;
-    let ch_true = log.channel::<Pose>(msg::OBJECT_TRUE)?;
-    let ch_desired = log.channel::<Pose>(msg::OBJECT_DESIRED)?;
-    let ch_virt = log.channel::<Pose>(msg::VIRTUAL_FRAME)?;
-    let ch_events = log.channel::<Event>(msg::EVENTS)?;
-    let ch_tf = log.channel::<FrameTransforms>(msg::TF)?;
-    let event = |log: &mut LogWriter, t: f64, kind: &str, data: serde_json::Value| {
-        log.write(
-            ch_events,
-            t,
-            &Event {
-                t,
-                stage: "demonstration".into(),
-                kind: kind.into(),
-                finger: None,
-                data,
-            },
-        )
-    };
-    event(
-        &mut log,
+    let mut log = DemoLog::create(LogWriter::create_with(
+        &opts.output,
+        &info,
+        opts.compression_level,
+    )?)?;
+    log.event(
         0.0,
         "start",
         serde_json::json!({"task": task.file.name, "object": object.name, "fingers": fingers}),
@@ -443,11 +571,10 @@ pub fn record(opts: &RecordOptions) -> Result<RecordSummary> {
     let t0 = hand.observe().t;
     let steps = (task.duration() / dt).round() as usize;
     let aux_every = ((1.0 / AUX_RATE) / dt).round().max(1.0) as usize;
-    let obj_start_palm = path.start;
+    let obj_start_palm = teacher.path.start;
     let inv0 = obj_start_palm.inverse();
     let tips_obj0: Vec<Point3<f64>> = hand.true_tip_centres().iter().map(|p| inv0 * p).collect();
     let mut frame_start: Option<Isometry3<f64>> = None;
-    let mut last_marker = None;
     let mut lost_since: Option<f64> = None;
     let (mut slip, mut fvo_p, mut fvo_r) = (0.0f64, 0.0f64, 0.0f64);
     let mut samples = 0usize;
@@ -456,43 +583,19 @@ pub fn record(opts: &RecordOptions) -> Result<RecordSummary> {
         let o = hand.observe();
         let t = quant((o.t - t0).max(0.0), 1e-6);
         let truth = hand.true_object_pose();
-        let desired = path.object_palm(t);
-        // log this tick
-        log.write(
-            ch_joints,
-            t,
-            &JointState {
-                t,
-                name: joints.clone(),
-                position: o.q.iter().map(|x| quant(*x, ANGLE_RESOLUTION)).collect(),
-                velocity: o.qd.iter().map(|x| quant(*x, ANGLE_RESOLUTION)).collect(),
-                effort: Vec::new(),
-            },
-        )?;
-        log.write(
-            ch_tips,
-            t,
-            &Fingertips {
-                t,
-                position: o
-                    .tips
-                    .iter()
-                    .map(|p| arr(&p.coords, POSITION_RESOLUTION))
-                    .collect(),
-                force: o.forces.iter().map(|f| arr(f, FORCE_RESOLUTION)).collect(),
-                touch: o.touch.clone(),
-            },
-        )?;
+        let desired = teacher.path.object_palm(t);
+        log.readings(t, &o, &joints)?;
         let aux = k % aux_every == 0;
         if aux {
-            let targets: Vec<Point3<f64>> = path.tips_object.iter().map(|c| truth * c).collect();
+            let targets: Vec<Point3<f64>> =
+                teacher.path.tips_object.iter().map(|c| truth * c).collect();
             feas.update(&hand, &o.q, &targets);
-            log.write(ch_true, t, &pose_msg(t, &truth))?;
-            log.write(ch_desired, t, &pose_msg(t, &desired))?;
+            log.write(log.truth, t, &pose_msg(t, &truth))?;
+            log.write(log.desired, t, &pose_msg(t, &desired))?;
         }
         let frame = virtual_frame(&o.tips, Centre::MidRange).ok();
         if let Some(f) = &frame {
-            log.write(ch_virt, t, &pose_msg(t, f))?;
+            log.write(log.virt, t, &pose_msg(t, f))?;
             let fs = *frame_start.get_or_insert(*f);
             let df = crate::dmp::pose::offset_between(&fs, f);
             let dobj = crate::dmp::pose::offset_between(&obj_start_palm, &truth);
@@ -500,19 +603,7 @@ pub fn record(opts: &RecordOptions) -> Result<RecordSummary> {
             fvo_r = fvo_r.max(df.rotation.angle_to(&dobj.rotation));
         }
         if let Some(m) = o.marker {
-            if last_marker != Some(m) {
-                log.write(ch_marker, t, &pose_msg(t, &m))?;
-                let mut tfs = vec![
-                    FrameTransform::new(t, "world", "palm", &palm),
-                    FrameTransform::new(t, "palm", "object", &truth),
-                    FrameTransform::new(t, "palm", "object_marker", &m),
-                ];
-                if let Some(f) = &frame {
-                    tfs.push(FrameTransform::new(t, "palm", "virtual_frame", f));
-                }
-                log.write(ch_tf, t, &FrameTransforms { transforms: tfs })?;
-                last_marker = Some(m);
-            }
+            log.marker(t, &m, &palm, &truth, frame.as_ref())?;
         }
         let inv = truth.inverse();
         for (p, p0) in hand.true_tip_centres().iter().zip(&tips_obj0) {
@@ -523,17 +614,12 @@ pub fn record(opts: &RecordOptions) -> Result<RecordSummary> {
         if o.touch.iter().filter(|&&b| b).count() < 2 {
             let since = *lost_since.get_or_insert(t);
             if t - since > 0.5 {
-                let causes = feas.causes(&joints, &fingers);
-                let causes = if causes.is_empty() {
-                    String::new()
-                } else {
-                    format!(" ({})", causes.join("; "))
-                };
-                return Err(Error::failed(format!(
-                    "{SRC}: the grasp of {} was lost at t = {t:.3} s of the demonstration (fewer than 2 fingers in touch for 0.5 s){causes}; nothing written to {}",
-                    object.name,
-                    opts.output.display()
-                )));
+                return Err(grasp_lost(
+                    &object.name,
+                    t,
+                    &feas.causes(&joints, &fingers),
+                    opts,
+                ));
             }
         } else {
             lost_since = None;
@@ -541,25 +627,16 @@ pub fn record(opts: &RecordOptions) -> Result<RecordSummary> {
         if k == steps {
             break;
         }
-        let tf = tick(&mut hand, &path, &mut springs, t)?;
+        let tf = teacher.tick(&mut hand, t)?;
         if aux {
-            log.write(
-                ch_cmd,
-                t,
-                &TipCommand {
-                    t,
-                    force: tf.forces.iter().map(|f| arr(f, FORCE_RESOLUTION)).collect(),
-                    status: tf.status.to_string(),
-                    solve_time_s: 0.0,
-                },
-            )?;
+            log.command(t, &tf)?;
         }
     }
     let t_end = (hand.observe().t - t0).max(0.0);
     let end = hand.true_object_pose();
     let motion = crate::dmp::pose::offset_between(&obj_start_palm, &end);
-    event(&mut log, t_end, "end", serde_json::Value::Null)?;
-    log.finish()?;
+    log.event(t_end, "end", serde_json::Value::Null)?;
+    log.log.finish()?;
     Ok(RecordSummary {
         object: object.name.clone(),
         task: task.file.name.clone(),

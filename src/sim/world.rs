@@ -76,8 +76,8 @@ impl PhysicsSettings {
         }
     }
 
-    /// The fingertips fidelity's settings before the speed work (4 substeps of 1 PGS iteration as now, rapier's
-    /// 2 cm prediction distance, one-part compounds), kept to compare against.
+    /// A reference setting of the fingertips fidelity for comparisons: 4 substeps of 1 PGS iteration (as the
+    /// default), rapier's 2 cm prediction distance, one-part compounds.
     pub fn fingertips_v1() -> PhysicsSettings {
         PhysicsSettings {
             solver_iterations: 4,

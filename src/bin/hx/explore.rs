@@ -30,10 +30,10 @@ pub struct Args {
     /// The paper's procedure without hx's extensions (one stage-1 trial, thumb reference, no probes).
     #[arg(long)]
     paper: bool,
-    /// The defaults before the anti-rotation extensions and the motion guard (the flags below still add
-    /// single extensions on top).
-    #[arg(long, conflicts_with = "paper")]
-    previous_defaults: bool,
+    /// hx's core procedure: the default without the anti-rotation extensions, the motion guard and the
+    /// sensed friction rule (the flags below still add single extensions on top).
+    #[arg(long, alias = "previous-defaults", conflicts_with = "paper")]
+    core: bool,
     /// No motion guard (a trial is not ended when the object moves).
     #[arg(long)]
     no_motion_limit: bool,
@@ -59,7 +59,7 @@ pub struct Args {
     /// finger; e.g. 0.6: a smaller couple on the object after a slip, see docs/explore.md).
     #[arg(long)]
     force_min_normal: Option<f64>,
-    /// Balance (eq. 6) the torque as a force at the contacts' lever arm (default; for --paper/--previous-defaults).
+    /// Balance (eq. 6) the torque as a force at the contacts' lever arm (default; add it to --paper or --core).
     #[arg(long)]
     torque_lever: bool,
     /// A slip must go along the side of the finger's force (Coulomb consistency; default).
@@ -68,7 +68,7 @@ pub struct Args {
     /// Search the stage-1 slippers before the probes, probes tilted to the measured cone + 4 deg (default).
     #[arg(long)]
     cone_first: bool,
-    /// Stage 1 ends this long (s) after its first slip at the latest (default 0.75; previous: the whole 3 s).
+    /// Stage 1 ends this long (s) after its first slip at the latest (default 0.75; --paper and --core: the whole 3 s).
     #[arg(long)]
     stage1_after_slip: Option<f64>,
     /// End a force trial when an anchor (hence the object) moved this far: metres or with a unit (default
@@ -85,7 +85,7 @@ pub struct Args {
     #[arg(long)]
     force_min: Option<f64>,
     /// A finger's cone angle from the `sensed` force at its stage-2 slips (default) or the smallest `commanded`
-    /// angle that slipped (the paper's Alg. 2; --paper, --previous-defaults). Offline: the recorded one unless
+    /// angle that slipped (the paper's Alg. 2; --paper, --core). Offline: the recorded one unless
     /// given.
     #[arg(long, value_parser = ["sensed", "commanded"])]
     friction_from: Option<String>,
@@ -106,8 +106,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Some(object) => {
             let base = if args.paper {
                 hx::explore::ExploreParams::paper()
-            } else if args.previous_defaults {
-                hx::explore::ExploreParams::previous()
+            } else if args.core {
+                hx::explore::ExploreParams::core()
             } else {
                 hx::explore::ExploreParams::default()
             };

@@ -1,0 +1,229 @@
+//! Exploration on the simulated hand (rapier): obj1 with the motion guard, and the ignored campaign and
+//! false-slip diagnostics (`cargo test --release --test explore_sim -- --ignored --nocapture`).
+
+use hx::explore::*;
+use hx::sim::{explore_simulated, SimExploreOptions};
+
+fn params(mode: SearchMode) -> ExploreParams {
+    ExploreParams {
+        mode,
+        ..Default::default()
+    }
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let k = v.len();
+    if k % 2 == 1 {
+        v[k / 2]
+    } else {
+        (v[k / 2 - 1] + v[k / 2]) / 2.0
+    }
+}
+
+fn sim_opts(object: &str, seed: u64, mode: SearchMode) -> SimExploreOptions {
+    SimExploreOptions {
+        object: object.into(),
+        fidelity: hx::sim::Fidelity::Fingertips,
+        seed,
+        params: params(mode),
+        log: None,
+        command_line: "test".into(),
+    }
+}
+
+/// obj1 seed 8 on the simulator: before the motion guard the residual wrench of eq. 6 (no exact balance
+/// with a searched finger's trial direction) pushed the object off in the first stage-2 trial (a safety
+/// stop: at 10 mm, or since the fourth session's narrow-phase settings a finger losing touch at 2.0 s as the
+/// object slides); now the guard ends that trial and the exploration finishes with the object within 5 mm.
+#[test]
+fn simulated_hand_explores_obj1_and_the_guard_keeps_the_object() {
+    let mut lines = vec![];
+    let mut trace = None;
+    for limit in [Some(1.5e-3), None] {
+        let mut o = sim_opts("obj1", 8, SearchMode::Parallel);
+        o.params.trial_motion_limit = limit;
+        let out = explore_simulated(&o, &mut |p| lines.push(p.message.clone())).unwrap();
+        if limit.is_none() {
+            // a safety stop: the object pushed off (10 mm) or, as the object slides, a finger losing touch
+            let e = out.model.unwrap_err().to_string();
+            assert!(
+                e.contains("object moved") || e.contains("lost touch"),
+                "{e}"
+            );
+            break;
+        }
+        let m = out
+            .model
+            .unwrap_or_else(|e| panic!("{e}\n{}", lines.join("\n")));
+        eprintln!("{}", m.summary());
+        assert!(m.ground_truth.is_some());
+        assert!(m.object_displacement.max_m < 5e-3);
+        assert!(out
+            .trace
+            .events
+            .iter()
+            .any(|e| e.kind == "trial_end" && e.data["reason"] == "object_moved"));
+        let back = estimate(&out.trace, &params(SearchMode::Parallel).judge(), "t").unwrap();
+        assert_eq!(back, m);
+        trace = Some(out.trace);
+    }
+    assert!(trace.is_some());
+}
+
+/// The issue's bar on the simulator: obj1-3 x 10 seeds (run with `--ignored --nocapture`).
+#[test]
+#[ignore]
+fn simulated_campaign() {
+    let objects = std::env::var("HX_OBJECTS").unwrap_or_else(|_| "obj1,obj2,obj3".into());
+    for object in objects.split(',') {
+        for mode in [SearchMode::Parallel, SearchMode::Sequential] {
+            let mut ne = vec![];
+            let mut me = vec![];
+            let mut disp: f64 = 0.0;
+            let mut times = vec![];
+            let mut failed = 0;
+            for seed in 0..10 {
+                let out = explore_simulated(&sim_opts(object, seed, mode), &mut |_| {}).unwrap();
+                match out.model {
+                    Ok(m) => {
+                        let e = m.errors.clone().unwrap();
+                        ne.extend(e.normal_deg.iter().copied());
+                        me.extend(e.mu_abs);
+                        disp = disp.max(m.object_displacement.max_m);
+                        times.push(m.duration.total_s);
+                    }
+                    Err(e) => {
+                        eprintln!("{object} seed {seed}: {e}");
+                        failed += 1;
+                    }
+                }
+            }
+            eprintln!(
+                "{object} {}: normal error median {:.2} deg max {:.2}; mu error median {:.3} max {:.3} ({} with mu); \
+                 displacement max {:.2} mm; sim time median {:.2} s; {failed} stopped",
+                mode.name(),
+                if ne.is_empty() { f64::NAN } else { median(ne.clone()) },
+                ne.iter().copied().fold(0.0, f64::max),
+                if me.is_empty() { f64::NAN } else { median(me.clone()) },
+                me.iter().copied().fold(0.0, f64::max),
+                me.len(),
+                disp * 1e3,
+                if times.is_empty() { f64::NAN } else { median(times.clone()) },
+            );
+        }
+    }
+}
+
+/// A simulated hand that records, each period, every contact's true position in the object frame and
+/// the object's true rotation since the start: the diagnostic of false slips (run with `--ignored`).
+struct Watched {
+    hand: hx::sim::SimHand,
+    /// (t, contact points in the object frame, object rotation angle since the start, rad)
+    log: Vec<(f64, Vec<nalgebra::Point3<f64>>, f64)>,
+    x0: nalgebra::Isometry3<f64>,
+}
+
+impl hx::hand::HandSensors for Watched {
+    fn layout(&self) -> &hx::hand::HandLayout {
+        self.hand.layout()
+    }
+    fn observe(&self) -> hx::hand::Observation {
+        self.hand.observe()
+    }
+    fn advance(&mut self) -> hx::Result<bool> {
+        let r = self.hand.advance()?;
+        let x = self.hand.true_object_pose();
+        let o = self.hand.observe();
+        let pts = o.tips.iter().map(|p| x.inverse() * p).collect();
+        self.log
+            .push((o.t, pts, self.x0.rotation.angle_to(&x.rotation)));
+        Ok(r)
+    }
+}
+impl hx::hand::Hand for Watched {
+    fn command(&mut self, c: &hx::hand::Command) -> hx::Result<()> {
+        self.hand.command(c)
+    }
+}
+
+#[test]
+#[ignore]
+fn diagnose_false_slips() {
+    use hx::hand::HandSensors;
+    let object = std::env::var("HX_OBJECT").unwrap_or_else(|_| "obj1".into());
+    let seed: u64 = std::env::var("HX_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1);
+    let spec = hx::sim::variation::vary(&hx::sim::ObjectSpec::load(&object).unwrap(), seed);
+    let mut hand = hx::sim::SimHand::new(spec, hx::sim::Fidelity::Fingertips, seed).unwrap();
+    hand.pregrasp().unwrap();
+    let x0 = hand.true_object_pose();
+    let mut w = Watched {
+        hand,
+        log: vec![],
+        x0,
+    };
+    let o0 = w.observe();
+    let p0: Vec<_> = o0.tips.iter().map(|p| x0.inverse() * p).collect();
+    let mut trace = Trace::default();
+    let flag = |k: &str| std::env::var(k).is_ok_and(|v| v == "1");
+    let p = ExploreParams {
+        probe_thumb: flag("HX_PROBE_THUMB"),
+        stage1_rounds: flag("HX_ROUNDS"),
+        ..params(SearchMode::Parallel)
+    };
+    let t_from: f64 = std::env::var("HX_FROM")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0.0);
+    let t_to: f64 = std::env::var("HX_TO")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1e9);
+    let r = explore_into(&mut w, &p, &object, &mut trace, &mut |p| {
+        eprintln!("[{}] {}", p.stage, p.message)
+    });
+    if let Err(e) = &r {
+        eprintln!("stopped: {e}");
+    }
+    for e in &trace.events {
+        if e.kind != "regrasp_start" {
+            eprintln!(
+                "{:.3} {} {} {:?} {}",
+                e.t, e.stage, e.kind, e.finger, e.data
+            );
+        }
+    }
+    // every 10th period: true slip (object frame) per finger (mm) and object rotation (deg)
+    let thumb = w.layout().thumb;
+    for (k, (t, pts, rot)) in w.log.iter().enumerate() {
+        if k % 5 != 0 || *t < t_from || *t > t_to {
+            continue;
+        }
+        let s: Vec<String> = pts
+            .iter()
+            .zip(&p0)
+            .map(|(p, q)| format!("{:5.2}", (p - q).norm() * 1e3))
+            .collect();
+        let tr = trace.tips.iter().find(|x| x.t >= *t);
+        let rel: Vec<String> = match tr {
+            Some(x) => (0..pts.len())
+                .map(|i| {
+                    let v = |a: &[f64; 3]| nalgebra::Vector3::new(a[0], a[1], a[2]);
+                    let d = (v(&x.position[i]) - v(&x.position[thumb]))
+                        - (v(&trace.tips[0].position[i]) - v(&trace.tips[0].position[thumb]));
+                    format!("{:5.2}", d.norm() * 1e3)
+                })
+                .collect(),
+            None => vec![],
+        };
+        eprintln!(
+            "t {t:.3} true slip mm [{}] thumb-rel mm [{}] rot {:.2} deg",
+            s.join(" "),
+            rel.join(" "),
+            rot.to_degrees()
+        );
+    }
+}
