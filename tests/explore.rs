@@ -3,7 +3,7 @@
 
 use hx::explore::synthetic::PlaneHand;
 use hx::explore::*;
-use hx::log::msg::{Event, Fingertips};
+use hx::log::msg::{Event, EventKind, Fingertips, Stage};
 use nalgebra::Vector3;
 
 /// Explores with the plane hand's ground truth (its `HandSensors` hooks) recorded in the model.
@@ -11,8 +11,8 @@ fn run(h: &mut PlaneHand, p: &ExploreParams) -> hx::Result<Exploration> {
     let mut lines = vec![];
     let r = explore(h, p, "box", &mut |pr| lines.push(pr.clone()));
     if r.is_ok() {
-        assert!(lines.iter().any(|l| l.stage == "stage1"));
-        assert!(lines.iter().any(|l| l.stage == "stage2"));
+        assert!(lines.iter().any(|l| l.stage == Stage::Stage1));
+        assert!(lines.iter().any(|l| l.stage == Stage::Stage2));
     }
     r
 }
@@ -170,7 +170,7 @@ fn probe_of_the_thumb_is_judged_against_the_other_fingers() {
         .trace
         .events
         .iter()
-        .filter(|e| e.stage == "probe" && e.kind == "trial_start")
+        .filter(|e| e.stage == Stage::Probe && e.kind == EventKind::TrialStart)
         .collect();
     let thumb_probe = probe_starts
         .iter()
@@ -403,7 +403,7 @@ fn extensions_reestimate_exactly_and_the_paper_is_unchanged() {
             assert!(probed >= 1);
         } else {
             assert_eq!(probed, 0);
-            assert!(ex.trace.events.iter().all(|e| e.stage != "probe"));
+            assert!(ex.trace.events.iter().all(|e| e.stage != Stage::Probe));
         }
     }
 }
@@ -486,7 +486,7 @@ fn object_moving_too_far_stops_without_a_model() {
     let e = explore_into(&mut h, &p, "box", &mut trace, &mut |_| {}).unwrap_err();
     assert_eq!(e.exit_code(), 1);
     assert!(e.to_string().contains("object moved"), "{e}");
-    assert!(trace.events.iter().any(|e| e.kind == "abort"));
+    assert!(trace.events.iter().any(|e| e.kind == EventKind::Abort));
     let r = estimate(&trace, &p.judge(), "x.mcap").unwrap_err();
     assert!(r.to_string().contains("aborted"), "{r}");
 }
@@ -674,7 +674,7 @@ fn bad_and_foreign_logs_are_clear_errors() {
     );
     // cut before the end
     let mut t = ex.trace.clone();
-    t.events.retain(|e| e.kind != "end");
+    t.events.retain(|e| e.kind != EventKind::End);
     let p = dir.path().join("cut.mcap");
     write_log(&p, &t, &hx::log::RunInfo::new("test")).unwrap();
     let e = reestimate(&p, &ReestimateParams::default()).unwrap_err();
@@ -886,11 +886,12 @@ fn a_trial_pushing_the_object_ends_at_the_motion_limit() {
     assert!(trace
         .events
         .iter()
-        .all(|e| e.data.get("reason").is_none() || e.kind == "abort"));
+        .all(|e| e.data.get("reason").is_none() || e.kind == EventKind::Abort));
     let (r, trace, p) = push(Some(1.5e-3));
     let ends: Vec<usize> = (0..trace.events.len())
         .filter(|&k| {
-            trace.events[k].kind == "trial_end" && trace.events[k].data["reason"] == "object_moved"
+            trace.events[k].kind == EventKind::TrialEnd
+                && trace.events[k].data["reason"] == "object_moved"
         })
         .collect();
     eprintln!(
@@ -904,7 +905,7 @@ fn a_trial_pushing_the_object_ends_at_the_motion_limit() {
         let start = trace.events[..k]
             .iter()
             .rev()
-            .find(|e| e.kind == "trial_start")
+            .find(|e| e.kind == EventKind::TrialStart)
             .unwrap();
         let at = |t: f64| trace.tips.iter().find(|s| s.t >= t - 1e-12).unwrap();
         let (a, b) = (at(start.t).position[3], at(trace.events[k].t).position[3]);
@@ -933,11 +934,11 @@ fn guarded_trials_repeated_reestimate_exactly() {
         let ev = &ex.trace.events;
         let guarded = ev
             .iter()
-            .filter(|e| e.kind == "trial_end" && e.data["reason"] == "object_moved")
+            .filter(|e| e.kind == EventKind::TrialEnd && e.data["reason"] == "object_moved")
             .count();
         let repeats = ev
             .iter()
-            .filter(|e| e.kind == "trial_start" && e.data["repeat"] == true)
+            .filter(|e| e.kind == EventKind::TrialStart && e.data["repeat"] == true)
             .count();
         eprintln!("repeat {repeat}: {guarded} guarded trials, {repeats} repeats");
         assert!(guarded > 0);

@@ -2,6 +2,7 @@
 //! false-slip diagnostics (`cargo test --release --test explore_sim -- --ignored --nocapture`).
 
 use hx::explore::*;
+use hx::log::msg::EventKind;
 use hx::sim::{explore_simulated, SimExploreOptions};
 
 fn params(mode: SearchMode) -> ExploreParams {
@@ -63,7 +64,7 @@ fn simulated_hand_explores_obj1_and_the_guard_keeps_the_object() {
             .trace
             .events
             .iter()
-            .any(|e| e.kind == "trial_end" && e.data["reason"] == "object_moved"));
+            .any(|e| e.kind == EventKind::TrialEnd && e.data["reason"] == "object_moved"));
         let back = estimate(&out.trace, &params(SearchMode::Parallel).judge(), "t").unwrap();
         assert_eq!(back, m);
         trace = Some(out.trace);
@@ -189,9 +190,9 @@ fn diagnose_false_slips() {
         eprintln!("stopped: {e}");
     }
     for e in &trace.events {
-        if e.kind != "regrasp_start" {
+        if e.kind != EventKind::RegraspStart {
             eprintln!(
-                "{:.3} {} {} {:?} {}",
+                "{:.3} {} {:?} {:?} {}",
                 e.t, e.stage, e.kind, e.finger, e.data
             );
         }

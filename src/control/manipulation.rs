@@ -9,7 +9,8 @@ use crate::error::Result;
 use crate::frame::{virtual_frame, Centre};
 use crate::hand::{Command, Hand, JointLimits, Observation};
 use crate::log::msg::{
-    self, Event, Fingertips, FrameTransform, FrameTransforms, JointState, Pose, TipCommand,
+    self, Event, EventKind, Fingertips, FrameTransform, FrameTransforms, JointState, Pose, Stage,
+    TipCommand,
 };
 use crate::log::{ChannelId, LogWriter};
 use nalgebra::{Isometry3, Point3, Vector3, Vector6};
@@ -273,13 +274,18 @@ impl Phase {
 }
 
 impl Phase {
-    fn name(&self) -> &'static str {
+    /// The log's stage of the phase.
+    fn stage(&self) -> Stage {
         match self {
-            Phase::Hold => "hold",
-            Phase::Lift { .. } => "lift",
-            Phase::Settle => "settle",
-            Phase::Task => "task",
+            Phase::Hold => Stage::Hold,
+            Phase::Lift { .. } => Stage::Lift,
+            Phase::Settle => Stage::Settle,
+            Phase::Task => Stage::Task,
         }
+    }
+
+    fn name(&self) -> &'static str {
+        self.stage().name()
     }
 }
 
@@ -326,22 +332,41 @@ pub fn manipulate<H: Hand + ?Sized>(
     let mut task_start: Option<TaskStart> = None;
     let mut lost_since: Option<f64> = None;
     let mut tick = 0usize;
-    let event = |log: &mut LogWriter, t: f64, stage: &str, kind: &str, data: serde_json::Value| {
-        log.write(events, t, &Event::new(t, stage, kind, data))
-    };
-    event(log, obs0.t, "hold", "start", serde_json::Value::Null)?;
+    let event =
+        |log: &mut LogWriter, t: f64, stage: Stage, kind: EventKind, data: serde_json::Value| {
+            log.write(events, t, &Event::new(t, stage, kind, data))
+        };
+    event(
+        log,
+        obs0.t,
+        Stage::Hold,
+        EventKind::Start,
+        serde_json::Value::Null,
+    )?;
 
     loop {
         let obs: Observation = hand.observe();
         let t = obs.t;
         // Phase transitions.
         let Some(next) = phase.next(t - phase_start, t, params) else {
-            event(log, t, "task", "end", serde_json::Value::Null)?;
+            event(log, t, Stage::Task, EventKind::End, serde_json::Value::Null)?;
             break;
         };
         if next.name() != phase.name() {
-            event(log, t, phase.name(), "end", serde_json::Value::Null)?;
-            event(log, t, next.name(), "start", serde_json::Value::Null)?;
+            event(
+                log,
+                t,
+                phase.stage(),
+                EventKind::End,
+                serde_json::Value::Null,
+            )?;
+            event(
+                log,
+                t,
+                next.stage(),
+                EventKind::Start,
+                serde_json::Value::Null,
+            )?;
             phase_start = t;
             if let Phase::Task = next {
                 // The task starts from the virtual frame and marker pose the hand holds now.
@@ -405,8 +430,8 @@ pub fn manipulate<H: Hand + ?Sized>(
             event(
                 log,
                 t,
-                phase.name(),
-                "failure",
+                phase.stage(),
+                EventKind::Failure,
                 serde_json::json!({"reason": outcome.reason}),
             )?;
             break;

@@ -10,12 +10,13 @@ use super::trace::{
     Event, Fingertips, JudgeParams, Pose, StartData, Trace,
 };
 use crate::error::{Error, Result};
+use crate::log::msg::{EventKind, Stage};
 use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
 
 /// A force trial as the events describe it.
 #[derive(Debug, Clone)]
 struct Trial {
-    stage: String,
+    stage: Stage,
     t_start: f64,
     t_end: f64,
     searched: Vec<usize>,
@@ -107,7 +108,7 @@ fn start_data<'t>(trace: &'t Trace, src: &str) -> Result<(&'t Event, StartData)>
     let start = trace
         .events
         .iter()
-        .find(|e| e.stage == "explore" && e.kind == "start")
+        .find(|e| e.stage == Stage::Explore && e.kind == EventKind::Start)
         .ok_or_else(|| field_err(src, "/events", "an `explore` `start` event"))?;
     let sd: StartData = serde_json::from_value(start.data.clone()).map_err(|e| {
         Error::invalid_found(
@@ -150,7 +151,7 @@ pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactMode
     }
     let end = check_stream(trace, src, n)?;
     let trials = parse_trials(trace, src, n, sd.thumb)?;
-    let Some(first_stage1) = trials.iter().find(|t| t.stage == "stage1") else {
+    let Some(first_stage1) = trials.iter().find(|t| t.stage == Stage::Stage1) else {
         return Err(Error::invalid_found(
             src,
             "/events",
@@ -219,9 +220,9 @@ pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactMode
         },
         duration: Durations {
             total_s: end.t - start.t,
-            stage1_s: stage_span(trace, "stage1"),
-            stage2_s: stage_span(trace, "stage2"),
-            probe_s: stage_span(trace, "probe"),
+            stage1_s: stage_span(trace, Stage::Stage1),
+            stage2_s: stage_span(trace, Stage::Stage2),
+            probe_s: stage_span(trace, Stage::Probe),
         },
         trials: trials.len(),
         object_displacement: displacement(trace, sd.thumb, start.t, end.t),
@@ -235,7 +236,7 @@ pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactMode
 /// Checks the stream against the start event's `n` fingers: not aborted, ended, readings of `n` fingers
 /// with finite positions. Returns the `explore` `end` event.
 fn check_stream<'t>(trace: &'t Trace, src: &str, n: usize) -> Result<&'t Event> {
-    if let Some(a) = trace.events.iter().find(|e| e.kind == "abort") {
+    if let Some(a) = trace.events.iter().find(|e| e.kind == EventKind::Abort) {
         return Err(Error::failed(format!(
             "{src}: the exploration was aborted at t = {:.3} s: {}",
             a.t,
@@ -248,7 +249,7 @@ fn check_stream<'t>(trace: &'t Trace, src: &str, n: usize) -> Result<&'t Event> 
     let end = trace
         .events
         .iter()
-        .find(|e| e.stage == "explore" && e.kind == "end")
+        .find(|e| e.stage == Stage::Explore && e.kind == EventKind::End)
         .ok_or_else(|| {
             field_err(
                 src,
@@ -280,7 +281,7 @@ fn check_stream<'t>(trace: &'t Trace, src: &str, n: usize) -> Result<&'t Event> 
 fn parse_trials(trace: &Trace, src: &str, n: usize, thumb: usize) -> Result<Vec<Trial>> {
     let mut trials: Vec<Trial> = vec![];
     for (k, e) in trace.events.iter().enumerate() {
-        if e.kind != "trial_start" {
+        if e.kind != EventKind::TrialStart {
             continue;
         }
         let field = format!("/events[{k}] trial_start data");
@@ -316,16 +317,16 @@ fn parse_trials(trace: &Trace, src: &str, n: usize, thumb: usize) -> Result<Vec<
         )?;
         let end_event = trace.events[k + 1..]
             .iter()
-            .find(|x| x.kind == "trial_end")
+            .find(|x| x.kind == EventKind::TrialEnd)
             .ok_or_else(|| field_err(src, &field, "a matching `trial_end` event"))?;
         let t_end = end_event.t;
         let guarded = end_event.data.get("reason").and_then(|v| v.as_str()) == Some("object_moved");
         let mut stops = vec![None; n];
         for x in trace.events[k + 1..]
             .iter()
-            .take_while(|x| x.kind != "trial_end")
+            .take_while(|x| x.kind != EventKind::TrialEnd)
         {
-            if x.kind == "slip" {
+            if x.kind == EventKind::Slip {
                 if let Some(i) = x.finger.filter(|&i| i < n) {
                     stops[i].get_or_insert(x.t);
                 }
@@ -334,7 +335,7 @@ fn parse_trials(trace: &Trace, src: &str, n: usize, thumb: usize) -> Result<Vec<
         // boolean event fields, absent in older logs: false
         let flag = |k: &str| e.data.get(k).and_then(|v| v.as_bool()).unwrap_or(false);
         trials.push(Trial {
-            stage: e.stage.clone(),
+            stage: e.stage,
             t_start: e.t,
             t_end,
             searched,
@@ -421,7 +422,7 @@ impl Judgement<'_> {
     /// The trials of `stage` that searched finger `i`, with their indices, in order.
     fn searching<'s>(
         &'s self,
-        stage: &'s str,
+        stage: Stage,
         i: usize,
     ) -> impl Iterator<Item = (usize, &'s Trial)> + 's {
         self.trials
@@ -443,13 +444,13 @@ impl Judgement<'_> {
         inv: &Isometry3<f64>,
     ) -> FingerModel {
         let outcome = self
-            .searching("stage1", i)
+            .searching(Stage::Stage1, i)
             .find_map(|(k, tr)| stage1_outcome(&tr.directions[i], self.at(k, i).map(|a| a.0)));
         let slipped = outcome.is_some();
         let probe = if slipped {
             None
         } else {
-            self.searching("probe", i).find_map(|(k, tr)| {
+            self.searching(Stage::Probe, i).find_map(|(k, tr)| {
                 stage1_outcome(&tr.directions[i], self.at(k, i).map(|a| a.0))
                     .map(|(d, nrm)| (tr.directions[i], d, nrm))
             })
@@ -496,7 +497,7 @@ impl Judgement<'_> {
         slipped_stage1: bool,
     ) -> (Vec<SearchStep>, Option<f64>) {
         let mut search = vec![];
-        for (k, tr) in self.searching("stage2", i) {
+        for (k, tr) in self.searching(Stage::Stage2, i) {
             let at = self.at(k, i);
             let slipped = at.is_some();
             // a guarded trial's fingers that had not slipped are repeated: void here
@@ -528,7 +529,7 @@ impl Judgement<'_> {
 }
 
 /// The time from a stage's first event to its last (s), 0 without events.
-fn stage_span(trace: &Trace, stage: &str) -> f64 {
+fn stage_span(trace: &Trace, stage: Stage) -> f64 {
     let ts: Vec<f64> = trace
         .events
         .iter()
@@ -546,7 +547,7 @@ fn ground_truth(trace: &Trace, src: &str, n: usize) -> Result<Option<GroundTruth
     match trace
         .events
         .iter()
-        .find(|e| e.stage == "explore" && e.kind == "ground_truth")
+        .find(|e| e.stage == Stage::Explore && e.kind == EventKind::GroundTruth)
     {
         Some(e) => {
             let g: GroundTruth = serde_json::from_value(e.data.clone()).map_err(|x| {

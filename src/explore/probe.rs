@@ -7,6 +7,7 @@ use super::procedure::{Explorer, Findings};
 use super::trace::stage1_outcome;
 use crate::error::Result;
 use crate::hand::Hand;
+use crate::log::msg::Stage;
 use nalgebra::Vector3;
 
 /// The probe direction: `f_c` tilted by `tilt` toward the azimuth `azimuth` about it (rad). The azimuth is
@@ -83,7 +84,7 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                 };
                 let before = self.obs.tips.clone();
                 let s = self.trial(
-                    "probe",
+                    Stage::Probe,
                     index,
                     dirs,
                     &[j],
@@ -105,12 +106,12 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                     // presses along f_c again (see stage 2)
                     let mut press = fd.normals.clone();
                     press[thumb] = fd.f_c[thumb];
-                    self.regrasp_to("probe", &press, &anchors, &before)?;
+                    self.regrasp_to(Stage::Probe, &press, &anchors, &before)?;
                 } else {
-                    self.regrasp("probe", &fd.normals, &refs)?;
+                    self.regrasp(Stage::Probe, &fd.normals, &refs)?;
                 }
                 self.say(
-                    "probe",
+                    Stage::Probe,
                     format!(
                         "{} tilted {:.1} deg at azimuth {az:.0} deg: {}",
                         names[j],

@@ -9,14 +9,15 @@ use super::params::ExploreParams;
 use super::trace::*;
 use crate::error::{Error, Result};
 use crate::hand::{Command, Hand, HandSensors, Observation};
+use crate::log::msg::{EventKind, Stage};
 use nalgebra::{Point3, Vector3};
 use serde_json::json;
 
 /// A progress report: one per stage (and per stage-2 trial).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Progress {
-    /// `"stage1"`, `"stage2"` or `"explore"`.
-    pub stage: String,
+    /// The stage reporting.
+    pub stage: Stage,
     /// What happened, for a human.
     pub message: String,
 }
@@ -124,8 +125,8 @@ pub fn explore_into<H: Hand + ?Sized>(
     };
     ex.record_obs();
     ex.event(
-        "explore",
-        "start",
+        Stage::Explore,
+        EventKind::Start,
         None,
         serde_json::to_value(StartData {
             object: object.to_string(),
@@ -144,8 +145,8 @@ pub fn explore_into<H: Hand + ?Sized>(
     );
     if let Some(g) = &truth {
         ex.event(
-            "explore",
-            "ground_truth",
+            Stage::Explore,
+            EventKind::GroundTruth,
             None,
             serde_json::to_value(g).map_err(|e| Error::failed(format!("truth event: {e}")))?,
         );
@@ -153,10 +154,15 @@ pub fn explore_into<H: Hand + ?Sized>(
     let r = ex.run();
     if let Err(e) = &r {
         let reason = e.to_string();
-        ex.event("explore", "abort", None, json!({ "reason": reason }));
+        ex.event(
+            Stage::Explore,
+            EventKind::Abort,
+            None,
+            json!({ "reason": reason }),
+        );
         return Err(Error::failed(format!("exploration stopped: {reason}")));
     }
-    ex.event("explore", "end", None, json!({}));
+    ex.event(Stage::Explore, EventKind::End, None, json!({}));
     let model = estimate(ex.trace, &params.judge(), "exploration")?;
     let online = r?;
     // The online decisions and the model come from the same function: a mismatch is a bug.
@@ -171,7 +177,7 @@ pub fn explore_into<H: Hand + ?Sized>(
         }
     }
     (ex.progress)(&Progress {
-        stage: "explore".into(),
+        stage: Stage::Explore,
         message: format!(
             "done in {:.2} s sim time (stage 1 {:.2} s, probes {:.2} s, stage 2 {:.2} s, {} trials), mu = {}",
             model.duration.total_s,
@@ -252,25 +258,22 @@ pub(super) struct Findings {
 impl<H: Hand + ?Sized> Explorer<'_, H> {
     pub(super) fn event(
         &mut self,
-        stage: &str,
-        kind: &str,
+        stage: Stage,
+        kind: EventKind,
         finger: Option<usize>,
         data: serde_json::Value,
     ) {
         self.trace.events.push(Event {
             t: self.obs.t,
-            stage: stage.into(),
-            kind: kind.into(),
+            stage,
+            kind,
             finger,
             data,
         });
     }
 
-    pub(super) fn say(&mut self, stage: &str, message: String) {
-        (self.progress)(&Progress {
-            stage: stage.into(),
-            message,
-        });
+    pub(super) fn say(&mut self, stage: Stage, message: String) {
+        (self.progress)(&Progress { stage, message });
     }
 
     pub(super) fn record_obs(&mut self) {

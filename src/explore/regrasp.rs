@@ -4,6 +4,7 @@
 use super::procedure::Explorer;
 use crate::error::Result;
 use crate::hand::{Command, Hand};
+use crate::log::msg::{EventKind, Stage};
 use nalgebra::{Point3, Vector3};
 use serde_json::json;
 
@@ -13,7 +14,7 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
     /// with balanced forces.
     pub(super) fn regrasp(
         &mut self,
-        stage: &str,
+        stage: Stage,
         dirs: &[Vector3<f64>],
         refs: &[usize],
     ) -> Result<()> {
@@ -36,16 +37,16 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
         before: &[Point3<f64>],
     ) -> Result<()> {
         if searched.contains(&self.thumb) || self.p.regrasp_local {
-            self.regrasp_to("stage2", press, anchors, before)
+            self.regrasp_to(Stage::Stage2, press, anchors, before)
         } else {
-            self.regrasp("stage2", press, refs)
+            self.regrasp(Stage::Stage2, press, refs)
         }
     }
 
     /// [`Self::regrasp`] to the contacts `base` (moved by the mean displacement of `refs` since `base`).
     pub(super) fn regrasp_to(
         &mut self,
-        stage: &str,
+        stage: Stage,
         dirs: &[Vector3<f64>],
         refs: &[usize],
         base: &[Point3<f64>],
@@ -67,11 +68,11 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
     /// balanced forces, until within `regrasp_tolerance` or `regrasp_timeout_s`.
     pub(super) fn regrasp_goals(
         &mut self,
-        stage: &str,
+        stage: Stage,
         dirs: &[Vector3<f64>],
         goals: Vec<Point3<f64>>,
     ) -> Result<()> {
-        self.event(stage, "regrasp_start", None, json!({}));
+        self.event(stage, EventKind::RegraspStart, None, json!({}));
         let t0 = self.obs.t;
         let low: Vec<bool> = (0..self.n)
             .map(|i| self.along_normal(i, &dirs[i]))
@@ -89,7 +90,7 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
             if done || self.obs.t - t0 >= self.p.regrasp_timeout_s {
                 self.event(
                     stage,
-                    "regrasp_end",
+                    EventKind::RegraspEnd,
                     None,
                     json!({
                         "converged": done,

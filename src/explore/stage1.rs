@@ -6,6 +6,7 @@ use super::procedure::{centre_of, finger_list, Explorer, Findings};
 use super::trace::stage1_outcome;
 use crate::error::{Error, Result};
 use crate::hand::Hand;
+use crate::log::msg::Stage;
 use nalgebra::Vector3;
 
 impl<H: Hand + ?Sized> Explorer<'_, H> {
@@ -25,7 +26,7 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
             f_c.push(d);
         }
         self.say(
-            "stage1",
+            Stage::Stage1,
             format!("centre-bound grasp, up to {:.1} s", self.p.stage1_hold_s),
         );
         let mut normals = f_c.clone();
@@ -49,7 +50,7 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
             };
             let t0 = self.obs.t;
             let s1 = self.trial(
-                "stage1",
+                Stage::Stage1,
                 round,
                 normals.clone(),
                 &pending,
@@ -69,9 +70,9 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                 }
             }
             pending.retain(|&i| !slip1[i]);
-            self.regrasp("stage1", &normals, &[thumb])?;
+            self.regrasp(Stage::Stage1, &normals, &[thumb])?;
             self.say(
-                "stage1",
+                Stage::Stage1,
                 format!(
                     "round {}: slipped: {}; normals estimated, regrasped along them",
                     round + 1,

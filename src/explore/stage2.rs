@@ -7,6 +7,7 @@ use super::procedure::{finger_list, Explorer, Findings, Online};
 use super::stage1::angles_from;
 use crate::error::{Error, Result};
 use crate::hand::Hand;
+use crate::log::msg::Stage;
 use nalgebra::Vector3;
 
 impl<H: Hand + ?Sized> Explorer<'_, H> {
@@ -88,7 +89,7 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                 let first = *index;
                 let before = self.obs.tips.clone();
                 let s = self.trial(
-                    "stage2",
+                    Stage::Stage2,
                     *index,
                     dirs.clone(),
                     group,
@@ -110,7 +111,7 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                 }
                 self.regrasp_after_trial(group, &press, &anchors, &refs, &before)?;
                 self.say(
-                    "stage2",
+                    Stage::Stage2,
                     format!(
                         "trial {first} ({}, step {}/{}): slipped: {}",
                         list(group),
@@ -136,7 +137,7 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                     let before = self.obs.tips.clone();
                     self.repeat = true;
                     let r = self.trial(
-                        "stage2",
+                        Stage::Stage2,
                         *index,
                         again,
                         &void,
@@ -152,7 +153,7 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                     }
                     self.regrasp_after_trial(&void, &press, &anchors2, &refs2, &before)?;
                     self.say(
-                        "stage2",
+                        Stage::Stage2,
                         format!(
                             "trial {index} (repeats {} of trial {first}, the object moved): slipped: {}",
                             list(&void),
@@ -221,7 +222,10 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
             &mut fd.index2,
         )?;
         if groups.is_empty() && !fd.searched_first.iter().any(|&x| x) {
-            self.say("stage2", "nothing to search (no finger slipped)".into());
+            self.say(
+                Stage::Stage2,
+                "nothing to search (no finger slipped)".into(),
+            );
         }
         Ok(())
     }

@@ -5,6 +5,7 @@ use super::procedure::Explorer;
 use super::trace::*;
 use crate::error::Result;
 use crate::hand::{Command, Hand};
+use crate::log::msg::{EventKind, Stage};
 use nalgebra::Vector3;
 use serde_json::json;
 
@@ -15,7 +16,7 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
     #[allow(clippy::too_many_arguments)]
     pub(super) fn trial(
         &mut self,
-        stage: &str,
+        stage: Stage,
         index: usize,
         mut dirs: Vec<Vector3<f64>>,
         searched: &[usize],
@@ -27,10 +28,10 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
         let t_start = self.obs.t;
         // the holding confirmation in stage 1 only: there a false slip gives a wrong normal; in stage 2 it
         // would delay true slips (the finger slides further before it is switched to its normal)
-        let holding = self.p.holding_reference && stage == "stage1";
+        let holding = self.p.holding_reference && stage == Stage::Stage1;
         self.event(
             stage,
-            "trial_start",
+            EventKind::TrialStart,
             None,
             json!({
                 "trial": index,
@@ -39,7 +40,7 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                 "holding": holding,
                 "refine": self.p.refine_slip,
                 "coulomb": self.p.coulomb_check,
-                "repeat_guarded": self.p.repeat_guarded && stage == "stage2",
+                "repeat_guarded": self.p.repeat_guarded && stage == Stage::Stage2,
                 "repeat": self.repeat,
                 "directions": dirs.iter().map(arr).collect::<Vec<_>>(),
             }),
@@ -83,7 +84,7 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                             changed = true;
                             self.event(
                                 stage,
-                                "slip",
+                                EventKind::Slip,
                                 Some(i),
                                 json!({ "trial": index, "displacement": arr(&d), "distance_m": d.norm() }),
                             );
@@ -97,7 +98,7 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
             let all = searched.iter().all(|&i| slips[i].is_some());
             let any = searched.iter().any(|&i| slips[i].is_some());
             // after a first slip in stage 1 the others are judged one trial longer at most (extension)
-            let after = match (stage == "stage1", self.p.stage1_after_slip_s) {
+            let after = match (stage == Stage::Stage1, self.p.stage1_after_slip_s) {
                 (true, Some(a)) => searched
                     .iter()
                     .filter(|&&i| slips[i].is_some())
@@ -120,12 +121,12 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                 if moved {
                     self.event(
                         stage,
-                        "trial_end",
+                        EventKind::TrialEnd,
                         None,
                         json!({ "trial": index, "reason": "object_moved" }),
                     );
                 } else {
-                    self.event(stage, "trial_end", None, json!({ "trial": index }));
+                    self.event(stage, EventKind::TrialEnd, None, json!({ "trial": index }));
                 }
                 if self.p.refine_slip {
                     if let Some(r) = &reference {

@@ -167,10 +167,10 @@ impl Message for Pose {
 pub struct Event {
     /// Time (s).
     pub t: f64,
-    /// The stage, e.g. `stage1`, `stage2`, `lift`, `task`.
-    pub stage: String,
-    /// What happened, e.g. `start`, `trial`, `slip`, `end`.
-    pub kind: String,
+    /// The stage it belongs to.
+    pub stage: Stage,
+    /// What happened.
+    pub kind: EventKind,
     /// The finger concerned, if any.
     #[serde(default)]
     pub finger: Option<usize>,
@@ -179,13 +179,86 @@ pub struct Event {
     pub data: Value,
 }
 
+/// The stage of a run an [`Event`] belongs to (its `stage` field, in snake case: `stage1`, `hold`, ...).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Stage {
+    /// An exploration as a whole (`start`, `ground_truth`, `abort`, `end`).
+    Explore,
+    /// Exploration stage 1, the centre-bound grasp (Alg. 1).
+    Stage1,
+    /// Exploration probes of the fingers that did not slip in stage 1.
+    Probe,
+    /// Exploration stage 2, the cone search (Alg. 2).
+    Stage2,
+    /// Manipulation: the hold before the lift.
+    Hold,
+    /// Manipulation: the lift.
+    Lift,
+    /// Manipulation: the hold after the lift.
+    Settle,
+    /// Manipulation: the task.
+    Task,
+    /// A recorded demonstration.
+    Demonstration,
+}
+
+impl Stage {
+    /// Its name in logs and progress lines.
+    pub fn name(self) -> &'static str {
+        match self {
+            Stage::Explore => "explore",
+            Stage::Stage1 => "stage1",
+            Stage::Probe => "probe",
+            Stage::Stage2 => "stage2",
+            Stage::Hold => "hold",
+            Stage::Lift => "lift",
+            Stage::Settle => "settle",
+            Stage::Task => "task",
+            Stage::Demonstration => "demonstration",
+        }
+    }
+}
+
+impl std::fmt::Display for Stage {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// What an [`Event`] says happened (its `kind` field, in snake case: `trial_start`, ...).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EventKind {
+    /// A stage (or the run) starts.
+    Start,
+    /// A stage (or the run) ends.
+    End,
+    /// An exploration stopped on a safety check (`data.reason`).
+    Abort,
+    /// The simulator's ground truth at the start of an exploration (`data`: normals, mu).
+    GroundTruth,
+    /// A force trial starts (`data`: trial, searched, anchors, directions, flags; docs/explore.md).
+    TrialStart,
+    /// A force trial ends (`data`: trial, `reason`).
+    TrialEnd,
+    /// A finger slipped online (`finger`).
+    Slip,
+    /// A regrasp starts.
+    RegraspStart,
+    /// A regrasp ends (`data`: converged, max_error_m).
+    RegraspEnd,
+    /// A manipulation run lost the object (`data.reason`).
+    Failure,
+}
+
 impl Event {
     /// An event of no particular finger.
-    pub fn new(t: f64, stage: &str, kind: &str, data: Value) -> Event {
+    pub fn new(t: f64, stage: Stage, kind: EventKind, data: Value) -> Event {
         Event {
             t,
-            stage: stage.to_string(),
-            kind: kind.to_string(),
+            stage,
+            kind,
             finger: None,
             data,
         }

@@ -6,6 +6,7 @@ use super::scene::{Scene, SceneOptions};
 use crate::error::Result;
 use crate::explore::{explore_into, write_log, ContactModel, ExploreParams, Progress, Trace};
 use crate::hand::HandSensors;
+use crate::log::msg::Stage;
 use std::path::PathBuf;
 
 /// What to explore and how.
@@ -43,7 +44,7 @@ pub fn explore_simulated(
     let mut scene = Scene::grasped(&SceneOptions::trial(&opts.object, opts.fidelity, opts.seed))?;
     let name = scene.object.name.clone();
     progress(&Progress {
-        stage: "explore".into(),
+        stage: Stage::Explore,
         message: format!(
             "pre-grasp of {name} done at t = {:.3} s",
             scene.hand.observe().t

@@ -17,7 +17,8 @@ use crate::error::{Error, Result};
 use crate::frame::{virtual_frame, Centre};
 use crate::hand::{Command, Hand, HandSensors, Observation};
 use crate::log::msg::{
-    self, Event, Fingertips, FrameTransform, FrameTransforms, JointState, Pose, TipCommand,
+    self, Event, EventKind, Fingertips, FrameTransform, FrameTransforms, JointState, Pose, Stage,
+    TipCommand,
 };
 use crate::log::{ChannelId, LogWriter};
 use nalgebra::{Isometry3, Point3, Vector3, Vector6};
@@ -384,14 +385,8 @@ impl DemoLog {
         self.log.write(ch, t, m)
     }
 
-    fn event(&mut self, t: f64, kind: &str, data: serde_json::Value) -> Result<()> {
-        let e = Event {
-            t,
-            stage: "demonstration".into(),
-            kind: kind.into(),
-            finger: None,
-            data,
-        };
+    fn event(&mut self, t: f64, kind: EventKind, data: serde_json::Value) -> Result<()> {
+        let e = Event::new(t, Stage::Demonstration, kind, data);
         self.write(self.events, t, &e)
     }
 
@@ -564,7 +559,7 @@ pub fn record(opts: &RecordOptions) -> Result<RecordSummary> {
     )?)?;
     log.event(
         0.0,
-        "start",
+        EventKind::Start,
         serde_json::json!({"task": task.file.name, "object": object.name, "fingers": fingers}),
     )?;
 
@@ -635,7 +630,7 @@ pub fn record(opts: &RecordOptions) -> Result<RecordSummary> {
     let t_end = (hand.observe().t - t0).max(0.0);
     let end = hand.true_object_pose();
     let motion = crate::dmp::pose::offset_between(&obj_start_palm, &end);
-    log.event(t_end, "end", serde_json::Value::Null)?;
+    log.event(t_end, EventKind::End, serde_json::Value::Null)?;
     log.log.finish()?;
     Ok(RecordSummary {
         object: object.name.clone(),
