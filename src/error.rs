@@ -56,6 +56,17 @@ pub enum Error {
         message: String,
     },
 
+    /// An input file is larger than hx reads for its kind (docs/formats.md, "Input size caps").
+    #[error("{}: file too large: a {kind} is at most {cap_mib} MiB", path.display())]
+    TooLarge {
+        /// The file.
+        path: PathBuf,
+        /// What kind of input it is.
+        kind: &'static str,
+        /// The cap, MiB.
+        cap_mib: u64,
+    },
+
     /// The job ran and did not succeed (an infeasible problem, a lost object, a failed solver...).
     #[error("{what}")]
     Failed {
@@ -76,7 +87,6 @@ impl Error {
     pub fn exit_code(&self) -> i32 {
         match self {
             Error::Failed { .. } => 1,
-            Error::Io { source, .. } if source.kind() != std::io::ErrorKind::NotFound => 1,
             _ => 2,
         }
     }
@@ -130,6 +140,22 @@ impl Error {
     pub fn failed(what: impl Into<String>) -> Self {
         Error::Failed { what: what.into() }
     }
+}
+
+/// `s` with control characters escaped (`\n`, `\u{1b}`...), for echoing input into a one-line message.
+pub fn escape(s: &str) -> String {
+    if !s.chars().any(char::is_control) {
+        return s.to_string();
+    }
+    s.chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_default().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect()
 }
 
 /// Checks that a value is finite and positive; otherwise an error naming the field and what was `expected`.

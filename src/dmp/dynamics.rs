@@ -35,21 +35,41 @@ impl Default for Constants {
     }
 }
 
+/// Most basis functions per dimension a DMP may have.
+pub const MAX_BASIS: usize = 1000;
+/// Largest regressor matrix (demonstration samples x basis functions) learning builds (8 bytes each).
+pub const MAX_REGRESSORS: usize = 16_000_000;
+/// Longest DMP duration tau (model files, tasks, `--duration`), seconds.
+pub const MAX_DURATION: f64 = 1e4;
+
 impl Constants {
-    /// Checks that every constant is finite and positive; `source` names where they came from.
+    /// The range of each constant that keeps basis, phase and rollout finite: `alpha_s` at most 20
+    /// (`s(tau) = exp(-alpha_s)` stays above 2e-9, so the basis centres stay apart), `alpha_z` and
+    /// `beta_z` at most 200, `width` at most 100, `ridge` at most 1.
+    pub const RANGES: [(&'static str, f64); 5] = [
+        ("alpha_z", 200.0),
+        ("beta_z", 200.0),
+        ("alpha_s", 20.0),
+        ("width", 100.0),
+        ("ridge", 1.0),
+    ];
+
+    /// Checks that every constant is finite, positive and within [`Constants::RANGES`]; `source` names
+    /// where they came from.
     pub fn validate(&self, source: &str) -> crate::Result<()> {
-        for (name, v) in [
-            ("alpha_z", self.alpha_z),
-            ("beta_z", self.beta_z),
-            ("alpha_s", self.alpha_s),
-            ("width", self.width),
-            ("ridge", self.ridge),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
+        let values = [
+            self.alpha_z,
+            self.beta_z,
+            self.alpha_s,
+            self.width,
+            self.ridge,
+        ];
+        for ((name, max), v) in Self::RANGES.iter().zip(values) {
+            if !(v.is_finite() && v > 0.0 && v <= *max) {
                 return Err(crate::Error::invalid_found(
                     source,
                     format!("constants.{name}"),
-                    "a finite positive number",
+                    format!("a number in (0, {max}]"),
                     v,
                 ));
             }

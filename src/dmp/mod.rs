@@ -50,8 +50,17 @@ pub fn check_positive(source: &str, field: &str, v: f64) -> Result<()> {
 /// Largest number of samples a rollout or a sampled task may have (a guard against absurd rates).
 pub const MAX_SAMPLES: f64 = 1e7;
 
-/// Checks that `duration * rate` stays within [`MAX_SAMPLES`].
+/// Checks that `duration` is at most [`dynamics::MAX_DURATION`] (so a rollout's fixed inner steps stay
+/// bounded) and `duration * rate` within [`MAX_SAMPLES`], before anything is allocated or stepped.
 pub fn check_samples(source: &str, duration: f64, rate: f64) -> Result<()> {
+    if duration > dynamics::MAX_DURATION {
+        return Err(Error::invalid_found(
+            source,
+            "--duration",
+            format!("at most {:e} s", dynamics::MAX_DURATION),
+            format!("{duration:e}"),
+        ));
+    }
     if duration * rate > MAX_SAMPLES {
         return Err(Error::invalid_found(
             source,

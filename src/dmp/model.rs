@@ -14,6 +14,9 @@ pub const MODEL_VERSION: u32 = 1;
 /// Trajectory file version.
 pub const TRAJECTORY_VERSION: u32 = 1;
 
+/// Largest magnitude of a forcing weight in a model file (learned weights of hx's demos are below 1e4).
+pub const MAX_WEIGHT: f64 = 1e9;
+
 /// A pose as JSON: `{"position": [x, y, z], "quaternion": [x, y, z, w]}` or `{"position": [..], "rpy": [r, p, y]}`
 /// (metres, radians, `R = Rz(y) Ry(p) Rx(r)`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -230,20 +233,20 @@ impl ModelFile {
             ));
         }
         self.constants.validate(source)?;
-        if self.basis < 2 {
+        if !(2..=super::dynamics::MAX_BASIS).contains(&self.basis) {
             return Err(Error::invalid_found(
                 source,
                 "basis",
-                "at least 2",
+                format!("2 to {}", super::dynamics::MAX_BASIS),
                 self.basis,
             ));
         }
-        crate::error::check_finite(source, "duration", &[self.duration])?;
-        if self.duration <= 0.0 {
+        let max_t = super::dynamics::MAX_DURATION;
+        if !(self.duration.is_finite() && self.duration > 0.0 && self.duration <= max_t) {
             return Err(Error::invalid_found(
                 source,
                 "duration",
-                "a positive duration (s)",
+                format!("a duration in (0, {max_t:e}] s"),
                 self.duration,
             ));
         }
@@ -285,6 +288,14 @@ impl ModelFile {
                 ));
             }
             crate::error::check_finite(source, &format!("weights[{i}]"), row)?;
+            if let Some((j, w)) = row.iter().enumerate().find(|(_, w)| w.abs() > MAX_WEIGHT) {
+                return Err(Error::invalid_found(
+                    source,
+                    format!("weights[{i}][{j}]"),
+                    format!("a forcing weight of magnitude at most {MAX_WEIGHT:e}"),
+                    w,
+                ));
+            }
         }
         let start = pose_of(enc, &self.y0, source, "y0")?;
         let goal = pose_of(enc, &self.goal, source, "goal")?;
@@ -338,10 +349,49 @@ impl ModelFile {
         Ok((m, dmp, demo))
     }
 
-    /// Writes the model atomically.
+    /// Writes the model atomically; a non-finite number (weights, start, goal, duration) is an
+    /// [`Error::Failed`] naming it, and nothing is written.
     pub fn write(&self, path: &Path) -> Result<()> {
+        let mut quantities: Vec<(String, &[f64])> = vec![
+            ("duration".into(), std::slice::from_ref(&self.duration)),
+            ("y0".into(), &self.y0),
+            ("goal".into(), &self.goal),
+        ];
+        for (i, w) in self.weights.iter().enumerate() {
+            quantities.push((format!("weights[{i}]"), w));
+        }
+        for (what, v) in quantities {
+            if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+                return Err(Error::failed(format!(
+                    "{}: the learned model's {what} is not finite ({x}); nothing written",
+                    path.display()
+                )));
+            }
+        }
         crate::output::write_json_atomic(path, self)
     }
+}
+
+/// Checks that a rollout is finite: the first non-finite sample is an [`Error::Failed`] naming its time
+/// and quantity (`hx reproduce` fails with exit 1 and writes nothing).
+pub fn check_rollout_finite(t: &[f64], poses: &[Isometry3<f64>]) -> Result<()> {
+    for (k, p) in poses.iter().enumerate() {
+        let bad = if !p.translation.vector.iter().all(|x| x.is_finite()) {
+            Some("position")
+        } else if !p.rotation.coords.iter().all(|x| x.is_finite()) {
+            Some("orientation")
+        } else {
+            None
+        };
+        if let Some(what) = bad {
+            return Err(Error::failed(format!(
+                "the rollout's {what} is not finite at sample {k} (t = {} s): the model's constants or \
+                 weights make the DMP diverge",
+                t.get(k).copied().unwrap_or(f64::NAN)
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// One trajectory sample.

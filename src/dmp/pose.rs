@@ -230,11 +230,11 @@ impl PoseDmp {
     /// be valid ([`Demo::validate`]); `tau` is its duration, `y0` its first and `g` its last pose.
     pub fn learn(demo: &Demo, opt: &LearnOptions) -> Result<PoseDmp> {
         demo.validate("demonstration")?;
-        if opt.basis < 2 {
+        if !(2..=dynamics::MAX_BASIS).contains(&opt.basis) {
             return Err(Error::invalid_found(
                 "options",
                 "basis",
-                "at least 2 basis functions",
+                format!("2 to {} basis functions", dynamics::MAX_BASIS),
                 opt.basis,
             ));
         }
@@ -243,6 +243,17 @@ impl PoseDmp {
         let d = demo.rebased();
         let tau = d.duration();
         let n = d.t.len();
+        if n.saturating_mul(opt.basis) > dynamics::MAX_REGRESSORS {
+            return Err(Error::invalid_found(
+                "options",
+                "basis",
+                format!(
+                    "demonstration samples x basis functions at most {:e} (a lower --rate or fewer basis functions)",
+                    dynamics::MAX_REGRESSORS as f64
+                ),
+                format!("{n} x {}", opt.basis),
+            ));
+        }
         let basis = Basis::new(&c, opt.basis);
         let nb = basis.len();
         let mut phi = vec![vec![0.0; nb]; n];

@@ -145,10 +145,15 @@ fn decode<'de, T: Deserialize<'de>>(bytes: &[u8], source: &str, ty: &str) -> Res
         .map_err(|e| Error::invalid_found(source, ty, format!("a valid CDR {ty}"), e))
 }
 
+/// Schema name of a ROS 2 joint-state channel.
+pub const JOINT_STATE_SCHEMA: &str = "sensor_msgs/msg/JointState";
+/// Schema name of a ROS 2 pose-array channel.
+pub const POSE_ARRAY_SCHEMA: &str = "geometry_msgs/msg/PoseArray";
+
 /// Decodes a CDR `sensor_msgs/msg/JointState` (`source` names the file/topic in errors) and checks it:
 /// names unique, `position` one per name, `velocity`/`effort` empty or one per name, all finite.
 pub fn decode_joint_state(bytes: &[u8], source: &str) -> Result<JointState> {
-    let m: JointState = decode(bytes, source, "sensor_msgs/msg/JointState")?;
+    let m: JointState = decode(bytes, source, JOINT_STATE_SCHEMA)?;
     let n = m.name.len();
     for (field, v) in [
         ("position", &m.position),
@@ -181,7 +186,7 @@ pub fn decode_joint_state(bytes: &[u8], source: &str) -> Result<JointState> {
 
 /// Decodes a CDR `geometry_msgs/msg/PoseArray` and checks that every value is finite.
 pub fn decode_pose_array(bytes: &[u8], source: &str) -> Result<PoseArray> {
-    let m: PoseArray = decode(bytes, source, "geometry_msgs/msg/PoseArray")?;
+    let m: PoseArray = decode(bytes, source, POSE_ARRAY_SCHEMA)?;
     for (i, p) in m.poses.iter().enumerate() {
         let (a, b) = (&p.position, &p.orientation);
         crate::error::check_finite(

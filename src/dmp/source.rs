@@ -46,7 +46,7 @@ fn rosbag_fingertips(r: &LogReader, topic: &str) -> Result<Demo> {
     let src = format!("{}: {topic}", r.path().display());
     let mut samples = Vec::new();
     let mut k = 0usize;
-    r.for_each_raw(topic, |t_ns, data| {
+    r.for_each_typed(topic, ros::POSE_ARRAY_SCHEMA, "cdr", |t_ns, data| {
         let m = ros::decode_pose_array(data, &format!("{src}[{k}]"))?;
         let tips: Vec<Point3<f64>> = m
             .poses
@@ -79,7 +79,7 @@ pub fn read_rosbag_joint_states(
     let r = LogReader::open(path)?;
     let src = format!("{}: {topic}", path.display());
     let mut out = Vec::new();
-    r.for_each_raw(topic, |t_ns, data| {
+    r.for_each_typed(topic, ros::JOINT_STATE_SCHEMA, "cdr", |t_ns, data| {
         let s = format!("{src}[{}]", out.len());
         let m = ros::decode_joint_state(data, &s)?;
         out.push((t_ns as f64 * 1e-9, ros::joint_positions(&m, expected, &s)?));

@@ -41,6 +41,13 @@ pub struct TaskFile {
     pub keyframes: Vec<Keyframe>,
 }
 
+/// Most keyframes a task may have.
+pub const MAX_KEYFRAMES: usize = 10_000;
+/// Largest keyframe offset from the start, per component, metres (a hand moves objects by centimetres).
+pub const MAX_OFFSET_M: f64 = 10.0;
+/// Largest keyframe roll, pitch or yaw, radians.
+pub const MAX_ANGLE_RAD: f64 = 4.0 * std::f64::consts::PI;
+
 /// A loaded, validated task with its interpolant.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Task {
@@ -112,6 +119,22 @@ impl Task {
             ));
         }
         crate::error::check_finite(source, "duration", &[f.duration])?;
+        if f.duration > super::dynamics::MAX_DURATION {
+            return Err(Error::invalid_found(
+                source,
+                "duration",
+                format!("at most {:e} s", super::dynamics::MAX_DURATION),
+                f.duration,
+            ));
+        }
+        if f.keyframes.len() > MAX_KEYFRAMES {
+            return Err(Error::invalid_found(
+                source,
+                "keyframes",
+                format!("at most {MAX_KEYFRAMES} keyframes"),
+                f.keyframes.len(),
+            ));
+        }
         if f.keyframes.len() < 2 {
             return Err(Error::invalid_found(
                 source,
@@ -124,6 +147,19 @@ impl Task {
             crate::error::check_finite(source, &format!("keyframes[{i}].t"), &[k.t])?;
             crate::error::check_finite(source, &format!("keyframes[{i}].position"), &k.position)?;
             crate::error::check_finite(source, &format!("keyframes[{i}].rpy"), &k.rpy)?;
+            for (what, v, max) in [
+                ("position", &k.position, MAX_OFFSET_M),
+                ("rpy", &k.rpy, MAX_ANGLE_RAD),
+            ] {
+                if let Some(x) = v.iter().find(|x| x.abs() > max) {
+                    return Err(Error::invalid_found(
+                        source,
+                        format!("keyframes[{i}].{what}"),
+                        format!("components of magnitude at most {max}"),
+                        x,
+                    ));
+                }
+            }
             if i > 0 && k.t <= f.keyframes[i - 1].t {
                 return Err(Error::invalid_found(
                     source,

@@ -21,10 +21,9 @@ pub const OUTCOME_METADATA: &str = "hx.outcome";
 /// it (the first marker sample before any arrives). A failed run may lack channels (they read as empty).
 pub fn read_run(path: &Path) -> Result<RunData> {
     let source = path.display().to_string();
-    let bytes = crate::output::read_file(path)?;
-    // The log layer scans (and validates) the whole file once; the messages are then read in one more
-    // pass (see `read_messages`).
-    let r = LogReader::from_bytes(path, bytes)?;
+    // The log layer checks the whole file once; the messages are then read in one more pass (see
+    // `read_messages`).
+    let r = LogReader::open(path)?;
     let info = r.info()?.ok_or_else(|| {
         Error::invalid(
             &source,
@@ -88,7 +87,7 @@ pub fn read_run(path: &Path) -> Result<RunData> {
             }
         }
     }
-    let (mut desired, mut marker, mut tips) = read_messages(path, &r, r.bytes())?;
+    let (mut desired, mut marker, mut tips) = read_messages(path, &r)?;
     sort_by_t(&source, msg::OBJECT_DESIRED, &mut desired, |p| p.t)?;
     sort_by_t(&source, msg::OBJECT_MARKER, &mut marker, |p| p.t)?;
     sort_by_t(&source, msg::TIPS, &mut tips, |m| m.t)?;
@@ -147,13 +146,16 @@ struct TipForces {
     force: Vec<[f64; 3]>,
 }
 
-/// Reads the three contract channels in ONE pass over `bytes` (already scanned and validated by `r`):
-/// `LogReader::read` would decompress the whole file once per topic, which dominated `hx evaluate`'s time.
-fn read_messages(
-    path: &Path,
-    r: &LogReader,
-    bytes: &[u8],
-) -> Result<(Vec<Pose>, Vec<Pose>, Vec<TipForces>)> {
+/// One message of the three contract channels.
+enum Msg {
+    Desired(Pose),
+    Marker(Pose),
+    Tips(TipForces),
+}
+
+/// Reads the three contract channels in ONE pass over the file (chunks in parallel, through the log layer's
+/// bounded reader): `LogReader::read` would decompress the whole file once per topic.
+fn read_messages(path: &Path, r: &LogReader) -> Result<(Vec<Pose>, Vec<Pose>, Vec<TipForces>)> {
     let source = path.display().to_string();
     let kinds: HashMap<u16, usize> = r
         .channels
@@ -165,35 +167,29 @@ fn read_messages(
                 .map(|k| (c.id, k))
         })
         .collect();
-    let corrupt = |e: mcap::McapError| {
-        Error::mcap(
-            path,
-            format!("not a readable MCAP file (truncated or corrupted?): {e}"),
-        )
-    };
-    let (mut desired, mut marker, mut tips) = (Vec::new(), Vec::new(), Vec::new());
-    let stream = mcap::MessageStream::new(bytes).map_err(corrupt)?;
-    for m in stream {
-        let m = m.map_err(corrupt)?;
-        let Some(&kind) = kinds.get(&m.channel.id) else {
-            continue;
-        };
-        let bad = |n: usize, e: serde_json::Error| {
+    let ids: Vec<u16> = kinds.keys().copied().collect();
+    let msgs = r.map_messages(
+        &ids,
+        |id, _, data| match kinds.get(&id) {
+            Some(0) => serde_json::from_slice(data).map(Msg::Desired),
+            Some(1) => serde_json::from_slice(data).map(Msg::Marker),
+            _ => serde_json::from_slice(data).map(Msg::Tips),
+        },
+        |c, k, e| {
             Error::invalid_found(
                 &source,
-                format!("channel {} message #{n}", m.channel.topic),
+                format!("channel {} message #{k}", c.topic),
                 "a message of the channel's schema",
                 e,
             )
-        };
-        match kind {
-            0 => desired
-                .push(serde_json::from_slice::<Pose>(&m.data).map_err(|e| bad(desired.len(), e))?),
-            1 => marker
-                .push(serde_json::from_slice::<Pose>(&m.data).map_err(|e| bad(marker.len(), e))?),
-            _ => tips.push(
-                serde_json::from_slice::<TipForces>(&m.data).map_err(|e| bad(tips.len(), e))?,
-            ),
+        },
+    )?;
+    let (mut desired, mut marker, mut tips) = (Vec::new(), Vec::new(), Vec::new());
+    for (_, m) in msgs {
+        match m {
+            Msg::Desired(p) => desired.push(p),
+            Msg::Marker(p) => marker.push(p),
+            Msg::Tips(t) => tips.push(t),
         }
     }
     Ok((desired, marker, tips))

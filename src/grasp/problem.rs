@@ -118,11 +118,11 @@ fn validate(src: &str, raw: RawProblem) -> Result<GfoProblem> {
         let p = vec3(src, &format!("contacts[{i}].p"), c.p)?;
         let n = vec3(src, &format!("contacts[{i}].n"), c.n)?;
         let norm = n.norm();
-        if norm < 1e-12 {
+        if !(norm.is_finite() && norm >= 1e-12) {
             return Err(Error::invalid_found(
                 src,
                 format!("contacts[{i}].n"),
-                "a nonzero normal",
+                "a nonzero normal of finite length",
                 format!("[{}, {}, {}]", n.x, n.y, n.z),
             ));
         }

@@ -243,10 +243,67 @@ fn convert_geometry(
     })
 }
 
+/// Deepest element nesting hx lets urdf-rs parse (a URDF needs 5: robot, joint, limit...).
+pub const MAX_URDF_DEPTH: usize = 64;
+
+/// Deepest element nesting of XML text: `<a>` opens, `</a>` and `/>` close; comments, declarations,
+/// processing instructions and quoted attribute values are skipped. Linear, no allocation.
+pub fn xml_depth(text: &str) -> usize {
+    let b = text.as_bytes();
+    let (mut depth, mut max, mut i) = (0usize, 0usize, 0usize);
+    let find = |from: usize, pat: &[u8]| {
+        b[from.min(b.len())..]
+            .windows(pat.len())
+            .position(|w| w == pat)
+            .map_or(b.len(), |p| from + p + pat.len())
+    };
+    while i < b.len() {
+        if b[i] != b'<' {
+            i += 1;
+            continue;
+        }
+        if b[i..].starts_with(b"<!--") {
+            i = find(i + 4, b"-->");
+        } else if b[i..].starts_with(b"<![CDATA[") {
+            i = find(i + 9, b"]]>");
+        } else if b[i..].starts_with(b"<?") || b[i..].starts_with(b"<!") {
+            i = find(i + 2, b">");
+        } else if b[i..].starts_with(b"</") {
+            depth = depth.saturating_sub(1);
+            i = find(i + 2, b">");
+        } else {
+            // An opening tag: scan to its '>' outside quotes; `/>` closes it at once.
+            let mut j = i + 1;
+            let mut quote = None;
+            let mut selfclose = false;
+            while j < b.len() {
+                let c = b[j];
+                match quote {
+                    Some(q) if c == q => quote = None,
+                    Some(_) => {}
+                    None if c == b'"' || c == b'\'' => quote = Some(c),
+                    None if c == b'>' => {
+                        selfclose = j > i + 1 && b[j - 1] == b'/';
+                        break;
+                    }
+                    None => {}
+                }
+                j += 1;
+            }
+            max = max.max(depth + 1);
+            if !selfclose {
+                depth += 1;
+            }
+            i = j + 1;
+        }
+    }
+    max
+}
+
 impl KinematicTree {
     /// Loads and validates a URDF file (plain URDF XML; xacro is not expanded).
     pub fn from_urdf_file(path: &Path) -> Result<KinematicTree> {
-        let bytes = crate::output::read_file(path)?;
+        let bytes = crate::output::read_input(path, crate::output::InputKind::Urdf)?;
         let text = String::from_utf8(bytes).map_err(|_| {
             Error::invalid(path.display().to_string(), "file", "UTF-8 encoded URDF XML")
         })?;
@@ -255,6 +312,16 @@ impl KinematicTree {
 
     /// Parses and validates URDF XML text; `source` names it in error messages (e.g. the file path).
     pub fn from_urdf_str(text: &str, source: &str) -> Result<KinematicTree> {
+        // urdf-rs recurses per nested element: a deep document would overflow the stack.
+        let depth = xml_depth(text);
+        if depth > MAX_URDF_DEPTH {
+            return Err(Error::invalid_found(
+                source,
+                "robot",
+                format!("XML nested at most {MAX_URDF_DEPTH} elements deep"),
+                format!("{depth} levels"),
+            ));
+        }
         let robot = urdf_rs::read_from_string(text).map_err(|e| {
             Error::invalid_found(
                 source,
@@ -429,6 +496,15 @@ impl KinematicTree {
                 JointKind::Fixed => (0.0, 0.0),
                 _ => {
                     let (lo, hi) = (j.limit.lower, j.limit.upper);
+                    // urdf-rs reads a missing <limit> as all zeros (a required `velocity` makes an all-zero
+                    // explicit limit the only other way to get it, and that one locks the joint too).
+                    if j.limit == urdf_rs::JointLimit::default() {
+                        return Err(Error::invalid(
+                            src,
+                            format!("{field}.limit"),
+                            "a <limit lower upper effort velocity> element (revolute and prismatic joints need one)",
+                        ));
+                    }
                     crate::error::check_finite(src, &format!("{field}.limit.lower"), &[lo])?;
                     crate::error::check_finite(src, &format!("{field}.limit.upper"), &[hi])?;
                     if lo > hi {
@@ -454,11 +530,11 @@ impl KinematicTree {
             };
             if kind.is_actuated() {
                 for (name, v) in [("effort", j.limit.effort), ("velocity", j.limit.velocity)] {
-                    if v.is_nan() || v < 0.0 {
+                    if !v.is_finite() || v < 0.0 {
                         return Err(Error::invalid_found(
                             src,
                             format!("{field}.limit.{name}"),
-                            "a non-negative number",
+                            "a finite non-negative number",
                             v,
                         ));
                     }
@@ -466,6 +542,8 @@ impl KinematicTree {
             }
             let damping = j.dynamics.as_ref().map(|d| d.damping).unwrap_or(0.0);
             crate::error::check_finite(src, &format!("{field}.dynamics.damping"), &[damping])?;
+            let friction = j.dynamics.as_ref().map(|d| d.friction).unwrap_or(0.0);
+            crate::error::check_finite(src, &format!("{field}.dynamics.friction"), &[friction])?;
             raw.push(Joint {
                 name: j.name.clone(),
                 kind,

@@ -2,9 +2,11 @@
 
 use super::{Message, RunInfo, RUN_METADATA};
 use crate::error::{Error, Result};
-use mcap::records::Record;
+use scan::Rec;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+
+mod scan;
 
 /// What a file says about one channel, and what its messages are.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -25,8 +27,10 @@ pub struct ChannelInfo {
     pub count: u64,
 }
 
-/// A whole MCAP file in memory, scanned once: header, channels with message counts, metadata records.
-/// Truncated or corrupted files are an [`Error::Mcap`] (exit code 2), never a panic.
+/// A whole MCAP file in memory, checked once: frame, every record's lengths, CRCs, every chunk (decompressed
+/// to its declared size and CRC-checked), message counts against the summary's statistics. Truncated or
+/// corrupted files are an [`Error::Mcap`] (exit code 2) naming the file and the byte offset, never a panic, a
+/// huge allocation or a partial read. Messages are read through the same bounded walker (`scan`).
 pub struct LogReader {
     path: PathBuf,
     bytes: Vec<u8>,
@@ -42,78 +46,8 @@ pub struct LogReader {
     pub start_ns: Option<u64>,
     /// Log time of the last message (ns), if any.
     pub end_ns: Option<u64>,
-    /// Chunk indexes of the summary in file order (empty when the file was scanned), for parallel reads.
-    chunks: Vec<mcap::records::ChunkIndex>,
-}
-
-/// Calls `f` with every record of an MCAP buffer in file order, chunks flattened, borrowing the record's
-/// data (no copy per message). Unlike `mcap::read::ChunkFlattener` it bounds record lengths, so a corrupted
-/// length field is an error instead of a huge allocation.
-fn for_each_record(path: &Path, buf: &[u8], f: impl FnMut(Record<'_>) -> Result<()>) -> Result<()> {
-    for_each_record_in(path, buf, true, f)
-}
-
-/// [`for_each_record`] over a whole file (`magic`) or over a slice of records without the magic bytes.
-fn for_each_record_in(
-    path: &Path,
-    buf: &[u8],
-    magic: bool,
-    mut f: impl FnMut(Record<'_>) -> Result<()>,
-) -> Result<()> {
-    use mcap::sans_io::LinearReadEvent;
-    // A record (even inside a decompressed chunk) larger than this is a corrupted length.
-    let limit = buf.len().max(1 << 20).saturating_mul(16);
-    let mut reader = mcap::sans_io::LinearReader::new_with_options(
-        mcap::sans_io::LinearReaderOptions::default()
-            .with_record_length_limit(limit)
-            .with_skip_start_magic(!magic)
-            .with_skip_end_magic(!magic),
-    );
-    let mut rest = buf;
-    while let Some(event) = reader.next_event() {
-        match event.map_err(|e| corrupt(path, e))? {
-            LinearReadEvent::ReadRequest(need) => {
-                let len = need.min(rest.len());
-                reader.insert(len).copy_from_slice(&rest[..len]);
-                reader.notify_read(len);
-                rest = &rest[len..];
-            }
-            LinearReadEvent::Record { data, opcode } => {
-                f(mcap::parse_record(opcode, data).map_err(|e| corrupt(path, e))?)?
-            }
-        }
-    }
-    Ok(())
-}
-
-/// The summary section and its statistics, if the file has both and they parse.
-fn read_summary(bytes: &[u8]) -> Option<(mcap::Summary, mcap::records::Statistics)> {
-    let summary = mcap::Summary::read(bytes).ok()??;
-    let stats = summary.stats.clone()?;
-    Some((summary, stats))
-}
-
-/// Profile and library of the header record that follows the leading magic.
-fn read_header(path: &Path, bytes: &[u8]) -> Result<(String, String)> {
-    let magic = mcap::MAGIC;
-    if bytes.len() < magic.len() + 9 || &bytes[..magic.len()] != magic {
-        return Err(corrupt(path, "no MCAP magic at the start"));
-    }
-    let rest = &bytes[magic.len()..];
-    let op = rest[0];
-    let len = u64::from_le_bytes(
-        rest[1..9]
-            .try_into()
-            .map_err(|_| corrupt(path, "short header"))?,
-    );
-    let body = rest
-        .get(9..)
-        .and_then(|b| b.get(..usize::try_from(len).ok()?))
-        .ok_or_else(|| corrupt(path, "the header record runs past the end"))?;
-    match mcap::parse_record(op, body).map_err(|e| corrupt(path, e))? {
-        Record::Header(h) => Ok((h.profile, h.library)),
-        _ => Err(corrupt(path, "the first record is not a header")),
-    }
+    /// The file's top-level records in file order.
+    layout: scan::Layout,
 }
 
 fn corrupt(path: &Path, e: impl std::fmt::Display) -> Error {
@@ -123,81 +57,145 @@ fn corrupt(path: &Path, e: impl std::fmt::Display) -> Error {
     )
 }
 
+/// What one top-level item (a chunk or a record) holds, for the scan in [`LogReader::from_bytes`].
+#[derive(Default)]
+struct ItemScan {
+    header: Option<(String, String)>,
+    schemas: Vec<(u16, String, String, String)>,
+    channels: Vec<(u16, u16, String, String)>,
+    counts: BTreeMap<u16, u64>,
+    times: Option<(u64, u64)>,
+    metadata: Vec<(String, BTreeMap<String, String>)>,
+    stats: Option<(u64, BTreeMap<u16, u64>)>,
+}
+
+fn scan_item(path: &Path, bytes: &[u8], item: &scan::Item) -> Result<ItemScan> {
+    let mut s = ItemScan::default();
+    scan::for_each_in_item(path, bytes, item, |rec| {
+        match rec {
+            Rec::Header { profile, library } => s.header = Some((profile, library)),
+            Rec::Schema {
+                id,
+                name,
+                encoding,
+                data,
+            } => s.schemas.push((
+                id,
+                name,
+                encoding,
+                String::from_utf8_lossy(data).into_owned(),
+            )),
+            Rec::Channel {
+                id,
+                schema_id,
+                topic,
+                message_encoding,
+            } => s.channels.push((id, schema_id, topic, message_encoding)),
+            Rec::Message {
+                channel_id,
+                log_time: t,
+                ..
+            } => {
+                *s.counts.entry(channel_id).or_insert(0) += 1;
+                s.times = Some(s.times.map_or((t, t), |(a, b)| (a.min(t), b.max(t))));
+            }
+            Rec::Metadata { name, map } => s.metadata.push((name, map)),
+            Rec::Statistics {
+                message_count,
+                channel_counts,
+            } => s.stats = Some((message_count, channel_counts)),
+            Rec::Other => {}
+        }
+        Ok(())
+    })?;
+    Ok(s)
+}
+
 impl LogReader {
-    /// Reads and scans `path`.
+    /// Reads (size-capped, see [`crate::output::read_input`]) and checks `path`.
     pub fn open(path: &Path) -> Result<Self> {
-        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        let bytes = crate::output::read_input(path, crate::output::InputKind::Mcap)?;
         Self::from_bytes(path, bytes)
     }
 
-    /// Reads an MCAP held in memory; `path` names it in errors. A file with a summary section (schemas,
-    /// channels, statistics, metadata indexes) is described from it; a file without one is scanned whole.
+    /// Checks an MCAP held in memory; `path` names it in errors. Every chunk is decompressed and checked
+    /// once here (in parallel); channels, message counts and times are what the records say, and must agree
+    /// with the summary's statistics when the file has them.
     pub fn from_bytes(path: &Path, bytes: Vec<u8>) -> Result<Self> {
-        if let Some(summary) = read_summary(&bytes) {
-            return Self::from_summary(path, bytes, summary);
-        }
-        Self::scan(path, bytes)
-    }
-
-    fn from_summary(
-        path: &Path,
-        bytes: Vec<u8>,
-        summary: (mcap::Summary, mcap::records::Statistics),
-    ) -> Result<Self> {
-        let (summary, stats) = summary;
-        let (profile, library) = read_header(path, &bytes)?;
-        let mut channels: Vec<ChannelInfo> = summary
-            .channels
-            .values()
-            .map(|c| {
-                let (schema_name, schema_encoding, schema_text) = match &c.schema {
-                    Some(s) => (
-                        s.name.clone(),
-                        s.encoding.clone(),
-                        String::from_utf8_lossy(&s.data).into_owned(),
-                    ),
-                    None => Default::default(),
-                };
-                ChannelInfo {
-                    id: c.id,
-                    topic: c.topic.clone(),
-                    message_encoding: c.message_encoding.clone(),
-                    schema_name,
-                    schema_encoding,
-                    schema_text,
-                    count: stats
-                        .channel_message_counts
-                        .get(&c.id)
-                        .copied()
-                        .unwrap_or(0),
-                }
-            })
+        use rayon::prelude::*;
+        let layout = scan::layout(path, &bytes)?;
+        let scans: Vec<Result<ItemScan>> = layout
+            .items
+            .par_iter()
+            .map(|item| scan_item(path, &bytes, item))
             .collect();
-        channels.sort_by_key(|c| c.id);
+        let (mut profile, mut library) = (String::new(), String::new());
+        let mut schemas: BTreeMap<u16, (String, String, String)> = BTreeMap::new();
+        let mut defs: BTreeMap<u16, (u16, String, String)> = BTreeMap::new();
+        let mut counts: BTreeMap<u16, u64> = BTreeMap::new();
+        let mut times: Option<(u64, u64)> = None;
         let mut metadata = Vec::new();
-        let mut indexes = summary.metadata_indexes.clone();
-        indexes.sort_by_key(|i| i.offset);
-        for idx in &indexes {
-            let in_file = idx
-                .offset
-                .checked_add(idx.length)
-                .is_some_and(|end| end <= bytes.len() as u64);
-            if !in_file {
-                return Err(corrupt(path, "a metadata index points outside the file"));
+        let mut stats = None;
+        for s in scans {
+            let s = s?;
+            if let Some((p, l)) = s.header {
+                (profile, library) = (p, l);
             }
-            let m = mcap::read::metadata(&bytes, idx).map_err(|e| corrupt(path, e))?;
-            metadata.push((m.name, m.metadata));
+            for (id, name, enc, text) in s.schemas {
+                schemas.entry(id).or_insert((name, enc, text));
+            }
+            for (id, schema_id, topic, enc) in s.channels {
+                defs.entry(id).or_insert((schema_id, topic, enc));
+            }
+            for (id, n) in s.counts {
+                *counts.entry(id).or_insert(0) += n;
+            }
+            if let Some((a, b)) = s.times {
+                times = Some(times.map_or((a, b), |(x, y)| (x.min(a), y.max(b))));
+            }
+            metadata.extend(s.metadata);
+            if s.stats.is_some() {
+                stats = s.stats;
+            }
         }
-        let any = stats.message_count > 0;
-        let mut chunks = summary.chunk_indexes.clone();
-        chunks.sort_by_key(|c| c.chunk_start_offset);
-        let in_file = chunks.iter().all(|c| {
-            c.chunk_start_offset
-                .checked_add(c.chunk_length)
-                .is_some_and(|end| end <= bytes.len() as u64)
-        });
-        if !in_file {
-            return Err(corrupt(path, "a chunk index points outside the file"));
+        if let Some(id) = counts.keys().find(|id| !defs.contains_key(id)) {
+            return Err(corrupt(path, format!("messages on unknown channel {id}")));
+        }
+        let mut channels = Vec::with_capacity(defs.len());
+        for (id, (schema_id, topic, message_encoding)) in defs {
+            let (schema_name, schema_encoding, schema_text) = if schema_id == 0 {
+                Default::default()
+            } else {
+                schemas.get(&schema_id).cloned().ok_or_else(|| {
+                    corrupt(
+                        path,
+                        format!("channel {topic:?} refers to unknown schema {schema_id}"),
+                    )
+                })?
+            };
+            channels.push(ChannelInfo {
+                id,
+                topic,
+                message_encoding,
+                schema_name,
+                schema_encoding,
+                schema_text,
+                count: counts.get(&id).copied().unwrap_or(0),
+            });
+        }
+        if let Some((total, per_channel)) = stats {
+            let found: u64 = counts.values().sum();
+            let per_channel: BTreeMap<u16, u64> =
+                per_channel.into_iter().filter(|(_, n)| *n > 0).collect();
+            if total != found || per_channel != counts {
+                return Err(corrupt(
+                    path,
+                    format!(
+                        "the summary's statistics count {total} messages, the chunks and records hold {found} \
+                         (or the per-channel counts differ)"
+                    ),
+                ));
+            }
         }
         Ok(LogReader {
             path: path.to_path_buf(),
@@ -206,93 +204,9 @@ impl LogReader {
             library,
             channels,
             metadata,
-            start_ns: any.then_some(stats.message_start_time),
-            end_ns: any.then_some(stats.message_end_time),
-            chunks,
-        })
-    }
-
-    fn scan(path: &Path, bytes: Vec<u8>) -> Result<Self> {
-        let mut profile = String::new();
-        let mut library = String::new();
-        let mut schemas: BTreeMap<u16, (String, String, String)> = BTreeMap::new();
-        let mut channels: BTreeMap<u16, ChannelInfo> = BTreeMap::new();
-        let mut metadata = Vec::new();
-        let mut in_summary = false;
-        let (mut start_ns, mut end_ns) = (None, None);
-        for_each_record(path, &bytes, |rec| {
-            match rec {
-                Record::Header(h) => {
-                    profile = h.profile;
-                    library = h.library;
-                }
-                Record::Schema { header, data } => {
-                    schemas.entry(header.id).or_insert_with(|| {
-                        (
-                            header.name,
-                            header.encoding,
-                            String::from_utf8_lossy(&data).into_owned(),
-                        )
-                    });
-                }
-                Record::Channel(c) => {
-                    if channels.contains_key(&c.id) {
-                        return Ok(());
-                    }
-                    let (schema_name, schema_encoding, schema_text) = if c.schema_id == 0 {
-                        Default::default()
-                    } else {
-                        schemas.get(&c.schema_id).cloned().ok_or_else(|| {
-                            corrupt(
-                                path,
-                                format!(
-                                    "channel {} refers to unknown schema {}",
-                                    c.topic, c.schema_id
-                                ),
-                            )
-                        })?
-                    };
-                    channels.insert(
-                        c.id,
-                        ChannelInfo {
-                            id: c.id,
-                            topic: c.topic,
-                            message_encoding: c.message_encoding,
-                            schema_name,
-                            schema_encoding,
-                            schema_text,
-                            count: 0,
-                        },
-                    );
-                }
-                Record::Message { header, .. } => {
-                    let ch = channels.get_mut(&header.channel_id).ok_or_else(|| {
-                        corrupt(
-                            path,
-                            format!("message on unknown channel {}", header.channel_id),
-                        )
-                    })?;
-                    ch.count += 1;
-                    let t = header.log_time;
-                    start_ns = Some(start_ns.map_or(t, |f: u64| f.min(t)));
-                    end_ns = Some(end_ns.map_or(t, |l: u64| l.max(t)));
-                }
-                Record::Metadata(m) if !in_summary => metadata.push((m.name, m.metadata)),
-                Record::DataEnd(_) => in_summary = true,
-                _ => {}
-            }
-            Ok(())
-        })?;
-        Ok(LogReader {
-            path: path.to_path_buf(),
-            bytes,
-            profile,
-            library,
-            channels: channels.into_values().collect(),
-            metadata,
-            start_ns,
-            end_ns,
-            chunks: Vec::new(),
+            start_ns: times.map(|t| t.0),
+            end_ns: times.map(|t| t.1),
+            layout,
         })
     }
 
@@ -349,76 +263,81 @@ impl LogReader {
         mut f: impl FnMut(u64, &[u8]) -> Result<()>,
     ) -> Result<()> {
         let ids: Vec<u16> = self.require_topic(topic)?.iter().map(|c| c.id).collect();
-        for_each_record(&self.path, &self.bytes, |rec| match rec {
-            Record::Message { header, data } if ids.contains(&header.channel_id) => {
-                f(header.log_time, &data)
-            }
-            _ => Ok(()),
-        })
+        for item in &self.layout.items {
+            scan::for_each_in_item(&self.path, &self.bytes, item, |rec| match rec {
+                Rec::Message {
+                    channel_id,
+                    log_time,
+                    data,
+                } if ids.contains(&channel_id) => f(log_time, data),
+                _ => Ok(()),
+            })?;
+        }
+        Ok(())
     }
 
-    /// All messages of type `M` on `topic` as `(t, message)` with `t` in seconds. Checks that the channel
-    /// exists, is JSON-encoded with schema `M::SCHEMA_NAME`, and that every message parses.
-    pub fn read<M: Message>(&self, topic: &str) -> Result<Vec<(f64, M)>> {
-        let source = self.path.display().to_string();
+    /// [`LogReader::for_each_raw`] on a channel that must have schema `schema_name` and message encoding
+    /// `encoding` (e.g. `sensor_msgs/msg/JointState`, `cdr`); otherwise an error naming the file, the
+    /// topic and what the channel has.
+    pub fn for_each_typed(
+        &self,
+        topic: &str,
+        schema_name: &str,
+        encoding: &str,
+        f: impl FnMut(u64, &[u8]) -> Result<()>,
+    ) -> Result<()> {
+        self.check_channels(topic, schema_name, encoding)?;
+        self.for_each_raw(topic, f)
+    }
+
+    /// Checks that every channel on `topic` has schema `schema_name` and message encoding `encoding`.
+    pub fn check_channels(&self, topic: &str, schema_name: &str, encoding: &str) -> Result<()> {
         for c in self.require_topic(topic)? {
-            if c.schema_name != M::SCHEMA_NAME {
+            if c.schema_name != schema_name || c.message_encoding != encoding {
                 return Err(Error::invalid_found(
-                    &source,
+                    self.path.display().to_string(),
                     format!("channel {topic} schema"),
-                    format!("schema {}", M::SCHEMA_NAME),
-                    format!("`{}`", c.schema_name),
-                ));
-            }
-            if c.message_encoding != "json" {
-                return Err(Error::invalid_found(
-                    &source,
-                    format!("channel {topic} message encoding"),
-                    "json",
-                    format!("`{}`", c.message_encoding),
+                    format!("schema {schema_name} with message encoding {encoding}"),
+                    format!(
+                        "schema `{}` with message encoding `{}`",
+                        crate::error::escape(&c.schema_name),
+                        crate::error::escape(&c.message_encoding)
+                    ),
                 ));
             }
         }
-        let parse = |k: usize, log_time: u64, data: &[u8]| -> Result<(f64, M)> {
-            let msg: M = serde_json::from_slice(data).map_err(|e| {
-                Error::invalid_found(
-                    &source,
-                    format!("channel {topic} message #{k}"),
-                    format!("a {} message", M::SCHEMA_NAME),
-                    e,
-                )
-            })?;
-            Ok((log_time as f64 * 1e-9, msg))
-        };
-        if self.chunks.is_empty() {
-            let mut out = Vec::new();
-            self.for_each_raw(topic, |log_time, data| {
-                out.push(parse(out.len(), log_time, data)?);
-                Ok(())
-            })?;
-            return Ok(out);
-        }
-        // Chunks are independent: decompress and parse them in parallel, keep the file order. (A chunk's
-        // message index offsets name the channels it holds; chunks without the topic are skipped.)
+        Ok(())
+    }
+
+    /// `f(channel_id, log_time_ns, data)` for every message on the channels `ids`, chunks in parallel,
+    /// results in file order. `f` stops its chunk at its first error; `bad(channel, k, e)` turns it into the
+    /// error, `k` being the message's index among the messages of its channel.
+    pub fn map_messages<T: Send, E: Send>(
+        &self,
+        ids: &[u16],
+        f: impl Fn(u16, u64, &[u8]) -> std::result::Result<T, E> + Sync,
+        bad: impl Fn(&ChannelInfo, usize, E) -> Error,
+    ) -> Result<Vec<(u16, T)>> {
         use rayon::prelude::*;
-        let ids: Vec<u16> = self.require_topic(topic)?.iter().map(|c| c.id).collect();
-        let per_chunk: Vec<Result<Vec<(f64, M)>>> = self
-            .chunks
+        type Out<T, E> = Vec<(u16, std::result::Result<T, E>)>;
+        let per_item: Vec<Result<Out<T, E>>> = self
+            .layout
+            .items
             .par_iter()
-            .filter(|c| {
-                c.message_index_offsets.is_empty()
-                    || ids
-                        .iter()
-                        .any(|id| c.message_index_offsets.contains_key(id))
-            })
-            .map(|c| {
-                let start = c.chunk_start_offset as usize;
-                let slice = &self.bytes[start..start + c.chunk_length as usize];
-                let mut out = Vec::new();
-                for_each_record_in(&self.path, slice, false, |rec| {
-                    if let Record::Message { header, data } = rec {
-                        if ids.contains(&header.channel_id) {
-                            out.push(parse(out.len(), header.log_time, &data)?);
+            .map(|item| {
+                let mut out: Out<T, E> = Vec::new();
+                let mut failed = false;
+                scan::for_each_in_item(&self.path, &self.bytes, item, |rec| {
+                    if let Rec::Message {
+                        channel_id,
+                        log_time,
+                        data,
+                    } = rec
+                    {
+                        if !failed && ids.contains(&channel_id) {
+                            let r = f(channel_id, log_time, data);
+                            failed = r.is_err();
+                            out.push((channel_id, r));
                         }
                     }
                     Ok(())
@@ -426,10 +345,47 @@ impl LogReader {
                 Ok(out)
             })
             .collect();
+        let mut seen: BTreeMap<u16, usize> = BTreeMap::new();
         let mut out = Vec::new();
-        for chunk in per_chunk {
-            out.extend(chunk?);
+        for item in per_item {
+            for (id, r) in item? {
+                let k = seen.entry(id).or_insert(0);
+                match r {
+                    Ok(v) => out.push((id, v)),
+                    Err(e) => {
+                        let ch = self.channels.iter().find(|c| c.id == id);
+                        return Err(match ch {
+                            Some(c) => bad(c, *k, e),
+                            None => corrupt(&self.path, format!("message on unknown channel {id}")),
+                        });
+                    }
+                }
+                *k += 1;
+            }
         }
         Ok(out)
+    }
+
+    /// All messages of type `M` on `topic` as `(t, message)` with `t` in seconds. Checks that the channel
+    /// exists, is JSON-encoded with schema `M::SCHEMA_NAME`, and that every message parses.
+    pub fn read<M: Message>(&self, topic: &str) -> Result<Vec<(f64, M)>> {
+        let source = self.path.display().to_string();
+        self.check_channels(topic, M::SCHEMA_NAME, "json")?;
+        let ids: Vec<u16> = self.require_topic(topic)?.iter().map(|c| c.id).collect();
+        let out = self.map_messages(
+            &ids,
+            |_, log_time, data| {
+                serde_json::from_slice::<M>(data).map(|m| (log_time as f64 * 1e-9, m))
+            },
+            |_, k, e| {
+                Error::invalid_found(
+                    &source,
+                    format!("channel {topic} message #{k}"),
+                    format!("a {} message", M::SCHEMA_NAME),
+                    e,
+                )
+            },
+        )?;
+        Ok(out.into_iter().map(|(_, m)| m).collect())
     }
 }

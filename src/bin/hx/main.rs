@@ -52,6 +52,7 @@ enum Cmd {
 }
 
 fn main() -> ExitCode {
+    install_signal_cleanup();
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
@@ -62,8 +63,36 @@ fn main() -> ExitCode {
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("hx: error: {e:#}");
+            eprintln!("hx: error: {}", error_line(&e));
             ExitCode::from(exit_code(&e))
+        }
+    }
+}
+
+/// SIGINT and SIGTERM remove the temporary file of every output in progress and exit with 128 + the
+/// signal number, so no half-written output and no `.hx-*.tmp` is left; a second signal while the first is
+/// handled exits at once.
+fn install_signal_cleanup() {
+    #[cfg(unix)]
+    {
+        use signal_hook::consts::{SIGINT, SIGTERM};
+        use std::sync::atomic::AtomicBool;
+        use std::sync::Arc;
+        let seen = Arc::new(AtomicBool::new(false));
+        for sig in [SIGINT, SIGTERM] {
+            // Registered first, so it sees the flag before the second registration sets it.
+            let _ =
+                signal_hook::flag::register_conditional_shutdown(sig, 128 + sig, Arc::clone(&seen));
+            let _ = signal_hook::flag::register(sig, Arc::clone(&seen));
+        }
+        if let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM]) {
+            std::thread::spawn(move || {
+                if let Some(sig) = signals.forever().next() {
+                    hx::output::remove_pending_temp_files();
+                    eprintln!("hx: interrupted (signal {sig}): outputs in progress removed");
+                    std::process::exit(128 + sig);
+                }
+            });
         }
     }
 }
@@ -81,6 +110,23 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Cmd::Manipulate(a) => manipulate::run(a),
         Cmd::Evaluate(a) => evaluate::run(a),
     }
+}
+
+/// The error and its causes on one line, a cause left out when the message before it already says it (an
+/// I/O error's text is part of hx's message), control characters escaped.
+fn error_line(e: &anyhow::Error) -> String {
+    let mut line = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if line.contains(&text) {
+            continue;
+        }
+        if !line.is_empty() {
+            line.push_str(": ");
+        }
+        line.push_str(&text);
+    }
+    hx::error::escape(&line)
 }
 
 /// 2 for bad usage or input, 1 for a job that ran and failed (see `hx::Error::exit_code`).

@@ -61,6 +61,9 @@ pub struct Args {
     log_solve_time: bool,
 }
 
+/// Longest task `hx manipulate` runs, seconds (the simulator steps at 1 kHz and logs every tick).
+const MAX_DURATION_S: f64 = 600.0;
+
 /// Runs `hx manipulate`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let method = match (&args.contact, &args.baseline) {
@@ -87,6 +90,20 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             )
             .into());
         }
+    }
+    // Checked before the run allocates its per-tick buffers.
+    if params.duration > MAX_DURATION_S {
+        let (source, field) = match args.duration {
+            Some(_) => ("command line".to_string(), "--duration"),
+            None => (args.dmp.display().to_string(), "duration"),
+        };
+        return Err(hx::Error::invalid_found(
+            source,
+            field,
+            format!("a task of at most {MAX_DURATION_S} s for hx manipulate"),
+            params.duration,
+        )
+        .into());
     }
     if let Some(g) = &args.goal_offset {
         params.goal_offset = Some(hx::dmp::model::parse_pose_arg(g, "--goal-offset")?);

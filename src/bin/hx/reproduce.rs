@@ -48,6 +48,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     hx::dmp::check_positive("arguments", "--duration", duration)?;
     hx::dmp::check_samples("arguments", duration, args.rate)?;
     let r = dmp.rollout(&start, &goal, duration, args.rate);
+    hx::dmp::model::check_rollout_finite(&r.t, &r.poses)?;
     let end = r.poses.last().copied().unwrap_or(start);
     println!(
         "rolled out {} samples over {:.2} s at {} Hz ({} encoding)",
@@ -73,6 +74,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         && args.duration.is_none()
     {
         let rep = dmp.reproduce(&demo.t);
+        hx::dmp::model::check_rollout_finite(&rep.t, &rep.poses)?;
         let e = pose_errors(&demo.poses, &rep.poses);
         println!(
             "reproduction vs demo: position RMSE {:.4} mm, orientation RMSE {:.4} deg",
