@@ -41,3 +41,9 @@ experiment: release
 
 clean:
 	$(CARGO) clean
+
+# The mutation fuzz of every reader (tests/fuzz.rs) for 10 minutes on the release binary; `make test` runs
+# the same harness for about a minute.
+.PHONY: fuzz
+fuzz:
+	HX_FUZZ_SECONDS=600 $(CARGO) test --release --test fuzz -- --nocapture
