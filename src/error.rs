@@ -57,11 +57,11 @@ pub enum Error {
     },
 
     /// An input file is larger than hx reads for its kind (docs/formats.md, "Input size caps").
-    #[error("{}: file too large: a {kind} is at most {cap_mib} MiB", path.display())]
+    #[error("{}: file too large: {kind} is at most {cap_mib} MiB", path.display())]
     TooLarge {
         /// The file.
         path: PathBuf,
-        /// What kind of input it is.
+        /// What kind of input it is, with its article (`an MCAP file`).
         kind: &'static str,
         /// The cap, MiB.
         cap_mib: u64,

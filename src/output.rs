@@ -107,9 +107,9 @@ impl InputKind {
 
     fn name(self) -> &'static str {
         match self {
-            InputKind::Json => "JSON file",
-            InputKind::Mcap => "MCAP file",
-            InputKind::Urdf => "URDF file",
+            InputKind::Json => "a JSON or text input",
+            InputKind::Mcap => "an MCAP file",
+            InputKind::Urdf => "a URDF file",
         }
     }
 }
