@@ -5,11 +5,12 @@
 //! - [`conv`]: the one conversion layer between nalgebra (`f64`) and rapier's glam types (`f32`).
 
 pub mod conv;
+pub mod mesh;
 pub mod noise;
 pub mod object;
 
 pub use noise::Noise;
-pub use object::{ObjectSpec, Part, Placement};
+pub use object::{GraspSource, ObjectSpec, Part, Placement};
 pub mod articulated;
 pub mod hand;
 pub mod world;

@@ -1,6 +1,7 @@
 //! Objects as data: a rigid body of convex parts, its mass and friction, where it stands on the table and
-//! where the pre-grasp puts the four fingertips. The true surface normal at each grasp point is computed from
-//! the geometry (ground truth for evaluating exploration). Format: `docs/objects.md`.
+//! where the pre-grasp puts the four fingertips (given in the file, or found on the geometry by the
+//! programmed pre-grasp shape). The true surface normal at each grasp point is computed from the geometry
+//! (ground truth for evaluating exploration). Format: `docs/objects.md`.
 
 use crate::error::{check_finite, Error, Result};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
@@ -13,8 +14,33 @@ pub const OBJECT_VERSION: u32 = 1;
 /// Finger order of the grasp points (the Allegro layout).
 pub const FINGERS: [&str; 4] = ["index", "middle", "ring", "thumb"];
 
+/// Most points of one `hull` part of an object file: above it the file is refused (a hull of 1,000 points
+/// makes every contact query slow).
+pub const MAX_HULL_POINTS: usize = 256;
+
+/// Up to this many hull points the face planes are enumerated exactly (every triple); above, they come from
+/// parry3d's convex hull.
+const EXACT_HULL_POINTS: usize = 32;
+
 /// Largest distance (m) a grasp point may lie from the object surface.
 pub const SURFACE_TOLERANCE: f64 = 0.002;
+
+/// Azimuths (rad, about the vertical axis through the object's centre, from object x) of the programmed
+/// pre-grasp shape's fingers, index, middle, ring, thumb: the three fingers spread over 60 degrees on the +x
+/// side, the thumb opposite.
+pub const FINGER_AZIMUTHS: [f64; 4] = [
+    std::f64::consts::FRAC_PI_6,
+    0.0,
+    -std::f64::consts::FRAC_PI_6,
+    std::f64::consts::PI,
+];
+
+/// Lowest height (m) above the table of a found grasp point: below it the finger links would reach the table.
+pub const MIN_CONTACT_HEIGHT: f64 = 0.02;
+
+/// Horizontal extent (m) of the objects whose grasp points the pre-grasp shape can find and the hand can reach:
+/// the distance between the thumb's and the middle finger's contacts, along object x.
+pub const GRASP_WIDTH_RANGE: (f64, f64) = (0.03, 0.11);
 
 const BUILTIN: [(&str, &str); 3] = [
     ("obj1", include_str!("../../data/objects/obj1.json")),
@@ -40,7 +66,8 @@ struct ObjectFile {
     mu: f64,
     parts: Vec<PartFile>,
     placement: PlacementFile,
-    grasp_points: GraspFile,
+    #[serde(default)]
+    grasp_points: Option<GraspFile>,
 }
 
 #[derive(Deserialize)]
@@ -228,6 +255,25 @@ pub struct Placement {
     pub yaw: f64,
 }
 
+/// Where an object's grasp points come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GraspSource {
+    /// The file's `grasp_points`.
+    File,
+    /// Found on the geometry by the programmed pre-grasp shape ([`find_grasp_points`]).
+    Found,
+}
+
+impl GraspSource {
+    /// `file` or `found`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            GraspSource::File => "file",
+            GraspSource::Found => "found",
+        }
+    }
+}
+
 /// A validated object.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ObjectSpec {
@@ -247,6 +293,8 @@ pub struct ObjectSpec {
     pub placement: Placement,
     /// Grasp points of index, middle, ring, thumb (object frame, m).
     pub grasp_points: [Point3<f64>; 4],
+    /// Whether the grasp points came from the file or were found on the geometry.
+    pub grasp_source: GraspSource,
     /// True outward surface normals at the grasp points (object frame, unit), computed from the geometry.
     pub normals: [Vector3<f64>; 4],
     /// The file (or built-in name) it came from.
@@ -271,6 +319,9 @@ impl ObjectSpec {
                 name_or_path,
             ));
         }
+        if super::mesh::is_mesh_path(path) {
+            return ObjectSpec::from_mesh(path);
+        }
         let bytes = crate::output::read_file(path)?;
         let text = String::from_utf8(bytes).map_err(|_| Error::Json {
             path: path.to_path_buf(),
@@ -293,24 +344,7 @@ impl ObjectSpec {
                 f.version,
             ));
         }
-        check_finite(source, "mass", &[f.mass])?;
-        if f.mass <= 0.0 {
-            return Err(Error::invalid_found(
-                source,
-                "mass",
-                "a positive mass (kg)",
-                f.mass,
-            ));
-        }
-        check_finite(source, "mu", &[f.mu])?;
-        if !(f.mu > 0.0 && f.mu <= 3.0) {
-            return Err(Error::invalid_found(
-                source,
-                "mu",
-                "a friction coefficient in (0, 3]",
-                f.mu,
-            ));
-        }
+        check_mass_mu(source, f.mass, f.mu)?;
         if f.parts.is_empty() {
             return Err(Error::invalid(source, "parts", "at least one convex part"));
         }
@@ -318,13 +352,69 @@ impl ObjectSpec {
         for (i, p) in f.parts.iter().enumerate() {
             parts.push(part_from_file(source, i, p)?);
         }
+        let grasp = f.grasp_points.map(|g| [g.index, g.middle, g.ring, g.thumb]);
+        let placement = Placement {
+            x: f.placement.x,
+            y: f.placement.y,
+            yaw: f.placement.yaw,
+        };
+        let about = (f.name, f.description, f.material);
+        ObjectSpec::assemble(source, about, f.mass, f.mu, parts, placement, grasp)
+    }
+
+    /// An object from a triangle mesh and its sidecar JSON (`mug.stl` + `mug.object.json`,
+    /// `docs/formats.md`): convex parts by V-HACD, centred on the mesh's convex hull, grasp points found.
+    pub fn from_mesh(path: &Path) -> Result<ObjectSpec> {
+        let (side, parts) = super::mesh::load_mesh(path)?;
+        let source = path.display().to_string();
+        let side_src = super::mesh::sidecar_path(path).display().to_string();
+        let p = side.placement.map_or(
+            Placement {
+                x: 0.0,
+                y: 0.0,
+                yaw: 0.0,
+            },
+            |p| Placement {
+                x: p.x,
+                y: p.y,
+                yaw: p.yaw,
+            },
+        );
+        check_finite(&side_src, "placement", &[p.x, p.y, p.yaw])?;
+        let name = side.name.unwrap_or_else(|| {
+            path.file_stem()
+                .map_or(source.clone(), |s| s.to_string_lossy().into_owned())
+        });
+        let about = (name, side.description, side.material);
+        ObjectSpec::assemble(&source, about, side.mass, side.mu, parts, p, None)
+    }
+
+    /// Validates the fields common to object files and meshes and computes grasp points (found when `grasp`
+    /// is `None`) and their true normals.
+    fn assemble(
+        source: &str,
+        (name, description, material): (String, String, String),
+        mass: f64,
+        mu: f64,
+        parts: Vec<Part>,
+        placement: Placement,
+        grasp: Option<[[f64; 3]; 4]>,
+    ) -> Result<ObjectSpec> {
+        if parts.is_empty() {
+            return Err(Error::invalid(source, "parts", "at least one convex part"));
+        }
         check_finite(
             source,
             "placement",
-            &[f.placement.x, f.placement.y, f.placement.yaw],
+            &[placement.x, placement.y, placement.yaw],
         )?;
-        let g = &f.grasp_points;
-        let raw = [g.index, g.middle, g.ring, g.thumb];
+        let (raw, grasp_source) = match grasp {
+            Some(g) => (g, GraspSource::File),
+            None => (
+                find_grasp_points(source, &parts)?.map(|p| [p.x, p.y, p.z]),
+                GraspSource::Found,
+            ),
+        };
         let mut grasp_points = [Point3::origin(); 4];
         let mut normals = [Vector3::zeros(); 4];
         for (k, r) in raw.iter().enumerate() {
@@ -356,24 +446,29 @@ impl ObjectSpec {
                     return Err(Error::invalid(
                         source,
                         format!("grasp_points.{}", FINGERS[b]),
-                        format!("a point at least 10 mm from grasp_points.{}", FINGERS[a]),
+                        format!(
+                            "a point at least 10 mm from grasp_points.{}{}",
+                            FINGERS[a],
+                            match grasp_source {
+                                GraspSource::File => "",
+                                GraspSource::Found =>
+                                    " (found on the geometry: the object is too small)",
+                            }
+                        ),
                     ));
                 }
             }
         }
         Ok(ObjectSpec {
-            name: f.name,
-            description: f.description,
-            material: f.material,
-            mass: f.mass,
-            mu: f.mu,
+            name,
+            description,
+            material,
+            mass,
+            mu,
             parts,
-            placement: Placement {
-                x: f.placement.x,
-                y: f.placement.y,
-                yaw: f.placement.yaw,
-            },
+            placement,
             grasp_points,
+            grasp_source,
             normals,
             source: source.to_string(),
         })
@@ -416,6 +511,129 @@ impl ObjectSpec {
             f.dot(&-self.normals[k]).clamp(-1.0, 1.0).acos()
         })
     }
+}
+
+/// Largest extent (m) of the parts along the unit direction `dir` (object frame): the support value.
+pub fn support(parts: &[Part], dir: &Vector3<f64>) -> f64 {
+    // The rotation that takes `dir` to -z turns "largest along dir" into "lowest z".
+    let rot = UnitQuaternion::rotation_between(dir, &-Vector3::z()).unwrap_or_else(|| {
+        UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
+    });
+    let pose = Isometry3::from_parts(Translation3::identity(), rot);
+    -parts
+        .iter()
+        .map(|p| p.min_z(&pose))
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Axis-aligned bounds `(min, max)` of the parts (object frame, m).
+pub fn bounds(parts: &[Part]) -> (Point3<f64>, Point3<f64>) {
+    let hi = Vector3::from_fn(|i, _| support(parts, &Vector3::ith(i, 1.0)));
+    let lo = Vector3::from_fn(|i, _| -support(parts, &Vector3::ith(i, -1.0)));
+    (Point3::from(lo), Point3::from(hi))
+}
+
+/// First point where the ray `origin + t dir` (unit `dir`, `0 <= t <= t_max`) meets the union of the parts, by
+/// sphere tracing on the signed distance (a lower bound of the Euclidean distance outside, so no step
+/// crosses the surface); `None` if it misses.
+pub fn ray_cast(
+    parts: &[Part],
+    origin: &Point3<f64>,
+    dir: &Vector3<f64>,
+    t_max: f64,
+) -> Option<Point3<f64>> {
+    const HIT: f64 = 1e-9;
+    let mut t = 0.0;
+    for _ in 0..100_000 {
+        let p = origin + dir * t;
+        let d = union_distance(parts, &p).0;
+        if d <= HIT {
+            return Some(p);
+        }
+        t += d.max(HIT);
+        if t > t_max {
+            return None;
+        }
+    }
+    None
+}
+
+/// The programmed pre-grasp shape's contacts on an object without grasp points: each finger closes
+/// horizontally from outside toward the vertical axis through the object's centre (mid-range of its bounds in
+/// x and y) at its azimuth ([`FINGER_AZIMUTHS`]), at half the object's height (at least [`MIN_CONTACT_HEIGHT`]
+/// above the table); the first touch on the union of the parts is its grasp point (object frame).
+pub fn find_grasp_points(source: &str, parts: &[Part]) -> Result<[Point3<f64>; 4]> {
+    let (lo, hi) = bounds(parts);
+    let height = hi.z - lo.z;
+    if height < MIN_CONTACT_HEIGHT + 0.005 {
+        return Err(Error::invalid_found(
+            source,
+            "parts",
+            format!(
+                "an object at least {:.0} mm high for the pre-grasp to find its grasp points (or `grasp_points`)",
+                (MIN_CONTACT_HEIGHT + 0.005) * 1e3
+            ),
+            format!("{:.1} mm", height * 1e3),
+        ));
+    }
+    let z = (lo.z + height / 2.0).max(lo.z + MIN_CONTACT_HEIGHT);
+    let axis = Point3::new((lo.x + hi.x) / 2.0, (lo.y + hi.y) / 2.0, z);
+    let reach = (hi.x - lo.x).hypot(hi.y - lo.y) + 0.01;
+    let mut found = [Point3::origin(); 4];
+    for (k, a) in FINGER_AZIMUTHS.iter().enumerate() {
+        let out = Vector3::new(a.cos(), a.sin(), 0.0);
+        let hit = ray_cast(parts, &(axis + out * reach), &-out, 2.0 * reach).ok_or_else(|| {
+            Error::invalid(
+                source,
+                "parts",
+                format!(
+                    "a surface at the {} finger's azimuth ({:.0} deg) at height {:.1} mm for the pre-grasp (or `grasp_points`)",
+                    FINGERS[k],
+                    a.to_degrees(),
+                    (z - lo.z) * 1e3
+                ),
+            )
+        })?;
+        found[k] = hit;
+    }
+    let width = found[1].x - found[3].x;
+    let (w_lo, w_hi) = GRASP_WIDTH_RANGE;
+    if !(w_lo..=w_hi).contains(&width) {
+        return Err(Error::invalid_found(
+            source,
+            "parts",
+            format!(
+                "an object {:.0}-{:.0} mm wide between the thumb's and the middle finger's contacts (the hand's reach)",
+                w_lo * 1e3,
+                w_hi * 1e3
+            ),
+            format!("{:.1} mm", width * 1e3),
+        ));
+    }
+    Ok(found)
+}
+
+/// Checks an object's mass (kg, > 0) and friction coefficient (in (0, 3]).
+pub fn check_mass_mu(source: &str, mass: f64, mu: f64) -> Result<()> {
+    check_finite(source, "mass", &[mass])?;
+    if mass <= 0.0 {
+        return Err(Error::invalid_found(
+            source,
+            "mass",
+            "a positive mass (kg)",
+            mass,
+        ));
+    }
+    check_finite(source, "mu", &[mu])?;
+    if !(mu > 0.0 && mu <= 3.0) {
+        return Err(Error::invalid_found(
+            source,
+            "mu",
+            "a friction coefficient in (0, 3]",
+            mu,
+        ));
+    }
+    Ok(())
 }
 
 /// Mid-range centre of points (paper's modified eq. 1a): per axis, (max + min) / 2.
@@ -503,6 +721,14 @@ fn part_from_file(source: &str, i: usize, p: &PartFile) -> Result<Part> {
             })
         }
         PartFile::Hull { points } => {
+            if points.len() > MAX_HULL_POINTS {
+                return Err(Error::invalid_found(
+                    source,
+                    field("points"),
+                    format!("at most {MAX_HULL_POINTS} hull points"),
+                    points.len(),
+                ));
+            }
             for (j, q) in points.iter().enumerate() {
                 check_finite(source, &field(&format!("points[{j}]")), q)?;
             }
@@ -525,8 +751,38 @@ fn part_from_file(source: &str, i: usize, p: &PartFile) -> Result<Part> {
     }
 }
 
+/// Face planes `(n, d)` of a convex hull given by its outer triangles (`n . x <= d` inside), oriented away
+/// from the hull's vertex mean, coplanar triangles merged.
+pub fn hull_planes_of_triangles(
+    points: &[Point3<f64>],
+    triangles: &[[u32; 3]],
+) -> Vec<(Vector3<f64>, f64)> {
+    let mean =
+        points.iter().fold(Vector3::zeros(), |m, p| m + p.coords) / points.len().max(1) as f64;
+    let mut planes: Vec<(Vector3<f64>, f64)> = Vec::new();
+    for t in triangles {
+        let [a, b, c] = t.map(|i| points[i as usize]);
+        let Some(mut n) = (b - a).cross(&(c - a)).try_normalize(1e-18) else {
+            continue;
+        };
+        let mut d = n.dot(&a.coords);
+        if n.dot(&mean) > d {
+            n = -n;
+            d = -d;
+        }
+        if !planes
+            .iter()
+            .any(|(m, e)| (m - n).norm() < 1e-6 && (e - d).abs() < 1e-8)
+        {
+            planes.push((n, d));
+        }
+    }
+    planes
+}
+
 /// Face planes `(n, d)` of the convex hull of `pts` (`n . x <= d` inside), or `None` for degenerate input
-/// (fewer than 4 points, or all points within 1 mm of a plane).
+/// (fewer than 4 points, or all points within 1 mm of a plane). Exact for up to 32 points (every triple of
+/// points), from parry3d's hull above.
 fn hull_planes(pts: &[Point3<f64>]) -> Option<Vec<(Vector3<f64>, f64)>> {
     const THICK: f64 = 1e-3;
     if pts.len() < 4 {
@@ -555,6 +811,18 @@ fn hull_planes(pts: &[Point3<f64>]) -> Option<Vec<(Vector3<f64>, f64)>> {
         .fold(0.0, f64::max);
     if thick < THICK {
         return None;
+    }
+    if pts.len() > EXACT_HULL_POINTS {
+        let f32s: Vec<rapier3d::parry::math::Vector> = pts
+            .iter()
+            .map(|p| rapier3d::parry::math::Vector::new(p.x as f32, p.y as f32, p.z as f32))
+            .collect();
+        let (v, t) = rapier3d::parry::transformation::try_convex_hull(&f32s).ok()?;
+        let v: Vec<Point3<f64>> = v
+            .iter()
+            .map(|q| Point3::new(q.x as f64, q.y as f64, q.z as f64))
+            .collect();
+        return Some(hull_planes_of_triangles(&v, &t));
     }
     // Faces: planes through triples with every point on one side (small n; O(n^4) is fine).
     let tol = 1e-9;
@@ -684,6 +952,76 @@ mod tests {
         v["version"] = serde_json::json!(2);
         assert!(parse(&v).unwrap_err().to_string().contains("version"));
         assert!(ObjectSpec::load("no-such-object").is_err());
+    }
+
+    #[test]
+    fn grasp_points_found_on_the_geometry_without_the_field() {
+        let mut v = base();
+        v.as_object_mut().unwrap().remove("grasp_points");
+        let o = parse(&v).unwrap();
+        assert_eq!(o.grasp_source, GraspSource::Found);
+        // a 6 cm cube centred at the origin: fingers on the +x face at +-30 deg, thumb on the -x face, mid-height
+        let t = std::f64::consts::FRAC_PI_6.tan() * 0.03;
+        let want = [
+            Point3::new(0.03, t, 0.0),
+            Point3::new(0.03, 0.0, 0.0),
+            Point3::new(0.03, -t, 0.0),
+            Point3::new(-0.03, 0.0, 0.0),
+        ];
+        for (k, w) in want.iter().enumerate() {
+            assert!(
+                (o.grasp_points[k] - w).norm() < 1e-6,
+                "{k}: {}",
+                o.grasp_points[k]
+            );
+        }
+        assert!((o.normals[0] - Vector3::x()).norm() < 1e-12);
+        assert!((o.normals[3] + Vector3::x()).norm() < 1e-12);
+        // the file's points when given
+        assert_eq!(parse(&base()).unwrap().grasp_source, GraspSource::File);
+    }
+
+    #[test]
+    fn found_points_on_an_off_centre_cylinder_and_bounds() {
+        let mut v = base();
+        v.as_object_mut().unwrap().remove("grasp_points");
+        v["parts"] = serde_json::json!([{"type": "cylinder", "radius": 0.035, "half_height": 0.04,
+            "position": [0.2, -0.1, 0.5]}]);
+        let o = parse(&v).unwrap();
+        let (lo, hi) = bounds(&o.parts);
+        assert!(
+            (lo - Point3::new(0.165, -0.135, 0.46)).norm() < 1e-12,
+            "{lo}"
+        );
+        assert!(
+            (hi - Point3::new(0.235, -0.065, 0.54)).norm() < 1e-12,
+            "{hi}"
+        );
+        for (k, a) in FINGER_AZIMUTHS.iter().enumerate() {
+            let want = Point3::new(0.2 + 0.035 * a.cos(), -0.1 + 0.035 * a.sin(), 0.5);
+            assert!((o.grasp_points[k] - want).norm() < 1e-6, "{k}");
+            assert!((o.normals[k] - Vector3::new(a.cos(), a.sin(), 0.0)).norm() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn objects_the_pre_grasp_cannot_take_are_named_errors() {
+        let mut v = base();
+        v.as_object_mut().unwrap().remove("grasp_points");
+        v["parts"] = serde_json::json!([{"type": "box", "half_extents": [0.1, 0.03, 0.03]}]);
+        let e = parse(&v).unwrap_err();
+        assert_eq!(e.exit_code(), 2);
+        let e = e.to_string();
+        assert!(
+            e.contains("test.json") && e.contains("wide") && e.contains("200.0 mm"),
+            "{e}"
+        );
+        v["parts"] = serde_json::json!([{"type": "box", "half_extents": [0.03, 0.03, 0.005]}]);
+        let e = parse(&v).unwrap_err().to_string();
+        assert!(e.contains("high") && e.contains("10.0 mm"), "{e}");
+        v["parts"] = serde_json::json!([{"type": "box", "half_extents": [0.012, 0.012, 0.03]}]);
+        let e = parse(&v).unwrap_err().to_string();
+        assert!(e.contains("wide") || e.contains("too small"), "{e}");
     }
 
     #[test]
