@@ -262,3 +262,74 @@ fn bad_meshes_exit_2_with_the_reason() {
         assert_eq!(err.trim().lines().count(), 1, "{stem}: {err}");
     }
 }
+
+// ---- object families ----
+
+/// One object of every family (seed 11) pre-grasps: all four fingers touch.
+#[test]
+fn one_object_of_every_family_pregrasps() {
+    use hx::sim::family::{generate, Selection, FAMILIES};
+    let objects = generate(Selection::All, FAMILIES.len(), 11).unwrap();
+    for (g, o) in objects {
+        assert!(g.json.get("grasp_points").is_none(), "{}", g.file);
+        assert_pregrasps(o);
+    }
+}
+
+/// `hx objects generate`: one line per file on stdout, byte-identical files for the same seed, every file
+/// readable by `--object`; `--json` gives a summary; a bad family exits 2.
+#[test]
+fn objects_generate_writes_deterministic_valid_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |sub: &str, extra: &[&str]| {
+        let out_dir = dir.path().join(sub);
+        let mut args = vec![
+            "objects", "generate", "--family", "all", "--count", "8", "--seed", "5",
+        ];
+        args.extend_from_slice(extra);
+        args.extend_from_slice(&["-o", out_dir.to_str().unwrap()]);
+        let out = assert_cmd::Command::cargo_bin("hx")
+            .unwrap()
+            .args(&args)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        (out_dir, String::from_utf8(out.stdout).unwrap())
+    };
+    let (a, text) = run("a", &[]);
+    let (b, json) = run("b", &["--json"]);
+    assert_eq!(text.lines().count(), 8, "{text}");
+    assert!(text.lines().all(|l| l.starts_with("wrote ")), "{text}");
+    let summary: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert_eq!(summary["objects"].as_array().unwrap().len(), 8);
+    let mut names: Vec<_> = std::fs::read_dir(&a)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    names.sort();
+    assert_eq!(names.len(), 8);
+    assert_eq!(names[0], "compound-006.json");
+    for n in &names {
+        let x = std::fs::read(a.join(n)).unwrap();
+        assert_eq!(x, std::fs::read(b.join(n)).unwrap(), "{n:?}");
+        ObjectSpec::load(a.join(n).to_str().unwrap()).unwrap();
+    }
+    let out = assert_cmd::Command::cargo_bin("hx")
+        .unwrap()
+        .args([
+            "objects",
+            "generate",
+            "--family",
+            "cube",
+            "-o",
+            dir.path().to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("tilted-box"));
+}

@@ -5,6 +5,7 @@
 //! - [`conv`]: the one conversion layer between nalgebra (`f64`) and rapier's glam types (`f32`).
 
 pub mod conv;
+pub mod family;
 pub mod mesh;
 pub mod noise;
 pub mod object;

@@ -8,6 +8,7 @@ mod hand;
 mod inspect;
 mod learn;
 mod manipulate;
+mod objects;
 mod record;
 mod reproduce;
 mod sim;
@@ -33,6 +34,8 @@ enum Cmd {
     Inspect(inspect::Args),
     /// Hand description and kinematics: joints, fingertips, forward kinematics and Jacobians.
     Hand(hand::Args),
+    /// Generate object families for tests and benchmarks (seeded object files, docs/objects.md).
+    Objects(objects::Args),
     /// Simulate a grasp: place an object, pre-grasp, hold with forces toward the centre, log everything.
     Sim(sim::Args),
     /// Solve a grasping force optimisation problem (paper eq. 7) from a JSON file.
@@ -72,6 +75,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Cmd::Inspect(a) => inspect::run(a),
         Cmd::Hand(a) => hand::run(a),
+        Cmd::Objects(a) => objects::run(a),
         Cmd::Sim(a) => sim::run(a),
         Cmd::Gfo(a) => gfo::run(a),
         Cmd::Record(a) => record::run(a),
