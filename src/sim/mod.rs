@@ -1,6 +1,8 @@
 //! The simulated world (rapier3d): table, object, hand, sensors. See `docs/sim.md`.
 //!
 //! - [`object`]: objects as data (convex parts, mass, friction, placement, grasp points, true normals).
+//! - [`mesh`]: triangle meshes (STL, OBJ) with their sidecar JSON, decomposed into convex parts.
+//! - [`family`]: seeded object families for tests and benchmarks (`hx objects generate`).
 //! - [`noise`]: the deterministic seeded noise generator.
 //! - [`conv`]: the one conversion layer between nalgebra (`f64`) and rapier's glam types (`f32`).
 //! - [`scene`]: the one set-up of a simulated experiment (object, variation, hand, pre-grasp, run info), from
@@ -12,9 +14,11 @@ pub mod articulated;
 mod config;
 pub mod conv;
 mod explore;
+pub mod family;
 pub mod hand;
 mod hold;
 mod manipulate;
+pub mod mesh;
 pub mod noise;
 pub mod object;
 pub mod record;
@@ -28,7 +32,7 @@ pub use hand::{Fidelity, SimConfig, SimHand};
 pub use hold::{run_sim, SimRunOptions, SimSummary};
 pub use manipulate::{run_simulated, SimulatedRun};
 pub use noise::Noise;
-pub use object::{ObjectSpec, Part, Placement};
+pub use object::{GraspSource, ObjectSpec, Part, Placement};
 pub use record::{record, RecordOptions, RecordSummary};
 pub use scene::{ObjectVariation, Scene, SceneOptions};
 pub use world::{PhysicsSettings, World};
