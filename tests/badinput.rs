@@ -446,10 +446,10 @@ fn deeply_nested_urdf_is_refused_not_a_stack_overflow() {
     assert_eq!(o.status.code(), Some(2), "{e}");
     assert!(e.contains("deep.urdf") && e.contains("nested"), "{e}");
     assert_eq!(
-        hx::hand::model::xml_depth("<a><b/><c x='>'><d></d></c></a>"),
+        hx::hand::tree::xml_depth("<a><b/><c x='>'><d></d></c></a>"),
         3
     );
-    assert_eq!(hx::hand::model::xml_depth("<?xml?><!-- <a><a> --><r/>"), 1);
+    assert_eq!(hx::hand::tree::xml_depth("<?xml?><!-- <a><a> --><r/>"), 1);
 }
 
 /// A learned model (task1, default options) as JSON, for mutating.

@@ -3,7 +3,7 @@
 use super::config::{FingerSpec, HandConfig};
 use super::iface::HandLayout;
 use super::kinematics::{IkOptions, IkResult};
-use super::model::{KinematicTree, Shape};
+use super::tree::{KinematicTree, Shape};
 use crate::error::{Error, Result};
 use nalgebra::{DVector, Isometry3, Matrix3xX, Matrix6xX, Point3, Vector3};
 use std::collections::BTreeMap;

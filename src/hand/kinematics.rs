@@ -6,7 +6,7 @@
 //! that do not move the link give zero columns. The `*_into` variants write into caller buffers and do not
 //! allocate (for the 1 kHz control loop).
 
-use super::model::{JointKind, KinematicTree};
+use super::tree::{JointKind, KinematicTree};
 use nalgebra::{
     DMatrix, DVector, Isometry3, Matrix3, Matrix3xX, Matrix6xX, Point3, Translation3,
     UnitQuaternion, Vector3,

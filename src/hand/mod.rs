@@ -5,8 +5,8 @@ mod iface;
 pub mod config;
 pub mod hand_model;
 pub mod kinematics;
-pub mod model;
 pub mod report;
+pub mod tree;
 
 pub use config::{FingerSpec, HandConfig};
 pub use hand_model::{Finger, HandModel};
@@ -15,4 +15,4 @@ pub use iface::{
     TipTargetConvention,
 };
 pub use kinematics::{IkOptions, IkResult};
-pub use model::{Geometry, Inertial, Joint, JointKind, KinematicTree, Link, Shape};
+pub use tree::{Geometry, Inertial, Joint, JointKind, KinematicTree, Link, Shape};

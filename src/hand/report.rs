@@ -2,7 +2,7 @@
 //! units) or formatted for people (mm and degrees, labelled).
 
 use super::hand_model::HandModel;
-use super::model::{JointKind, Shape};
+use super::tree::{JointKind, Shape};
 use crate::error::{Error, Result};
 use nalgebra::{DVector, Matrix6xX, Point3};
 use serde::Serialize;
@@ -30,7 +30,7 @@ pub fn load_hand(
         (Some(u), Some(c), None) => HandModel::load(u, Some(c)),
         (None, Some(c), None) => HandModel::from_config_file(c),
         (Some(u), None, t) => {
-            let tree = super::model::KinematicTree::from_urdf_file(u)?;
+            let tree = super::tree::KinematicTree::from_urdf_file(u)?;
             HandModel::with_tips(tree, t)
         }
         (None, None, Some(_)) => Err(Error::invalid(

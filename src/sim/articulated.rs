@@ -12,8 +12,8 @@
 use super::conv::{pose_from_rapier, pose_to_rapier, vec_from_rapier, vec_to_rapier};
 use super::world::{hand_groups, World};
 use crate::error::{Error, Result};
-use crate::hand::model::{JointKind, Shape};
 use crate::hand::HandModel;
+use crate::hand::{JointKind, Shape};
 use nalgebra::{DVector, Isometry3, Matrix3, Point3, UnitQuaternion, Vector3};
 use rapier3d::prelude::*;
 

@@ -31,7 +31,7 @@ const APPROACH_GAP: f64 = 0.02;
 
 /// Lowest point (world z) of any hand collider for joints `q` with the palm at `palm`, by bounding spheres.
 fn lowest_hand_point(model: &HandModel, palm: &Isometry3<f64>, q: &DVector<f64>) -> f64 {
-    use crate::hand::model::Shape;
+    use crate::hand::Shape;
     let poses = model.fk(q);
     let mut low = f64::INFINITY;
     for (l, link) in model.tree.links.iter().enumerate() {
@@ -142,7 +142,7 @@ fn link_clearance(
     palm: &Isometry3<f64>,
     q: &DVector<f64>,
 ) -> f64 {
-    use crate::hand::model::Shape;
+    use crate::hand::Shape;
     let poses = model.fk(q);
     let mut clear = f64::INFINITY;
     for (l, link) in model.tree.links.iter().enumerate() {

@@ -346,7 +346,6 @@ impl KinematicTree {
         let mut link_index = HashMap::new();
         let mut links = Vec::with_capacity(robot.links.len());
         for l in &robot.links {
-            let field = format!("link[{}]", l.name);
             if l.name.is_empty() {
                 return Err(Error::invalid(src, "link.name", "a non-empty link name"));
             }
@@ -358,74 +357,12 @@ impl KinematicTree {
                     &l.name,
                 ));
             }
-            let inr = &l.inertial;
-            check_pose(src, &format!("{field}.inertial"), &inr.origin)?;
-            crate::error::check_finite(src, &format!("{field}.inertial.mass"), &[inr.mass.value])?;
-            if inr.mass.value < 0.0 {
-                return Err(Error::invalid_found(
-                    src,
-                    format!("{field}.inertial.mass"),
-                    "a non-negative mass (kg)",
-                    inr.mass.value,
-                ));
-            }
-            let i = &inr.inertia;
-            let vals = [i.ixx, i.ixy, i.ixz, i.iyy, i.iyz, i.izz];
-            crate::error::check_finite(src, &format!("{field}.inertial.inertia"), &vals)?;
-            for (name, v) in [("ixx", i.ixx), ("iyy", i.iyy), ("izz", i.izz)] {
-                if v < 0.0 {
-                    return Err(Error::invalid_found(
-                        src,
-                        format!("{field}.inertial.inertia.{name}"),
-                        "a non-negative moment of inertia (kg m^2)",
-                        v,
-                    ));
-                }
-            }
-            let frame = iso_from_pose(&inr.origin);
-            let ilocal = Matrix3::new(
-                i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
-            );
-            let r = frame.rotation.to_rotation_matrix();
-            let inertia = r.matrix() * ilocal * r.matrix().transpose();
-            let mut collisions = Vec::with_capacity(l.collision.len());
-            for (k, c) in l.collision.iter().enumerate() {
-                collisions.push(convert_geometry(
-                    src,
-                    &format!("{field}.collision[{k}]"),
-                    &c.origin,
-                    &c.geometry,
-                )?);
-            }
-            let mut visuals = Vec::with_capacity(l.visual.len());
-            for (k, v) in l.visual.iter().enumerate() {
-                visuals.push(convert_geometry(
-                    src,
-                    &format!("{field}.visual[{k}]"),
-                    &v.origin,
-                    &v.geometry,
-                )?);
-            }
-            links.push(Link {
-                name: l.name.clone(),
-                parent_joint: None,
-                child_joints: Vec::new(),
-                inertial: Inertial {
-                    mass: inr.mass.value,
-                    com: Point3::from(frame.translation.vector),
-                    inertia,
-                },
-                collisions,
-                visuals,
-                chain: Vec::new(),
-            });
+            links.push(convert_link(src, l)?);
         }
-
         // Joints, in file order first.
         let mut raw: Vec<Joint> = Vec::with_capacity(robot.joints.len());
         let mut seen_joints: HashMap<&str, ()> = HashMap::new();
         for j in &robot.joints {
-            let field = format!("joint[{}]", j.name);
             if j.name.is_empty() {
                 return Err(Error::invalid(src, "joint.name", "a non-empty joint name"));
             }
@@ -437,196 +374,12 @@ impl KinematicTree {
                     &j.name,
                 ));
             }
-            let kind = match j.joint_type {
-                urdf_rs::JointType::Revolute => JointKind::Revolute,
-                urdf_rs::JointType::Continuous => JointKind::Continuous,
-                urdf_rs::JointType::Prismatic => JointKind::Prismatic,
-                urdf_rs::JointType::Fixed => JointKind::Fixed,
-                ref other => {
-                    return Err(Error::invalid_found(
-                        src,
-                        format!("{field}.type"),
-                        "revolute, continuous, prismatic or fixed",
-                        format!("{other:?}").to_lowercase(),
-                    ))
-                }
-            };
-            let parent = *link_index.get(&j.parent.link).ok_or_else(|| {
-                Error::invalid_found(
-                    src,
-                    format!("{field}.parent"),
-                    "the name of a link defined in the file",
-                    &j.parent.link,
-                )
-            })?;
-            let child = *link_index.get(&j.child.link).ok_or_else(|| {
-                Error::invalid_found(
-                    src,
-                    format!("{field}.child"),
-                    "the name of a link defined in the file",
-                    &j.child.link,
-                )
-            })?;
-            if parent == child {
-                return Err(Error::invalid_found(
-                    src,
-                    format!("{field}.child"),
-                    "a child link different from the parent link (a joint onto itself is a loop)",
-                    &j.child.link,
-                ));
-            }
-            check_pose(src, &field, &j.origin)?;
-            let axis_v = Vector3::from(j.axis.xyz.0);
-            let axis = if kind.is_actuated() {
-                crate::error::check_finite(src, &format!("{field}.axis.xyz"), &j.axis.xyz.0)?;
-                if axis_v.norm() < 1e-9 {
-                    return Err(Error::invalid_found(
-                        src,
-                        format!("{field}.axis.xyz"),
-                        "a non-zero axis",
-                        format!("{:?}", j.axis.xyz.0),
-                    ));
-                }
-                Unit::new_normalize(axis_v)
-            } else {
-                Vector3::x_axis()
-            };
-            let (lower, upper) = match kind {
-                JointKind::Continuous => (f64::NEG_INFINITY, f64::INFINITY),
-                JointKind::Fixed => (0.0, 0.0),
-                _ => {
-                    let (lo, hi) = (j.limit.lower, j.limit.upper);
-                    // urdf-rs reads a missing <limit> as all zeros (a required `velocity` makes an all-zero
-                    // explicit limit the only other way to get it, and that one locks the joint too).
-                    if j.limit == urdf_rs::JointLimit::default() {
-                        return Err(Error::invalid(
-                            src,
-                            format!("{field}.limit"),
-                            "a <limit lower upper effort velocity> element (revolute and prismatic joints need one)",
-                        ));
-                    }
-                    crate::error::check_finite(src, &format!("{field}.limit.lower"), &[lo])?;
-                    crate::error::check_finite(src, &format!("{field}.limit.upper"), &[hi])?;
-                    if lo > hi {
-                        return Err(Error::invalid_found(
-                            src,
-                            format!("{field}.limit"),
-                            "lower <= upper",
-                            format!("lower {lo} > upper {hi}"),
-                        ));
-                    }
-                    (lo, hi)
-                }
-            };
-            let effort = if j.limit.effort.is_finite() {
-                j.limit.effort
-            } else {
-                0.0
-            };
-            let velocity = if j.limit.velocity.is_finite() {
-                j.limit.velocity
-            } else {
-                0.0
-            };
-            if kind.is_actuated() {
-                for (name, v) in [("effort", j.limit.effort), ("velocity", j.limit.velocity)] {
-                    if !v.is_finite() || v < 0.0 {
-                        return Err(Error::invalid_found(
-                            src,
-                            format!("{field}.limit.{name}"),
-                            "a finite non-negative number",
-                            v,
-                        ));
-                    }
-                }
-            }
-            let damping = j.dynamics.as_ref().map(|d| d.damping).unwrap_or(0.0);
-            crate::error::check_finite(src, &format!("{field}.dynamics.damping"), &[damping])?;
-            let friction = j.dynamics.as_ref().map(|d| d.friction).unwrap_or(0.0);
-            crate::error::check_finite(src, &format!("{field}.dynamics.friction"), &[friction])?;
-            raw.push(Joint {
-                name: j.name.clone(),
-                kind,
-                parent,
-                child,
-                origin: iso_from_pose(&j.origin),
-                origin_rpy: j.origin.rpy.0,
-                axis,
-                lower,
-                upper,
-                effort,
-                velocity,
-                damping,
-                actuated: None,
-            });
+            raw.push(convert_joint(src, j, &link_index)?);
         }
-
-        // One parent per link.
-        let mut parent_of: Vec<Option<usize>> = vec![None; links.len()];
-        for (k, j) in raw.iter().enumerate() {
-            if let Some(prev) = parent_of[j.child] {
-                return Err(Error::invalid_found(
-                    src,
-                    format!("joint[{}].child", j.name),
-                    format!(
-                        "a link that is the child of one joint only (a tree without loops); `{}` is already the child of joint `{}`",
-                        links[j.child].name, raw[prev].name
-                    ),
-                    &links[j.child].name,
-                ));
-            }
-            parent_of[j.child] = Some(k);
-        }
-        let roots: Vec<usize> = (0..links.len())
-            .filter(|&l| parent_of[l].is_none())
-            .collect();
-        if roots.is_empty() {
-            return Err(Error::invalid(
-                src,
-                "joint",
-                "a tree with one root link; every link is some joint's child, so the joints form a loop",
-            ));
-        }
-        if roots.len() > 1 {
-            let names: Vec<&str> = roots.iter().map(|&l| links[l].name.as_str()).collect();
-            return Err(Error::invalid_found(
-                src,
-                "link",
-                "exactly one root link (a link that is no joint's child); connect the others by joints",
-                format!("{} roots: {}", names.len(), names.join(", ")),
-            ));
-        }
-        let root = roots[0];
+        let root = find_root(src, &links, &raw)?;
 
         // Topological order by depth-first traversal from the root (children in file order).
-        let mut children: Vec<Vec<usize>> = vec![Vec::new(); links.len()];
-        for (k, j) in raw.iter().enumerate() {
-            children[j.parent].push(k);
-        }
-        let mut order: Vec<usize> = Vec::with_capacity(raw.len());
-        let mut stack: Vec<usize> = children[root].iter().rev().copied().collect();
-        while let Some(k) = stack.pop() {
-            order.push(k);
-            stack.extend(children[raw[k].child].iter().rev().copied());
-        }
-        if order.len() != raw.len() {
-            let mut reached = vec![false; raw.len()];
-            for &k in &order {
-                reached[k] = true;
-            }
-            let in_loop: Vec<&str> = raw
-                .iter()
-                .enumerate()
-                .filter(|(k, _)| !reached[*k])
-                .map(|(_, j)| j.name.as_str())
-                .collect();
-            return Err(Error::invalid_found(
-                src,
-                "joint",
-                "a tree without loops (every link reachable from the root)",
-                format!("joints in a loop: {}", in_loop.join(", ")),
-            ));
-        }
+        let order = depth_first_order(src, &links, &raw, root)?;
 
         // Actuated numbering in file order.
         let mut actuated_file: Vec<usize> = Vec::new();
@@ -746,4 +499,285 @@ impl KinematicTree {
                 .any(|g| matches!(g.shape, Shape::Mesh { .. }))
         })
     }
+}
+
+/// One `<link>` of the URDF, checked (finite, non-negative mass and inertia diagonal), in hx's types.
+fn convert_link(src: &str, l: &urdf_rs::Link) -> Result<Link> {
+    let field = format!("link[{}]", l.name);
+    let inr = &l.inertial;
+    check_pose(src, &format!("{field}.inertial"), &inr.origin)?;
+    crate::error::check_finite(src, &format!("{field}.inertial.mass"), &[inr.mass.value])?;
+    if inr.mass.value < 0.0 {
+        return Err(Error::invalid_found(
+            src,
+            format!("{field}.inertial.mass"),
+            "a non-negative mass (kg)",
+            inr.mass.value,
+        ));
+    }
+    let i = &inr.inertia;
+    let vals = [i.ixx, i.ixy, i.ixz, i.iyy, i.iyz, i.izz];
+    crate::error::check_finite(src, &format!("{field}.inertial.inertia"), &vals)?;
+    for (name, v) in [("ixx", i.ixx), ("iyy", i.iyy), ("izz", i.izz)] {
+        if v < 0.0 {
+            return Err(Error::invalid_found(
+                src,
+                format!("{field}.inertial.inertia.{name}"),
+                "a non-negative moment of inertia (kg m^2)",
+                v,
+            ));
+        }
+    }
+    let frame = iso_from_pose(&inr.origin);
+    let ilocal = Matrix3::new(
+        i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
+    );
+    let r = frame.rotation.to_rotation_matrix();
+    let inertia = r.matrix() * ilocal * r.matrix().transpose();
+    let mut collisions = Vec::with_capacity(l.collision.len());
+    for (k, c) in l.collision.iter().enumerate() {
+        collisions.push(convert_geometry(
+            src,
+            &format!("{field}.collision[{k}]"),
+            &c.origin,
+            &c.geometry,
+        )?);
+    }
+    let mut visuals = Vec::with_capacity(l.visual.len());
+    for (k, v) in l.visual.iter().enumerate() {
+        visuals.push(convert_geometry(
+            src,
+            &format!("{field}.visual[{k}]"),
+            &v.origin,
+            &v.geometry,
+        )?);
+    }
+    Ok(Link {
+        name: l.name.clone(),
+        parent_joint: None,
+        child_joints: Vec::new(),
+        inertial: Inertial {
+            mass: inr.mass.value,
+            com: Point3::from(frame.translation.vector),
+            inertia,
+        },
+        collisions,
+        visuals,
+        chain: Vec::new(),
+    })
+}
+
+/// One `<joint>` of the URDF, checked (known distinct links, supported type, finite numbers, non-zero axis,
+/// limits), in hx's types; `actuated` is numbered later.
+fn convert_joint(
+    src: &str,
+    j: &urdf_rs::Joint,
+    link_index: &HashMap<String, usize>,
+) -> Result<Joint> {
+    let field = format!("joint[{}]", j.name);
+    let kind = match j.joint_type {
+        urdf_rs::JointType::Revolute => JointKind::Revolute,
+        urdf_rs::JointType::Continuous => JointKind::Continuous,
+        urdf_rs::JointType::Prismatic => JointKind::Prismatic,
+        urdf_rs::JointType::Fixed => JointKind::Fixed,
+        ref other => {
+            return Err(Error::invalid_found(
+                src,
+                format!("{field}.type"),
+                "revolute, continuous, prismatic or fixed",
+                format!("{other:?}").to_lowercase(),
+            ))
+        }
+    };
+    let parent = *link_index.get(&j.parent.link).ok_or_else(|| {
+        Error::invalid_found(
+            src,
+            format!("{field}.parent"),
+            "the name of a link defined in the file",
+            &j.parent.link,
+        )
+    })?;
+    let child = *link_index.get(&j.child.link).ok_or_else(|| {
+        Error::invalid_found(
+            src,
+            format!("{field}.child"),
+            "the name of a link defined in the file",
+            &j.child.link,
+        )
+    })?;
+    if parent == child {
+        return Err(Error::invalid_found(
+            src,
+            format!("{field}.child"),
+            "a child link different from the parent link (a joint onto itself is a loop)",
+            &j.child.link,
+        ));
+    }
+    check_pose(src, &field, &j.origin)?;
+    let axis_v = Vector3::from(j.axis.xyz.0);
+    let axis = if kind.is_actuated() {
+        crate::error::check_finite(src, &format!("{field}.axis.xyz"), &j.axis.xyz.0)?;
+        if axis_v.norm() < 1e-9 {
+            return Err(Error::invalid_found(
+                src,
+                format!("{field}.axis.xyz"),
+                "a non-zero axis",
+                format!("{:?}", j.axis.xyz.0),
+            ));
+        }
+        Unit::new_normalize(axis_v)
+    } else {
+        Vector3::x_axis()
+    };
+    let (lower, upper) = joint_range(src, &field, kind, &j.limit)?;
+    let effort = if j.limit.effort.is_finite() {
+        j.limit.effort
+    } else {
+        0.0
+    };
+    let velocity = if j.limit.velocity.is_finite() {
+        j.limit.velocity
+    } else {
+        0.0
+    };
+    if kind.is_actuated() {
+        for (name, v) in [("effort", j.limit.effort), ("velocity", j.limit.velocity)] {
+            if !v.is_finite() || v < 0.0 {
+                return Err(Error::invalid_found(
+                    src,
+                    format!("{field}.limit.{name}"),
+                    "a finite non-negative number",
+                    v,
+                ));
+            }
+        }
+    }
+    let damping = j.dynamics.as_ref().map(|d| d.damping).unwrap_or(0.0);
+    crate::error::check_finite(src, &format!("{field}.dynamics.damping"), &[damping])?;
+    let friction = j.dynamics.as_ref().map(|d| d.friction).unwrap_or(0.0);
+    crate::error::check_finite(src, &format!("{field}.dynamics.friction"), &[friction])?;
+    Ok(Joint {
+        name: j.name.clone(),
+        kind,
+        parent,
+        child,
+        origin: iso_from_pose(&j.origin),
+        origin_rpy: j.origin.rpy.0,
+        axis,
+        lower,
+        upper,
+        effort,
+        velocity,
+        damping,
+        actuated: None,
+    })
+}
+
+/// The position range of a joint: required, finite and ordered for revolute and prismatic joints.
+fn joint_range(
+    src: &str,
+    field: &str,
+    kind: JointKind,
+    limit: &urdf_rs::JointLimit,
+) -> Result<(f64, f64)> {
+    match kind {
+        JointKind::Continuous => Ok((f64::NEG_INFINITY, f64::INFINITY)),
+        JointKind::Fixed => Ok((0.0, 0.0)),
+        _ => {
+            let (lo, hi) = (limit.lower, limit.upper);
+            // urdf-rs reads a missing <limit> as all zeros (a required `velocity` makes an all-zero
+            // explicit limit the only other way to get it, and that one locks the joint too).
+            if *limit == urdf_rs::JointLimit::default() {
+                return Err(Error::invalid(
+                    src,
+                    format!("{field}.limit"),
+                    "a <limit lower upper effort velocity> element (revolute and prismatic joints need one)",
+                ));
+            }
+            crate::error::check_finite(src, &format!("{field}.limit.lower"), &[lo])?;
+            crate::error::check_finite(src, &format!("{field}.limit.upper"), &[hi])?;
+            if lo > hi {
+                return Err(Error::invalid_found(
+                    src,
+                    format!("{field}.limit"),
+                    "lower <= upper",
+                    format!("lower {lo} > upper {hi}"),
+                ));
+            }
+            Ok((lo, hi))
+        }
+    }
+}
+
+/// The one root link of the joints' tree: every link the child of one joint at most, exactly one link of none.
+fn find_root(src: &str, links: &[Link], raw: &[Joint]) -> Result<usize> {
+    let mut parent_of: Vec<Option<usize>> = vec![None; links.len()];
+    for (k, j) in raw.iter().enumerate() {
+        if let Some(prev) = parent_of[j.child] {
+            return Err(Error::invalid_found(
+                src,
+                format!("joint[{}].child", j.name),
+                format!(
+                    "a link that is the child of one joint only (a tree without loops); `{}` is already the child of joint `{}`",
+                    links[j.child].name, raw[prev].name
+                ),
+                &links[j.child].name,
+            ));
+        }
+        parent_of[j.child] = Some(k);
+    }
+    let roots: Vec<usize> = (0..links.len())
+        .filter(|&l| parent_of[l].is_none())
+        .collect();
+    if roots.is_empty() {
+        return Err(Error::invalid(
+            src,
+            "joint",
+            "a tree with one root link; every link is some joint's child, so the joints form a loop",
+        ));
+    }
+    if roots.len() > 1 {
+        let names: Vec<&str> = roots.iter().map(|&l| links[l].name.as_str()).collect();
+        return Err(Error::invalid_found(
+            src,
+            "link",
+            "exactly one root link (a link that is no joint's child); connect the others by joints",
+            format!("{} roots: {}", names.len(), names.join(", ")),
+        ));
+    }
+    Ok(roots[0])
+}
+
+/// The joints in topological order, by depth-first traversal from the root (children in file order); an error
+/// names the joints not reached (a loop).
+fn depth_first_order(src: &str, links: &[Link], raw: &[Joint], root: usize) -> Result<Vec<usize>> {
+    let mut children: Vec<Vec<usize>> = vec![Vec::new(); links.len()];
+    for (k, j) in raw.iter().enumerate() {
+        children[j.parent].push(k);
+    }
+    let mut order: Vec<usize> = Vec::with_capacity(raw.len());
+    let mut stack: Vec<usize> = children[root].iter().rev().copied().collect();
+    while let Some(k) = stack.pop() {
+        order.push(k);
+        stack.extend(children[raw[k].child].iter().rev().copied());
+    }
+    if order.len() != raw.len() {
+        let mut reached = vec![false; raw.len()];
+        for &k in &order {
+            reached[k] = true;
+        }
+        let in_loop: Vec<&str> = raw
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| !reached[*k])
+            .map(|(_, j)| j.name.as_str())
+            .collect();
+        return Err(Error::invalid_found(
+            src,
+            "joint",
+            "a tree without loops (every link reachable from the root)",
+            format!("joints in a loop: {}", in_loop.join(", ")),
+        ));
+    }
+    Ok(order)
 }
