@@ -739,3 +739,152 @@ fn rosbag2_joint_states_are_read_and_names_checked() {
     let out = hx().arg("learn").arg(&bad).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
 }
+
+/// A rosbag2 MCAP with Allegro joint states on each of `topics`, messages `from..to` at 10 Hz.
+fn write_joint_bag(path: &std::path::Path, topics: &[&str], from: u32, to: u32) {
+    let f = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
+    let mut w = mcap::WriteOptions::new().profile("ros2").create(f).unwrap();
+    let s = w
+        .add_schema(ros::JOINT_STATE_SCHEMA, "ros2msg", b"")
+        .unwrap();
+    let chans: Vec<u16> = topics
+        .iter()
+        .map(|t| {
+            w.add_channel(s, t, "cdr", &std::collections::BTreeMap::new())
+                .unwrap()
+        })
+        .collect();
+    let names = ros::allegro_joint_names();
+    let nr: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
+    for i in from..to {
+        let pos: Vec<f64> = (0..16).map(|j| 0.2 + 0.002 * (i + j) as f64).collect();
+        let bytes = hand_joint_state(i as i32, 0, "", &nr, &pos, &[], &[]);
+        let t = i as u64 * 100_000_000;
+        for &ch in &chans {
+            w.write_to_known_channel(
+                &mcap::records::MessageHeader {
+                    channel_id: ch,
+                    sequence: i,
+                    log_time: t,
+                    publish_time: t,
+                },
+                &bytes,
+            )
+            .unwrap();
+        }
+    }
+    w.finish().unwrap();
+}
+
+#[test]
+fn rosbag_channels_are_chosen_by_schema_and_directories_are_bags() {
+    let dir = tempfile::tempdir().unwrap();
+    // a JointState channel on another driver's topic is learned without flags
+    let bag = dir.path().join("other.mcap");
+    write_joint_bag(&bag, &["/allegroHand/joint_states"], 0, 40);
+    let d = hx::dmp::source::load_demo(bag.to_str().unwrap(), &Default::default()).unwrap();
+    assert_eq!(d.t.len(), 40);
+    let out = hx()
+        .args(["learn", bag.to_str().unwrap(), "-o"])
+        .arg(dir.path().join("m.dmp.json"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // --topic at a JointState channel decodes it as JointState (the schema picks the decoder)
+    let opt = hx::dmp::source::SourceOptions {
+        topic: Some("/allegroHand/joint_states".into()),
+        ..Default::default()
+    };
+    let d2 = hx::dmp::source::load_demo(bag.to_str().unwrap(), &opt).unwrap();
+    assert_eq!(d2.t, d.t);
+    // two JointState channels: named, and --topic chooses
+    let two = dir.path().join("two.mcap");
+    write_joint_bag(&two, &["/left/joint_states", "/right/joint_states"], 0, 30);
+    let e = hx::dmp::source::load_demo(two.to_str().unwrap(), &Default::default()).unwrap_err();
+    assert_eq!(e.exit_code(), 2);
+    let msg = e.to_string();
+    assert!(
+        msg.contains("two.mcap")
+            && msg.contains("/left/joint_states")
+            && msg.contains("/right/joint_states"),
+        "{msg}"
+    );
+    let opt = hx::dmp::source::SourceOptions {
+        topic: Some("/right/joint_states".into()),
+        ..Default::default()
+    };
+    assert_eq!(
+        hx::dmp::source::load_demo(two.to_str().unwrap(), &opt)
+            .unwrap()
+            .t
+            .len(),
+        30
+    );
+    // a rosbag2 directory split in two files is one demonstration, in split order
+    let bagdir = dir.path().join("rec");
+    std::fs::create_dir(&bagdir).unwrap();
+    std::fs::write(
+        bagdir.join("metadata.yaml"),
+        "rosbag2_bagfile_information:\n  version: 5\n  storage_identifier: mcap\n",
+    )
+    .unwrap();
+    write_joint_bag(
+        &bagdir.join("rec_1.mcap"),
+        &["/allegroHand/joint_states"],
+        20,
+        40,
+    );
+    write_joint_bag(
+        &bagdir.join("rec_0.mcap"),
+        &["/allegroHand/joint_states"],
+        0,
+        20,
+    );
+    let files = hx::dmp::source::bag_files(&bagdir).unwrap();
+    assert!(files[0].ends_with("rec_0.mcap") && files[1].ends_with("rec_1.mcap"));
+    let dd = hx::dmp::source::load_demo(bagdir.to_str().unwrap(), &Default::default()).unwrap();
+    assert_eq!(dd.t, d.t);
+    for (a, b) in dd.poses.iter().zip(&d.poses) {
+        assert!((a.translation.vector - b.translation.vector).norm() < 1e-12);
+    }
+    let out = hx()
+        .arg("learn")
+        .arg(&bagdir)
+        .arg("-o")
+        .arg(dir.path().join("d.dmp.json"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = hx().arg("inspect").arg(&bagdir).output().unwrap();
+    assert!(out.status.success());
+    assert_eq!(
+        String::from_utf8_lossy(&out.stdout)
+            .lines()
+            .filter(|l| l.starts_with("file:"))
+            .count(),
+        2
+    );
+    // a directory that is not a bag, or a bag of another storage, is named
+    let plain = dir.path().join("plain");
+    std::fs::create_dir(&plain).unwrap();
+    let e = hx::dmp::source::load_demo(plain.to_str().unwrap(), &Default::default()).unwrap_err();
+    assert!(e.to_string().contains("metadata.yaml"), "{e}");
+    std::fs::write(
+        bagdir.join("metadata.yaml"),
+        "  storage_identifier: sqlite3\n",
+    )
+    .unwrap();
+    let e = hx::dmp::source::load_demo(bagdir.to_str().unwrap(), &Default::default()).unwrap_err();
+    assert!(
+        e.to_string().contains("sqlite3") && e.exit_code() == 2,
+        "{e}"
+    );
+}

@@ -7,14 +7,14 @@ use super::ros;
 use super::task::Task;
 use crate::log::{msg, LogReader};
 use crate::{Error, Result};
-use nalgebra::Point3;
+use nalgebra::{Isometry3, Point3};
 use std::path::Path;
 
 /// Topic of the virtual object frame in hx demonstration logs.
 pub const FRAME_TOPIC: &str = "/frame/virtual";
-/// Default fingertip-pose topic of the Allegro driver (rosbag2).
+/// Fingertip-pose topic of the Allegro driver (rosbag2).
 pub const ROS_POSE_ARRAY_TOPIC: &str = "/allegroHand_0/pose_array";
-/// Default joint-state topic of the Allegro driver (rosbag2).
+/// Joint-state topic of the Allegro driver (rosbag2).
 pub const ROS_JOINT_STATES_TOPIC: &str = "/allegroHand_0/joint_states";
 /// Default rate of ideal task demonstrations and the thinning rate of dense demos, Hz.
 pub const DEFAULT_RATE: f64 = 100.0;
@@ -39,10 +39,12 @@ fn demo_from_log(r: &LogReader) -> Result<Demo> {
 /// Times are the messages' log times, seconds.
 pub fn read_rosbag_fingertips(path: &Path, topic: &str) -> Result<Demo> {
     let r = LogReader::open(path)?;
-    rosbag_fingertips(&r, topic)
+    let src = format!("{}: {topic}", r.path().display());
+    Demo::from_samples(&src, rosbag_fingertip_samples(&r, topic)?)
 }
 
-fn rosbag_fingertips(r: &LogReader, topic: &str) -> Result<Demo> {
+/// Per PoseArray message on `topic`: its log time (s) and the virtual frame of its fingertip positions.
+fn rosbag_fingertip_samples(r: &LogReader, topic: &str) -> Result<Vec<(f64, Isometry3<f64>)>> {
     let src = format!("{}: {topic}", r.path().display());
     let mut samples = Vec::new();
     let mut k = 0usize;
@@ -65,7 +67,7 @@ fn rosbag_fingertips(r: &LogReader, topic: &str) -> Result<Demo> {
         k += 1;
         Ok(())
     })?;
-    Demo::from_samples(&src, samples)
+    Ok(samples)
 }
 
 /// Reads joint states (`sensor_msgs/msg/JointState`, CDR) from a rosbag2 MCAP on `topic`: per message the
@@ -76,8 +78,15 @@ pub fn read_rosbag_joint_states(
     topic: &str,
     expected: &[String],
 ) -> Result<Vec<(f64, Vec<f64>)>> {
-    let r = LogReader::open(path)?;
-    let src = format!("{}: {topic}", path.display());
+    joint_positions_of(&LogReader::open(path)?, topic, expected)
+}
+
+fn joint_positions_of(
+    r: &LogReader,
+    topic: &str,
+    expected: &[String],
+) -> Result<Vec<(f64, Vec<f64>)>> {
+    let src = format!("{}: {topic}", r.path().display());
     let mut out = Vec::new();
     r.for_each_typed(topic, ros::JOINT_STATE_SCHEMA, "cdr", |t_ns, data| {
         let s = format!("{src}[{}]", out.len());
@@ -91,11 +100,18 @@ pub fn read_rosbag_joint_states(
 /// A demonstration from Allegro joint states in a rosbag2 MCAP: per message the fingertips by the embedded
 /// Allegro URDF's forward kinematics (palm frame), then the virtual frame (eq. 1, mid-range).
 pub fn rosbag_joint_states(path: &Path, topic: &str) -> Result<Demo> {
+    let r = LogReader::open(path)?;
+    let src = format!("{}: {topic}", path.display());
+    Demo::from_samples(&src, rosbag_joint_samples(&r, topic)?)
+}
+
+/// Per JointState message on `topic`: its log time (s) and the virtual frame of the Allegro fingertips.
+fn rosbag_joint_samples(r: &LogReader, topic: &str) -> Result<Vec<(f64, Isometry3<f64>)>> {
     let hand = crate::hand::HandModel::allegro()?;
     let names = hand.joint_names();
-    let src = format!("{}: {topic}", path.display());
+    let src = format!("{}: {topic}", r.path().display());
     let mut samples = Vec::new();
-    for (k, (t, q)) in read_rosbag_joint_states(path, topic, &names)?
+    for (k, (t, q)) in joint_positions_of(r, topic, &names)?
         .into_iter()
         .enumerate()
     {
@@ -112,7 +128,7 @@ pub fn rosbag_joint_states(path: &Path, topic: &str) -> Result<Demo> {
             })?;
         samples.push((t, frame));
     }
-    Demo::from_samples(&src, samples)
+    Ok(samples)
 }
 
 /// Options for [`load_demo`].
@@ -120,25 +136,198 @@ pub fn rosbag_joint_states(path: &Path, topic: &str) -> Result<Demo> {
 pub struct SourceOptions {
     /// Sample rate of task demos, Hz.
     pub rate: f64,
-    /// Fingertip PoseArray topic for rosbag2 files.
-    pub pose_array_topic: String,
-    /// Joint-state topic for rosbag2 files (Allegro joint names `joint_0.0`..`joint_15.0`).
-    pub joint_states_topic: String,
+    /// The rosbag2 channel to learn from (`--topic`): its schema (PoseArray or JointState) chooses the decoder.
+    /// `None`: the bag's one `geometry_msgs/msg/PoseArray` channel, else its one `sensor_msgs/msg/JointState`
+    /// channel, whatever their topics ([`choose_ros_channel`]).
+    pub topic: Option<String>,
 }
 
 impl Default for SourceOptions {
     fn default() -> Self {
         SourceOptions {
             rate: DEFAULT_RATE,
-            pose_array_topic: ROS_POSE_ARRAY_TOPIC.into(),
-            joint_states_topic: ROS_JOINT_STATES_TOPIC.into(),
+            topic: None,
         }
     }
 }
 
+/// A rosbag2 channel a demonstration is read from, by what its schema says it holds.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum RosChannel {
+    /// Fingertip poses (`geometry_msgs/msg/PoseArray`) on this topic.
+    Fingertips(String),
+    /// Allegro joint states (`sensor_msgs/msg/JointState`) on this topic.
+    Joints(String),
+}
+
+/// The channel of a rosbag2 to learn from, chosen by schema name and CDR encoding: the given `topic` (whose
+/// schema picks the decoder), or else the one PoseArray channel, or else the one JointState channel. Several
+/// candidates, or none, are errors naming the file and the channels.
+pub fn choose_ros_channel(r: &LogReader, topic: Option<&str>) -> Result<RosChannel> {
+    let src = r.path().display().to_string();
+    let listing = || {
+        let have: Vec<String> = r
+            .channels
+            .iter()
+            .map(|c| {
+                format!(
+                    "{} ({}, {})",
+                    crate::error::escape(&c.topic),
+                    crate::error::escape(&c.schema_name),
+                    crate::error::escape(&c.message_encoding)
+                )
+            })
+            .collect();
+        format!("[{}]", have.join(", "))
+    };
+    if let Some(t) = topic {
+        let chans: Vec<_> = r.channels.iter().filter(|c| c.topic == t).collect();
+        let Some(c) = chans.first() else {
+            return Err(Error::invalid_found(
+                &src,
+                "--topic",
+                format!("a channel named `{}`", crate::error::escape(t)),
+                format!("only {}", listing()),
+            ));
+        };
+        r.check_channels(t, &c.schema_name, "cdr")?;
+        return match c.schema_name.as_str() {
+            ros::POSE_ARRAY_SCHEMA => Ok(RosChannel::Fingertips(t.to_string())),
+            ros::JOINT_STATE_SCHEMA => Ok(RosChannel::Joints(t.to_string())),
+            other => Err(Error::invalid_found(
+                &src,
+                format!("channel {} schema", crate::error::escape(t)),
+                format!(
+                    "{} or {} (CDR)",
+                    ros::POSE_ARRAY_SCHEMA,
+                    ros::JOINT_STATE_SCHEMA
+                ),
+                crate::error::escape(other),
+            )),
+        };
+    }
+    for (schema, make) in [
+        (
+            ros::POSE_ARRAY_SCHEMA,
+            RosChannel::Fingertips as fn(String) -> RosChannel,
+        ),
+        (ros::JOINT_STATE_SCHEMA, RosChannel::Joints),
+    ] {
+        let mut topics: Vec<&str> = r
+            .channels
+            .iter()
+            .filter(|c| c.schema_name == schema && c.message_encoding == "cdr")
+            .map(|c| c.topic.as_str())
+            .collect();
+        topics.dedup();
+        match topics.as_slice() {
+            [] => continue,
+            [one] => return Ok(make(one.to_string())),
+            many => {
+                let names: Vec<String> = many.iter().map(|t| crate::error::escape(t)).collect();
+                return Err(Error::invalid_found(
+                    &src,
+                    "topic",
+                    format!("one {schema} channel, or `--topic` to choose one"),
+                    format!("{} of them: {}", names.len(), names.join(", ")),
+                ));
+            }
+        }
+    }
+    Err(Error::invalid_found(
+        &src,
+        "topic",
+        format!(
+            "`{FRAME_TOPIC}` (hx.Pose), a {} channel or a {} channel (CDR)",
+            ros::POSE_ARRAY_SCHEMA,
+            ros::JOINT_STATE_SCHEMA
+        ),
+        format!("only {}", listing()),
+    ))
+}
+
+/// Largest number of MCAP files of one rosbag2 directory.
+pub const MAX_BAG_FILES: usize = 1000;
+
+/// The MCAP files of a demonstration given as `path`: the file itself, or for a rosbag2 directory (a
+/// `metadata.yaml` with `storage_identifier: mcap` beside the recording's `.mcap` files) its `.mcap` files in
+/// the order of their split index (`bag_0.mcap`, `bag_1.mcap`, ..., by the number before `.mcap`).
+pub fn bag_files(path: &Path) -> Result<Vec<std::path::PathBuf>> {
+    if !path.is_dir() {
+        return Ok(vec![path.to_path_buf()]);
+    }
+    let src = path.display().to_string();
+    let meta = path.join("metadata.yaml");
+    if !meta.is_file() {
+        return Err(Error::invalid(
+            &src,
+            "metadata.yaml",
+            "a rosbag2 directory (metadata.yaml and the bag's .mcap files) or a file",
+        ));
+    }
+    let text = String::from_utf8_lossy(&crate::output::read_input(
+        &meta,
+        crate::output::InputKind::Json,
+    )?)
+    .into_owned();
+    let storage = text
+        .lines()
+        .find_map(|l| l.trim().strip_prefix("storage_identifier:"))
+        .map(|v| v.trim().trim_matches(|c| c == '"' || c == '\'').to_string());
+    if storage.as_deref() != Some("mcap") {
+        return Err(Error::invalid_found(
+            meta.display().to_string(),
+            "storage_identifier",
+            "mcap (convert other bags with `ros2 bag convert`)",
+            crate::error::escape(storage.as_deref().unwrap_or("none")),
+        ));
+    }
+    let entries = std::fs::read_dir(path).map_err(|e| Error::io(path, e))?;
+    let mut files: Vec<(u64, String, std::path::PathBuf)> = Vec::new();
+    for e in entries {
+        let p = e.map_err(|e| Error::io(path, e))?.path();
+        let name = p
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        if !name.to_ascii_lowercase().ends_with(".mcap") || !p.is_file() {
+            continue;
+        }
+        let stem = &name[..name.len() - 5];
+        let digits: String = stem
+            .chars()
+            .rev()
+            .take_while(|c| c.is_ascii_digit())
+            .collect();
+        let index = digits
+            .chars()
+            .rev()
+            .collect::<String>()
+            .parse()
+            .unwrap_or(0);
+        files.push((index, name, p));
+        if files.len() > MAX_BAG_FILES {
+            return Err(Error::invalid(
+                &src,
+                "files",
+                format!("at most {MAX_BAG_FILES} .mcap files"),
+            ));
+        }
+    }
+    if files.is_empty() {
+        return Err(Error::invalid(
+            &src,
+            "files",
+            "at least one .mcap file beside metadata.yaml",
+        ));
+    }
+    files.sort();
+    Ok(files.into_iter().map(|f| f.2).collect())
+}
+
 /// Loads a demonstration from `spec`: `task:NAME` / an embedded task name / a task `.json` (sampled at
-/// `opt.rate`), an `.mcap` (hx log with `/frame/virtual`, or a rosbag2 with fingertip PoseArrays), or
-/// otherwise a DMPBBO text file.
+/// `opt.rate`), an `.mcap` or a rosbag2 directory (an hx log with `/frame/virtual`, or a rosbag2 with fingertip
+/// PoseArrays or Allegro joint states, [`choose_ros_channel`]), or otherwise a DMPBBO text file.
 pub fn load_demo(spec: &str, opt: &SourceOptions) -> Result<Demo> {
     let lower = spec.to_ascii_lowercase();
     if spec.starts_with("task:")
@@ -147,27 +336,31 @@ pub fn load_demo(spec: &str, opt: &SourceOptions) -> Result<Demo> {
     {
         return Ok(Task::resolve(spec)?.sample(opt.rate));
     }
-    if lower.ends_with(".mcap") {
-        let r = LogReader::open(Path::new(spec))?;
-        if r.has_topic(FRAME_TOPIC) {
+    let path = Path::new(spec);
+    if !(lower.ends_with(".mcap") || path.is_dir()) {
+        return super::demo::read_dmpbbo(path);
+    }
+    let mut samples = Vec::new();
+    let mut channel: Option<RosChannel> = None;
+    for f in bag_files(path)? {
+        let r = LogReader::open(&f)?;
+        if r.has_topic(FRAME_TOPIC) && opt.topic.is_none() && channel.is_none() {
             return demo_from_log(&r);
         }
-        if r.has_topic(&opt.pose_array_topic) {
-            return rosbag_fingertips(&r, &opt.pose_array_topic);
+        let c = choose_ros_channel(&r, opt.topic.as_deref())?;
+        if channel.as_ref().is_some_and(|prev| *prev != c) {
+            return Err(Error::invalid_found(
+                f.display().to_string(),
+                "topic",
+                format!("the channel of the bag's first file ({channel:?})"),
+                format!("{c:?}"),
+            ));
         }
-        if r.has_topic(&opt.joint_states_topic) {
-            return rosbag_joint_states(Path::new(spec), &opt.joint_states_topic);
-        }
-        let have: Vec<&str> = r.channels.iter().map(|c| c.topic.as_str()).collect();
-        return Err(Error::invalid_found(
-            spec,
-            "topic",
-            format!(
-                "`{FRAME_TOPIC}` (hx.Pose), `{}` (geometry_msgs/msg/PoseArray) or `{}` (sensor_msgs/msg/JointState)",
-                opt.pose_array_topic, opt.joint_states_topic
-            ),
-            format!("only [{}]", have.join(", ")),
-        ));
+        samples.extend(match &c {
+            RosChannel::Fingertips(t) => rosbag_fingertip_samples(&r, t)?,
+            RosChannel::Joints(t) => rosbag_joint_samples(&r, t)?,
+        });
+        channel = Some(c);
     }
-    super::demo::read_dmpbbo(Path::new(spec))
+    Demo::from_samples(spec, samples)
 }

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 /// Profile, library, channels, message counts, times and metadata of MCAP files (any writer's).
 #[derive(clap::Args)]
 pub struct Args {
-    /// MCAP files to inspect.
+    /// MCAP files (or rosbag2 directories) to inspect.
     #[arg(required = true)]
     files: Vec<PathBuf>,
     /// Print JSON (one array of file summaries) instead of text.
@@ -16,7 +16,9 @@ pub struct Args {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let mut summaries = Vec::new();
     for f in &args.files {
-        summaries.push(hx::inspect::inspect(f)?);
+        for file in hx::dmp::source::bag_files(f)? {
+            summaries.push(hx::inspect::inspect(&file)?);
+        }
     }
     if args.json {
         println!("{}", serde_json::to_string_pretty(&summaries)?);

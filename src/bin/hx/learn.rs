@@ -1,16 +1,16 @@
 //! `hx learn`: learn a pose DMP from a demonstration and report how well it reproduces it.
 
 use hx::dmp::pose::DEFAULT_BASIS;
-use hx::dmp::source::{SourceOptions, DEFAULT_RATE, ROS_JOINT_STATES_TOPIC, ROS_POSE_ARRAY_TOPIC};
+use hx::dmp::source::{SourceOptions, DEFAULT_RATE};
 use hx::dmp::{Constants, Encoding, LearnOptions, ModelFile};
 use std::path::PathBuf;
 
 /// Learn DMPs of the virtual object frame from a demonstration.
 #[derive(clap::Args)]
 pub struct Args {
-    /// The demonstration: an hx demo `.mcap` (`/frame/virtual`), a rosbag2 `.mcap` with fingertip
-    /// PoseArrays or Allegro joint states, a DMPBBO trajectory `.txt`, or a task (`task:task2`, `data/tasks/task2.json`). Several
-    /// demonstrations are averaged in phase.
+    /// The demonstration: an hx demo `.mcap` (`/frame/virtual`), a rosbag2 (`.mcap` file or directory) with
+    /// fingertip PoseArrays or Allegro joint states, a DMPBBO trajectory `.txt`, or a task (`task:task2`,
+    /// `data/tasks/task2.json`). Several demonstrations are averaged in phase.
     #[arg(required = true, num_args = 1..)]
     pub demo: Vec<String>,
     /// Model file to write (default: the demo's name + `.dmp.json` in the current folder).
@@ -25,13 +25,11 @@ pub struct Args {
     /// Sample rate (Hz) of task demos; denser demos are thinned to it.
     #[arg(long, default_value_t = DEFAULT_RATE)]
     pub rate: f64,
-    /// Fingertip PoseArray topic of rosbag2 demos.
-    #[arg(long, default_value = ROS_POSE_ARRAY_TOPIC)]
-    pub topic: String,
-    /// Joint-state topic of rosbag2 demos (sensor_msgs/msg/JointState with the Allegro driver's joint names,
-    /// turned into fingertips by the Allegro URDF kinematics); used when there is no PoseArray topic.
-    #[arg(long, default_value = ROS_JOINT_STATES_TOPIC)]
-    pub joint_topic: String,
+    /// The rosbag2 channel to learn from: geometry_msgs/msg/PoseArray fingertips or sensor_msgs/msg/JointState
+    /// with the Allegro driver's joint names, decoded by the channel's schema. Default: the bag's one PoseArray
+    /// channel, else its one JointState channel, whatever their topics.
+    #[arg(long)]
+    pub topic: Option<String>,
 }
 
 /// Runs `hx learn`.
@@ -43,8 +41,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let src = SourceOptions {
         rate: args.rate,
-        pose_array_topic: args.topic.clone(),
-        joint_states_topic: args.joint_topic.clone(),
+        topic: args.topic.clone(),
     };
     let specs: Vec<&str> = args.demo.iter().map(|s| s.as_str()).collect();
     let l = hx::dmp::learn_from_specs(&specs, &opt, &src)?;
