@@ -2,7 +2,7 @@
 CARGO ?= cargo
 HX = target/release/hx
 
-.PHONY: build release test test-fast fmt fmt-check clippy bench demo demos experiment clean
+.PHONY: build release test test-fast fmt fmt-check clippy bench demo demos experiment benchmark clean
 
 build:
 	$(CARGO) build
@@ -45,6 +45,14 @@ demo: release
 # The Table I experiment (2 tasks x 3 objects x 2 methods x 10 repetitions), then hx evaluate.
 experiment: release
 	@sh demos/experiment.sh $(HX) results/experiment
+
+# The object-suite benchmark (docs/benchmark.md): 63 generated objects (9 of each family) x seeds 0-2, each
+# explored, then task 2 with the method and the baseline, on all cores; outputs in results/benchmark/.
+BENCH_SUITE ?= --family all --count 63 --seed 4242
+BENCH_SEEDS ?= 0-2
+BENCH_OUT ?= results/benchmark
+benchmark: release
+	$(HX) benchmark $(BENCH_SUITE) --seeds $(BENCH_SEEDS) -o $(BENCH_OUT)
 
 clean:
 	$(CARGO) clean

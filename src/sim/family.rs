@@ -461,38 +461,47 @@ fn compound(n: &mut Noise) -> Shape {
     s
 }
 
+/// Most shapes drawn for one object before [`generate_one`] gives up and returns the last (which
+/// [`generate`] then reports as the reader's error).
+pub const MAX_DRAWS: usize = 64;
+
 /// The `i`-th object of `selection` for `seed`: the same (selection, seed, i) always gives the same file.
+/// A shape the object reader refuses (e.g. found grasp points closer than 10 mm on a narrow wedge) is drawn
+/// again from the object's stream, so an object valid at its first draw is unchanged by this.
 pub fn generate_one(selection: Selection, seed: u64, i: usize) -> Generated {
     let family = selection.family(i);
     // one stream per object: objects do not depend on how many are generated
     let mut n = Noise::new(seed ^ (i as u64 + 1).wrapping_mul(0xD1B5_4A32_D192_ED03));
     let mu = uniform(&mut n, MU_RANGE);
     let density = uniform(&mut n, DENSITY_RANGE);
-    let shape = match family {
-        Family::Prism => prism(&mut n),
-        Family::Frustum => frustum(&mut n),
-        Family::Cylinder => cylinder(&mut n),
-        Family::Wedge => wedge(&mut n),
-        Family::Grooved => grooved(&mut n),
-        Family::TiltedBox => tilted_box(&mut n),
-        Family::Compound => compound(&mut n),
-    };
     let name = format!("{}-{:03}", family.as_str(), i);
-    let json = json!({
-        "version": OBJECT_VERSION,
-        "name": name,
-        "description": format!("{} (generated: family {}, seed {seed}, index {i}, density {:.0} kg/m^3)",
-            shape.description, family.as_str(), density),
-        "material": MATERIAL,
-        "mass": round6(density * shape.volume),
-        "mu": (mu * 1e3).round() / 1e3,
-        "parts": shape.parts,
-        "placement": {"x": 0.0, "y": 0.0, "yaw": 0.0}
-    });
-    Generated {
-        file: format!("{name}.json"),
-        family,
-        json,
+    let file = format!("{name}.json");
+    let mut draw = 0;
+    loop {
+        draw += 1;
+        let shape = match family {
+            Family::Prism => prism(&mut n),
+            Family::Frustum => frustum(&mut n),
+            Family::Cylinder => cylinder(&mut n),
+            Family::Wedge => wedge(&mut n),
+            Family::Grooved => grooved(&mut n),
+            Family::TiltedBox => tilted_box(&mut n),
+            Family::Compound => compound(&mut n),
+        };
+        let json = json!({
+            "version": OBJECT_VERSION,
+            "name": name,
+            "description": format!("{} (generated: family {}, seed {seed}, index {i}, density {:.0} kg/m^3)",
+                shape.description, family.as_str(), density),
+            "material": MATERIAL,
+            "mass": round6(density * shape.volume),
+            "mu": (mu * 1e3).round() / 1e3,
+            "parts": shape.parts,
+            "placement": {"x": 0.0, "y": 0.0, "yaw": 0.0}
+        });
+        if draw >= MAX_DRAWS || ObjectSpec::from_json_str(&file, &json.to_string()).is_ok() {
+            return Generated { file, family, json };
+        }
     }
 }
 
@@ -543,6 +552,9 @@ mod tests {
         assert_eq!(a.family, FAMILIES[3]);
         assert_ne!(a.json, generate_one(Selection::All, 6, 3).json);
         assert!("cube".parse::<Selection>().is_err());
+        // Seed 4242's wedge 24 is refused by the reader at its first draw (grasp points found closer than
+        // 10 mm) and drawn again; every object of the 63 is valid.
+        assert_eq!(generate(Selection::All, 63, 4242).unwrap().len(), 63);
         assert_eq!(
             "tilted-box".parse::<Selection>().unwrap(),
             Selection::One(Family::TiltedBox)

@@ -1,6 +1,7 @@
 //! The hx command line: parses arguments, calls the library, prints. One module per subcommand, beside this
 //! file in `src/bin/hx/`.
 
+mod benchmark;
 mod evaluate;
 mod explore;
 mod gfo;
@@ -52,6 +53,8 @@ enum Cmd {
     Manipulate(manipulate::Args),
     /// Table I, Welch's t-tests and Fig. 7/8 from manipulation run logs.
     Evaluate(evaluate::Args),
+    /// Explore a suite of objects x seeds, then task 2 with the method and the baseline; md/csv/json/SVG.
+    Benchmark(benchmark::Args),
 }
 
 fn main() -> ExitCode {
@@ -113,6 +116,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Cmd::Explore(a) => explore::run(a),
         Cmd::Manipulate(a) => manipulate::run(a),
         Cmd::Evaluate(a) => evaluate::run(a),
+        Cmd::Benchmark(a) => benchmark::run(a),
     }
 }
 
