@@ -492,14 +492,52 @@ fn object_moving_too_far_stops_without_a_model() {
 }
 
 #[test]
-fn finger_sliding_off_its_facet_stops() {
+fn finger_sliding_off_its_facet_stops_without_recovery() {
     let mut h = PlaneHand::tilted([0.0, 10.0, 0.0], 0.5);
     h.facets[0].half_size = 0.0015; // slides off before the slip threshold is far behind
     let p = ExploreParams {
         slip_threshold: 3e-3,
+        recover_timeout_s: None,
         ..Default::default()
     };
     let e = run(&mut h, &p).unwrap_err();
+    assert!(e.to_string().contains("lost touch"), "{e}");
+}
+
+/// With recovery (the default) a finger that loses touch is re-approached: at mu = 1 no finger slips under
+/// the centre-bound forces, so every one is probed 60 deg off its centre-bound direction, which for the
+/// index (40 deg off its normal) at some azimuth points out of its face: it lifts off. The trial ends, the
+/// finger re-approaches along its normal estimate and touches again, and the exploration goes on to a
+/// model, which the trace reproduces exactly.
+#[test]
+fn finger_lifting_off_its_facet_is_recovered() {
+    let mut h = PlaneHand::tilted([0.0, 10.0, 0.0], 1.0);
+    let p = ExploreParams::default();
+    let ex = match run(&mut h, &p) {
+        Ok(ex) => ex,
+        Err(e) => panic!("{e}"),
+    };
+    let recovers: Vec<&Event> = ex
+        .trace
+        .events
+        .iter()
+        .filter(|e| e.kind == EventKind::RegraspEnd && e.data.get("recover").is_some())
+        .collect();
+    assert!(!recovers.is_empty(), "a recovery was logged");
+    assert!(
+        recovers.iter().any(|e| e.finger == Some(0)),
+        "the index recovered"
+    );
+    assert!(ex.trace.events.iter().any(|e| e.kind == EventKind::TrialEnd
+        && e.data.get("reason").and_then(|r| r.as_str()) == Some("lost_touch")));
+    let again = estimate(&ex.trace, &p.judge(), "trace").unwrap();
+    assert_eq!(again, ex.model);
+    // without recovery the same run stops
+    let q = ExploreParams {
+        recover_timeout_s: None,
+        ..p
+    };
+    let e = run(&mut PlaneHand::tilted([0.0, 10.0, 0.0], 1.0), &q).unwrap_err();
     assert!(e.to_string().contains("lost touch"), "{e}");
 }
 
@@ -948,5 +986,71 @@ fn guarded_trials_repeated_reestimate_exactly() {
             assert_eq!(f.search.len(), p.search_steps, "{}", f.name);
         }
         assert_eq!(estimate(&ex.trace, &p.judge(), "t").unwrap(), ex.model);
+    }
+}
+
+/// Four fingers on the faces of a box around its centre (the centre-bound forces along the normals) with a
+/// cone wider than the largest probe tilt: no finger slips, in stage 1 or in a probe. The model has no mu
+/// and no per-finger mu, but each probed finger's measured lower bound (`tan` 60 deg: opposite probes
+/// 120 deg apart both held), below the truth; the GFO of `hx manipulate` takes the bound.
+#[test]
+fn unreached_cone_edge_gives_a_lower_bound_not_an_estimate() {
+    use hx::explore::synthetic::Facet;
+    use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion};
+    let face = |p: [f64; 3], n: [f64; 3]| Facet {
+        point: Point3::from(p),
+        normal: Vector3::from(n),
+        half_size: 0.015,
+    };
+    let facets = vec![
+        face([0.03, 0.0, 0.0], [1.0, 0.0, 0.0]),
+        face([0.0, 0.03, 0.0], [0.0, 1.0, 0.0]),
+        face([-0.03, 0.0, 0.0], [-1.0, 0.0, 0.0]),
+        face([0.0, -0.03, 0.0], [0.0, -1.0, 0.0]),
+    ];
+    let pose = Isometry3::from_parts(
+        Translation3::new(0.08, 0.0, 0.05),
+        UnitQuaternion::identity(),
+    );
+    let mu = 2.5; // cone 68 deg
+    let mut h = PlaneHand::new(facets, mu, pose);
+    let p = ExploreParams::default();
+    let ex = run(&mut h, &p).unwrap();
+    let m = &ex.model;
+    assert_eq!(m.version, 2);
+    assert_eq!(m.mu, None, "no value invented");
+    let want = 60f64.to_radians().tan();
+    for f in &m.fingers[..3] {
+        assert!(!f.slipped_stage1 && f.probe.is_none(), "{}", f.name);
+        assert_eq!(f.mu, None);
+        let b = f.mu_lower_bound.expect("a bound");
+        assert!((b - want).abs() < 1e-6 && b <= mu, "{} {b}", f.name);
+    }
+    // the thumb held under one direction only: no bound
+    assert_eq!(m.fingers[3].mu_lower_bound, None);
+    assert!((m.mu_lower_bound.unwrap() - want).abs() < 1e-6);
+    assert!(m.summary().contains(">= 1.732"), "{}", m.summary());
+    // the file round-trips and a version-1 file with a bound is refused
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("contact.json");
+    m.save(&path).unwrap();
+    assert_eq!(&ContactModel::load(&path).unwrap(), m);
+    let v1 = ContactModel {
+        version: 1,
+        ..m.clone()
+    };
+    let e = v1.validate("c.json").unwrap_err().to_string();
+    assert!(e.contains("mu_lower_bound"), "{e}");
+    // the GFO uses the bound for every contact
+    let names: Vec<String> = m.fingers.iter().map(|f| f.name.clone()).collect();
+    let b = hx::grasp::GfoBounds {
+        f_min: 1.0,
+        f_max: 5.0,
+    };
+    match hx::control::GraspForces::from_model(m, "c.json", &names, b).unwrap() {
+        hx::control::GraspForces::Gfo { mu: got, .. } => {
+            assert!(got.iter().all(|&x| (x - want).abs() < 1e-9), "{got:?}")
+        }
+        _ => panic!("not the GFO"),
     }
 }

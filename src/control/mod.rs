@@ -290,9 +290,17 @@ impl GraspForces {
             .iter()
             .map(|f| Vector3::from(f.normal_object).normalize())
             .collect();
-        let overall = model.mu.unwrap_or(DEFAULT_MU);
         // One surface, one mu (the paper's uniform-surface assumption): every contact takes the overall
-        // estimate, the lower median of the per-finger ones (`hx::explore::overall_mu`).
+        // estimate, the lower median of the per-finger ones (`hx::explore::overall_mu`). Where a finger's
+        // cone edge was not reached the model gives a measured lower bound (`mu_lower_bound`): the true mu is
+        // at least that, so an estimate below it is raised to it and, with no estimate, the bound is used
+        // (the smallest mu the exploration showed, so the GFO's cones are never wider than measured).
+        let overall = match (model.mu, model.mu_lower_bound) {
+            (Some(m), Some(b)) => m.max(b),
+            (Some(m), None) => m,
+            (None, Some(b)) => b,
+            (None, None) => DEFAULT_MU,
+        };
         let mu = vec![overall; fingers.len()];
         Ok(GraspForces::Gfo {
             solver: Box::new(GfoSolver::new(fingers.len())?),

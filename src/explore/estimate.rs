@@ -33,6 +33,8 @@ struct Trial {
     stops: Vec<Option<f64>>,
     /// Ended by the motion guard (`trial_end` `reason` `object_moved`).
     guarded: bool,
+    /// Ended early for a reason (`trial_end` `reason`: `object_moved`, `lost_touch`).
+    cut: bool,
     /// A guarded end repeats the fingers that had not slipped (`repeat_guarded`; false when absent).
     repeat_guarded: bool,
     /// This trial repeats a guarded one (`repeat`; false when absent).
@@ -190,6 +192,10 @@ pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactMode
         })
         .collect();
     let mu = overall_mu(&fingers);
+    let mu_lower_bound = fingers
+        .iter()
+        .filter_map(|f| f.mu_lower_bound)
+        .reduce(f64::max);
     let truth = ground_truth(trace, src, n)?;
     let errors = truth.as_ref().map(|g| g.errors(&fingers, mu));
     let q = frame.rotation.quaternion();
@@ -207,6 +213,7 @@ pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactMode
         fingers,
         mu,
         mu_rule: "median".into(),
+        mu_lower_bound,
         params: ModelParams {
             slip_threshold: p.slip_threshold,
             settle_s: p.settle_s,
@@ -320,7 +327,9 @@ fn parse_trials(trace: &Trace, src: &str, n: usize, thumb: usize) -> Result<Vec<
             .find(|x| x.kind == EventKind::TrialEnd)
             .ok_or_else(|| field_err(src, &field, "a matching `trial_end` event"))?;
         let t_end = end_event.t;
-        let guarded = end_event.data.get("reason").and_then(|v| v.as_str()) == Some("object_moved");
+        let reason = end_event.data.get("reason").and_then(|v| v.as_str());
+        let guarded = reason == Some("object_moved");
+        let cut = reason.is_some();
         let mut stops = vec![None; n];
         for x in trace.events[k + 1..]
             .iter()
@@ -346,6 +355,7 @@ fn parse_trials(trace: &Trace, src: &str, n: usize, thumb: usize) -> Result<Vec<
             directions,
             stops,
             guarded,
+            cut,
             repeat_guarded: flag("repeat_guarded"),
             repeat: flag("repeat"),
         });
@@ -465,6 +475,25 @@ impl Judgement<'_> {
         } else {
             (vec![], None)
         };
+        // the cone edge not reached: the directions it held under bound the cone from below
+        let mu_lower_bound = if alpha_mu.is_none() && !slipped && probe.is_none() {
+            let mut held = vec![f_c];
+            // a trial cut short (the object moved, a finger lost touch) did not show that it held
+            held.extend(
+                self.searching(Stage::Probe, i)
+                    .filter(|(_, tr)| !tr.cut)
+                    .map(|(_, tr)| tr.directions[i]),
+            );
+            let mut half: f64 = 0.0;
+            for (a, da) in held.iter().enumerate() {
+                for db in &held[a + 1..] {
+                    half = half.max(math::angle_between(da, db) / 2.0);
+                }
+            }
+            (half > 0.0 && half < std::f64::consts::FRAC_PI_2).then(|| half.tan())
+        } else {
+            None
+        };
         FingerModel {
             name: name.to_string(),
             contact_object: arr(&(inv * init).coords),
@@ -482,6 +511,7 @@ impl Judgement<'_> {
             search,
             alpha_mu,
             mu: alpha_mu.map(math::mu_of_angle),
+            mu_lower_bound,
         }
     }
 

@@ -1,4 +1,5 @@
-//! The contact model file (`contact.json`, version 1): what the exploration found, validated when read.
+//! The contact model file (`contact.json`, version 2; version 1 is still read): what the exploration found,
+//! validated when read.
 
 use crate::error::{check_finite, Error, Result};
 use nalgebra::Vector3;
@@ -6,7 +7,10 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// Version of the contact model format written by this build.
-pub const CONTACT_MODEL_VERSION: u32 = 1;
+pub const CONTACT_MODEL_VERSION: u32 = 2;
+
+/// The versions [`ContactModel::load`] reads: 1 (no friction lower bounds) and 2.
+pub const CONTACT_MODEL_VERSIONS_READ: [u32; 2] = [1, 2];
 
 /// The result of an exploration: per-contact normals and friction, and how they were found.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -27,6 +31,12 @@ pub struct ContactModel {
     pub mu: Option<f64>,
     /// How `mu` was made from the per-finger estimates (`"median"`).
     pub mu_rule: String,
+    /// A lower bound of the friction coefficient where a finger's cone edge was not reached (version 2):
+    /// the largest of the fingers' `mu_lower_bound`s (one surface, one mu); absent when no finger has one.
+    /// Measured, not estimated: it holds whatever the normals are (see
+    /// [`FingerModel::mu_lower_bound`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mu_lower_bound: Option<f64>,
     /// Exploration parameters that decide the result.
     pub params: ModelParams,
     /// Sim (or robot) time spent.
@@ -124,6 +134,13 @@ pub struct FingerModel {
     /// This finger's friction estimate `tan(alpha_mu)`.
     #[serde(default)]
     pub mu: Option<f64>,
+    /// For a finger without a cone estimate (`mu` null) that held under two or more force directions (its
+    /// centre-bound force and probes that did not slip): `tan` of half the largest angle between two of
+    /// them (version 2; absent otherwise). Under Coulomb friction a force inside the cone holds, and of two
+    /// directions `a` apart one is at least `a / 2` from the normal, so the cone's half-angle exceeds
+    /// `a / 2` whatever the normal is: `mu >= mu_lower_bound`, with no point estimate.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mu_lower_bound: Option<f64>,
 }
 
 /// Parameters that decide the model (recorded so a reader knows how it was made).
@@ -312,7 +329,10 @@ impl ContactModel {
                 f.alpha_mu
                     .map(|a| format!("{:.2} deg", a.to_degrees()))
                     .unwrap_or_else(|| "-".into()),
-                f.mu.map(|m| format!("{m:.3}")).unwrap_or_else(|| "-".into()),
+                f.mu.map(|m| format!("{m:.3}")).unwrap_or_else(|| f
+                    .mu_lower_bound
+                    .map(|b| format!(">= {b:.3}"))
+                    .unwrap_or_else(|| "-".into())),
                 err
             );
         }
@@ -321,7 +341,10 @@ impl ContactModel {
             "  mu = {} ({}){}",
             self.mu
                 .map(|m| format!("{m:.3}"))
-                .unwrap_or_else(|| "unknown (no slip)".into()),
+                .unwrap_or_else(|| match self.mu_lower_bound {
+                    Some(b) => format!("unidentified, >= {b:.3}"),
+                    None => "unknown (no slip)".into(),
+                }),
             self.mu_rule,
             self.errors
                 .as_ref()
@@ -358,12 +381,18 @@ impl ContactModel {
 
     /// Checks every invariant of the format; `src` names the file in errors.
     pub fn validate(&self, src: &str) -> Result<()> {
-        if self.version != CONTACT_MODEL_VERSION {
+        if !CONTACT_MODEL_VERSIONS_READ.contains(&self.version) {
+            return Err(Error::invalid_found(src, "version", "1 or 2", self.version));
+        }
+        if self.version < 2
+            && (self.mu_lower_bound.is_some()
+                || self.fingers.iter().any(|f| f.mu_lower_bound.is_some()))
+        {
             return Err(Error::invalid_found(
                 src,
-                "version",
-                format!("{CONTACT_MODEL_VERSION}"),
-                self.version,
+                "mu_lower_bound",
+                "no friction lower bounds in a version-1 file",
+                "a bound",
             ));
         }
         let n = self.hand.fingers.len();
@@ -411,6 +440,9 @@ impl ContactModel {
         }
         if let Some(m) = self.mu {
             check_mu(src, "mu", m)?;
+        }
+        if let Some(m) = self.mu_lower_bound {
+            check_mu(src, "mu_lower_bound", m)?;
         }
         self.params.validate(src)?;
         let d = &self.duration;
@@ -509,6 +541,17 @@ impl FingerModel {
         }
         if let Some(m) = f.mu {
             check_mu(src, &p("mu"), m)?;
+        }
+        if let Some(m) = f.mu_lower_bound {
+            check_mu(src, &p("mu_lower_bound"), m)?;
+            if f.mu.is_some() {
+                return Err(Error::invalid_found(
+                    src,
+                    p("mu_lower_bound"),
+                    "a bound only for a finger without a mu estimate",
+                    m,
+                ));
+            }
         }
         Ok(())
     }

@@ -83,8 +83,16 @@ pub struct ExploreParams {
     pub regrasp_speed: f64,
     /// The exploration stops if the object moves more than this from its start pose (m).
     pub max_object_displacement: f64,
-    /// The exploration stops if a finger has lost touch for longer than this (s).
+    /// A finger counts as having lost touch once it has been out of touch for longer than this (s).
     pub touch_grace_s: f64,
+    /// Recovery of a finger that lost touch (extension, default 0.5 s; `None`: the exploration stops, the
+    /// paper): the force trial or regrasp under way ends, and the finger re-approaches the surface along
+    /// its normal estimate (the other contacts held in place) from its last touching point, for at most
+    /// this long; the exploration stops only if touch does not come back. Why: on inclined or curved faces a
+    /// probed or switched finger slides off its contact (the probe's tilt carries it over the face's edge,
+    /// or the object turns away under it), but the surface is still where its normal says, at most the
+    /// object's displacement bound away; 0.5 s at `regrasp_speed` (20 mm/s) covers that 10 mm.
+    pub recover_timeout_s: Option<f64>,
     /// Stage-2 search mode.
     pub mode: SearchMode,
     /// Stage 1 in rounds (extension): a round ends at the first slip, the slipped fingers are switched to
@@ -167,6 +175,7 @@ impl Default for ExploreParams {
             regrasp_speed: 0.02,
             max_object_displacement: 10e-3,
             touch_grace_s: 0.05,
+            recover_timeout_s: Some(0.5),
             mode: SearchMode::Parallel,
             stage1_rounds: false,
             rigid_reference: true,
@@ -200,6 +209,7 @@ impl ExploreParams {
             holding_reference: false,
             regrasp_local: false,
             refine_slip: false,
+            recover_timeout_s: None,
             ..ExploreParams::core()
         }
     }
@@ -260,6 +270,11 @@ impl ExploreParams {
                 "trial_motion_limit",
                 self.trial_motion_limit,
                 "a positive finite distance",
+            ),
+            (
+                "recover_timeout_s",
+                self.recover_timeout_s,
+                "a positive finite number",
             ),
         ];
         for (f, v, expected) in positive.chain(optional) {

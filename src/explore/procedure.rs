@@ -50,6 +50,10 @@ pub(super) struct Explorer<'a, H: Hand + ?Sized> {
     pub(super) repeat: bool,
     /// The last trial was ended by the motion guard.
     pub(super) guarded: bool,
+    /// A finger that lost touch (beyond `touch_grace_s`) and awaits recovery ([`Self::recover`]).
+    pub(super) lost: Option<usize>,
+    /// The finger being recovered: its lack of touch is not a stop while it re-approaches.
+    pub(super) recovering: Option<usize>,
 }
 
 fn sample_of(o: &Observation) -> Fingertips {
@@ -116,6 +120,8 @@ pub fn explore_into<H: Hand + ?Sized>(
         normals: vec![None; n],
         repeat: false,
         guarded: false,
+        lost: None,
+        recovering: None,
         sample,
         obs,
         hand,
@@ -334,7 +340,19 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                 self.lost_since[i] = None;
             } else {
                 let since = *self.lost_since[i].get_or_insert(t);
+                if self.recovering == Some(i) || self.lost == Some(i) {
+                    continue;
+                }
                 if t - since >= self.p.touch_grace_s {
+                    // with recovery, the phase under way ends and the finger re-approaches
+                    // (`recover`); one finger at a time
+                    if self.p.recover_timeout_s.is_some()
+                        && self.recovering.is_none()
+                        && self.lost.is_none()
+                    {
+                        self.lost = Some(i);
+                        continue;
+                    }
                     return Err(Error::failed(format!(
                         "finger {} lost touch at t = {since:.3} s",
                         self.hand.layout().fingers[i]

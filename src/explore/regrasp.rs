@@ -2,7 +2,7 @@
 //! from, with balanced forces along the current normal estimates.
 
 use super::procedure::Explorer;
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::hand::{Command, Hand};
 use crate::log::msg::{EventKind, Stage};
 use nalgebra::{Point3, Vector3};
@@ -87,20 +87,21 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                 .map(|i| (self.obs.tips[i] - goals[i]).norm())
                 .fold(0.0, f64::max);
             let done = err <= self.p.regrasp_tolerance;
-            if done || self.obs.t - t0 >= self.p.regrasp_timeout_s {
+            let lost = self.lost.is_some();
+            if done || lost || self.obs.t - t0 >= self.p.regrasp_timeout_s {
                 self.event(
                     stage,
                     EventKind::RegraspEnd,
                     None,
                     json!({
-                        "converged": done,
+                        "converged": done && !lost,
                         "max_error_m": err,
                         "errors_m": (0..self.n)
                             .map(|i| (self.obs.tips[i] - goals[i]).norm())
                             .collect::<Vec<_>>(),
                     }),
                 );
-                return Ok(());
+                return self.recover(stage, dirs);
             }
             for (s, g) in set.iter_mut().zip(&goals) {
                 let d = g - *s;
@@ -120,5 +121,107 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
             };
             self.step(&cmd, "regrasp")?;
         }
+    }
+}
+
+impl<H: Hand + ?Sized> Explorer<'_, H> {
+    /// Recovery (extension, `recover_timeout_s`) of the finger that lost touch, if one did: it re-approaches
+    /// its surface along its normal estimate (its centre-bound direction where it has none): its set
+    /// point goes back to its last touching point (it slid off there) and on along the normal toward
+    /// `max_object_displacement` beyond it, at `regrasp_speed`, pressing along
+    /// that direction; the other contacts are held where they are with their balanced forces along `dirs`.
+    /// Ends when the finger touches again; if it does not within `recover_timeout_s`, the exploration
+    /// stops. Events: `regrasp_start` / `regrasp_end` with the finger and `recover: true`.
+    pub(super) fn recover(&mut self, stage: Stage, dirs: &[Vector3<f64>]) -> Result<()> {
+        let Some(i) = self.lost.take() else {
+            return Ok(());
+        };
+        let Some(timeout) = self.p.recover_timeout_s else {
+            return Ok(());
+        };
+        let name = self.hand.layout().fingers[i].clone();
+        let since = self.lost_since[i].unwrap_or(self.obs.t);
+        // without a normal estimate: its centre-bound direction, the way it closed on the object (the force
+        // it was given can point out of the face: a probe tilted past the face lifts the finger off)
+        let centre = super::procedure::centre_of(&self.init)?;
+        let approach = match self.normals[i] {
+            Some(nrm) => nrm.normalize(),
+            None => (centre - self.init[i])
+                .try_normalize(1e-9)
+                .unwrap_or(dirs[i]),
+        };
+        let from = self
+            .trace
+            .tips
+            .iter()
+            .rev()
+            .find(|s| s.touch.get(i).copied().unwrap_or(false))
+            .map(|s| Point3::from(Vector3::from(s.position[i])))
+            .unwrap_or(self.obs.tips[i]);
+        let goal = from + approach * self.p.max_object_displacement;
+        self.event(
+            stage,
+            EventKind::RegraspStart,
+            Some(i),
+            json!({ "recover": true, "lost_at": since }),
+        );
+        let mut press = dirs.to_vec();
+        press[i] = approach;
+        let low: Vec<bool> = (0..self.n)
+            .map(|k| self.along_normal(k, &press[k]))
+            .collect();
+        let forces = self.balanced(&press, &low)?;
+        let hold = self.obs.tips.clone();
+        let mut set = self.obs.tips[i];
+        let max_step = self.p.regrasp_speed * self.hand.layout().dt;
+        let off = self.hand.tip_target_convention().offset();
+        let t0 = self.obs.t;
+        let mut back = false;
+        self.recovering = Some(i);
+        let r = loop {
+            if self.obs.touch[i] {
+                break Ok(());
+            }
+            if self.obs.t - t0 >= timeout {
+                break Err(Error::failed(format!(
+                    "finger {name} lost touch at t = {since:.3} s and was not recovered within {timeout:.2} s"
+                )));
+            }
+            let d = if back { goal - set } else { from - set };
+            let k = d.norm();
+            set += if k > max_step { d * (max_step / k) } else { d };
+            back |= k <= max_step;
+            let targets: Vec<Point3<f64>> = (0..self.n)
+                .map(|k| {
+                    let p = if k == i { set } else { hold[k] };
+                    p - press[k].normalize() * off
+                })
+                .collect();
+            let cmd = Command {
+                tip_forces: Some(forces.clone()),
+                tip_targets: Some(targets),
+                gravity_compensation: true,
+                ..Default::default()
+            };
+            if let Err(e) = self.step(&cmd, "regrasp") {
+                break Err(e);
+            }
+        };
+        self.recovering = None;
+        r?;
+        self.event(
+            stage,
+            EventKind::RegraspEnd,
+            Some(i),
+            json!({ "recover": true, "converged": true, "duration_s": self.obs.t - t0 }),
+        );
+        self.say(
+            stage,
+            format!(
+                "{name} lost touch at t = {since:.3} s, re-approached along its normal, in touch again after {:.2} s",
+                self.obs.t - t0
+            ),
+        );
+        Ok(())
     }
 }

@@ -111,14 +111,23 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                 (Some(r), Some(lim)) => anchors_moved(r, &self.sample, anchors, lim),
                 _ => false,
             };
+            let lost = self.lost.is_some();
             if (all && !searched.is_empty())
                 || (end_on_first && any)
                 || moved
+                || lost
                 || self.obs.t - t_start >= hold
                 || self.obs.t >= after
             {
                 self.guarded = moved;
-                if moved {
+                if lost {
+                    self.event(
+                        stage,
+                        EventKind::TrialEnd,
+                        None,
+                        json!({ "trial": index, "reason": "lost_touch" }),
+                    );
+                } else if moved {
                     self.event(
                         stage,
                         EventKind::TrialEnd,
@@ -144,6 +153,7 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                         }
                     }
                 }
+                self.recover(stage, &dirs)?;
                 return Ok(slips);
             }
             let cmd = Command {
