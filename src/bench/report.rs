@@ -151,10 +151,14 @@ pub struct FingerResult {
     pub thumb: bool,
     /// Angle between the estimated and the true normal at the initial contact (rad).
     pub normal_error_rad: Option<f64>,
-    /// `identified` (a point estimate) or `unidentified` (the contact model has none).
+    /// `identified` (a point estimate), `lower_bound` (no point estimate, a measured `mu >= mu_lower_bound`)
+    /// or `unidentified` (the contact model has neither).
     pub mu_status: String,
     /// The finger's friction estimate, when identified.
     pub mu: Option<f64>,
+    /// The contact model's measured lower bound of the finger's mu, when it has one instead of an estimate.
+    #[serde(default)]
+    pub mu_lower_bound: Option<f64>,
     /// `mu - true_mu`, when identified (negative: below the truth).
     pub mu_error: Option<f64>,
 }
@@ -577,9 +581,10 @@ pub fn to_csv(f: &BenchmarkFile) -> String {
         for n in CSV_FINGERS {
             match e.fingers.iter().find(|g| g.name == n) {
                 Some(g) => {
-                    let mu = match g.mu {
-                        Some(m) => m.to_string(),
-                        None => g.mu_status.clone(),
+                    let mu = match (g.mu, g.mu_lower_bound) {
+                        (Some(m), _) => m.to_string(),
+                        (None, Some(b)) => format!(">={b}"),
+                        (None, None) => g.mu_status.clone(),
                     };
                     let _ = write!(s, ",{},{}", num(g.normal_error_rad), mu);
                 }
@@ -827,6 +832,7 @@ mod tests {
             }
             .into(),
             mu,
+            mu_lower_bound: None,
             mu_error: mu.map(|m| m - 0.5),
         };
         Case {
@@ -914,6 +920,14 @@ mod tests {
         assert_eq!(csv.lines().count(), 5);
         assert!(csv.contains("\"exploration stopped: finger index lost touch, at t = 1 s\""));
         assert!(csv.lines().nth(2).unwrap().contains(",unidentified,"));
+        // a measured lower bound is written as such, never as an estimate
+        let mut bounded = case(1, true, None, false);
+        for f in &mut bounded.exploration.fingers {
+            f.mu_status = "lower_bound".into();
+            f.mu_lower_bound = Some(0.75);
+        }
+        let csv = to_csv(&file(vec![bounded], None));
+        assert!(csv.lines().nth(1).unwrap().contains(",>=0.75,"), "{csv}");
     }
 
     #[test]

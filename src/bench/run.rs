@@ -245,10 +245,11 @@ fn exploration_of(m: &ContactModel, true_mu: f64) -> Exploration {
                 thumb: i == m.hand.thumb,
                 normal_error_rad,
                 mu: f.mu,
-                mu_status: if f.mu.is_some() {
-                    "identified"
-                } else {
-                    "unidentified"
+                mu_lower_bound: f.mu_lower_bound.filter(|_| f.mu.is_none()),
+                mu_status: match (f.mu, f.mu_lower_bound) {
+                    (Some(_), _) => "identified",
+                    (None, Some(_)) => "lower_bound",
+                    (None, None) => "unidentified",
                 }
                 .into(),
                 mu_error: f.mu.map(|mu| mu - true_mu),
