@@ -91,6 +91,10 @@ pub struct Outcome {
     pub solve_time_mean_s: f64,
     /// Largest solver time (s).
     pub solve_time_max_s: f64,
+    /// Median solver time of a tick (s; the lower median).
+    pub solve_time_p50_s: f64,
+    /// 99th percentile of the solver time of a tick (s; nearest rank).
+    pub solve_time_p99_s: f64,
 }
 
 struct Channels {
@@ -327,6 +331,7 @@ pub fn manipulate<H: Hand + ?Sized>(
     let rollout = dmp.rollout(&dmp.start, &goal, params.duration, 1.0 / dt);
     let mut outcome = Outcome::started(obs0.t);
     let mut solve_sum = 0.0;
+    let mut solve_times = Vec::new();
     let mut phase = Phase::Hold;
     let mut phase_start = obs0.t;
     let mut task_start: Option<TaskStart> = None;
@@ -395,6 +400,7 @@ pub fn manipulate<H: Hand + ?Sized>(
         let tf = forces.forces(&obs.tips, &frame, &w_ext)?;
         *outcome.statuses.entry(tf.status.to_string()).or_insert(0) += 1;
         solve_sum += tf.solve_time_s;
+        solve_times.push(tf.solve_time_s);
         outcome.solve_time_max_s = outcome.solve_time_max_s.max(tf.solve_time_s);
 
         let truth = if tick.is_multiple_of(log_every) {
@@ -456,8 +462,21 @@ pub fn manipulate<H: Hand + ?Sized>(
     } else {
         0.0
     };
+    outcome.solve_time_p50_s = percentile(&mut solve_times, 0.5);
+    outcome.solve_time_p99_s = percentile(&mut solve_times, 0.99);
     log.metadata(OUTCOME_METADATA, outcome.metadata())?;
     Ok(outcome)
+}
+
+/// The `p` quantile (0 < p <= 1) of `v` by nearest rank (the smallest value with at least `p` of them at or
+/// below it); 0 for no values. Sorts `v`.
+fn percentile(v: &mut [f64], p: f64) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    v.sort_by(f64::total_cmp);
+    let rank = ((p * v.len() as f64).ceil() as usize).clamp(1, v.len());
+    v[rank - 1]
 }
 
 impl Outcome {
@@ -471,6 +490,8 @@ impl Outcome {
             statuses: BTreeMap::new(),
             solve_time_mean_s: 0.0,
             solve_time_max_s: 0.0,
+            solve_time_p50_s: 0.0,
+            solve_time_p99_s: 0.0,
         }
     }
 
@@ -564,4 +585,19 @@ pub fn task_name(dmp: &std::path::Path) -> String {
     name.trim_end_matches(".json")
         .trim_end_matches(".dmp")
         .to_string()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::percentile;
+
+    #[test]
+    fn percentile_is_the_nearest_rank() {
+        let mut v: Vec<f64> = (1..=200).rev().map(f64::from).collect();
+        assert_eq!(percentile(&mut v, 0.5), 100.0);
+        assert_eq!(percentile(&mut v, 0.99), 198.0);
+        assert_eq!(percentile(&mut v, 1.0), 200.0);
+        assert_eq!(percentile(&mut [3.0], 0.99), 3.0);
+        assert_eq!(percentile(&mut [], 0.5), 0.0);
+    }
 }

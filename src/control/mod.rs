@@ -233,7 +233,8 @@ pub struct TickForces {
     /// Force per finger on the object (N, palm frame).
     pub forces: Vec<Vector3<f64>>,
     /// `solved`, `infeasible-relaxed`, `failed-relaxed` (least-violation fallback), `infeasible-fallback`,
-    /// `failed-fallback` (centre-bound fallback; see `hx::grasp::GfoFallback`) or `vsf`.
+    /// `failed-fallback` (centre-bound fallback; see `hx::grasp::GfoFallback`), `over-budget-last-good` (the
+    /// GFO's iteration budget ran out: the last good forces, `hx::grasp::GfoBudget`) or `vsf`.
     pub status: &'static str,
     /// Solver time (s), 0 for the VSF.
     pub solve_time_s: f64,
@@ -350,6 +351,7 @@ impl GraspForces {
                 let res = solver.solve(&contacts, bounds, w_ext)?;
                 let status = match (res.status, res.fallback_kind) {
                     (GfoStatus::Solved, _) => "solved",
+                    (_, Some(GfoFallback::LastGood)) => "over-budget-last-good",
                     (GfoStatus::Infeasible, Some(GfoFallback::LeastViolation)) => {
                         "infeasible-relaxed"
                     }

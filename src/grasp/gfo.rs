@@ -65,6 +65,17 @@
 //! `n_i` for a contact at the origin), their magnitudes balanced by [`super::balance`] within
 //! `[b_low, b_up]`. The residuals
 //! reported are always those of the forces returned.
+//!
+//! **Budget.** A call's work is bounded by a [`GfoBudget`]: at most `max_iterations` interior-point iterations
+//! over all its attempts (the exact solve, its retry and the least-violation ones; each attempt gets what is
+//! left as clarabel's `max_iter`), and optionally a wall-clock `time_limit` (clarabel's `time_limit`, and no
+//! attempt starts after it). The worst-case time of a call is then a property of the solver (iterations times
+//! the time of one iteration), not of the data. The iteration bound alone keeps a run deterministic; the time
+//! limit makes the outcome depend on the machine and is off by default. A call whose budget runs out before it
+//! has a checked solution or least-violation forces returns [`GfoStatus::Failed`] with `over_budget` set and the
+//! *last good* forces ([`GfoFallback::LastGood`]: those of the last call that returned the optimum or the
+//! least-violation forces, their residuals checked against this call's contacts), or the centre-bound ones
+//! before any good call.
 
 use super::balance::balance;
 use super::matrix::{net_wrench, normal_basis, normal_tangential, skew};
@@ -76,6 +87,60 @@ use std::time::{Duration, Instant};
 
 /// Largest constraint residual (N or N m) a result may have to be reported [`GfoStatus::Solved`].
 pub const GFO_TOLERANCE: f64 = 1e-6;
+
+/// Interior-point iterations a call may use over all its attempts by default ([`GfoBudget`]). Measured
+/// (`hx manipulate`, task 2, obj1 and obj2 on the articulated hand): a solved tick takes 9-13 iterations, an
+/// infeasible one (exact, then least-violation) 25-40; 60 iterations take about 0.3 ms on the 2-core CI machine.
+pub const GFO_MAX_ITERATIONS: u32 = 60;
+
+/// Work bound of one GFO call (module doc, "Budget").
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GfoBudget {
+    /// Interior-point iterations over all the call's attempts (>= 1).
+    pub max_iterations: u32,
+    /// Wall-clock limit of a call; `None` for none (the results then depend on the inputs only).
+    pub time_limit: Option<Duration>,
+}
+
+impl Default for GfoBudget {
+    fn default() -> Self {
+        GfoBudget {
+            max_iterations: GFO_MAX_ITERATIONS,
+            time_limit: None,
+        }
+    }
+}
+
+/// What is left of a call's budget.
+struct Remaining {
+    iterations: u32,
+    deadline: Option<Instant>,
+    /// An attempt was cut short or skipped for want of budget.
+    exhausted: bool,
+}
+
+impl Remaining {
+    /// The attempt's iteration limit and time limit (s), `None` when nothing is left.
+    fn take(&mut self) -> Option<(u32, f64)> {
+        let time = match self.deadline {
+            Some(d) => d.saturating_duration_since(Instant::now()).as_secs_f64(),
+            None => f64::INFINITY,
+        };
+        if self.iterations == 0 || time <= 0.0 {
+            self.exhausted = true;
+            return None;
+        }
+        Some((self.iterations, time))
+    }
+
+    /// Books an attempt's iterations and whether it stopped at a limit.
+    fn spend(&mut self, iterations: u32, status: SolverStatus) {
+        self.iterations = self.iterations.saturating_sub(iterations);
+        if matches!(status, SolverStatus::MaxIterations | SolverStatus::MaxTime) {
+            self.exhausted = true;
+        }
+    }
+}
 
 /// A hard point contact with friction.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -136,6 +201,9 @@ pub enum GfoFallback {
     /// Centre-bound directions, magnitudes balanced within the bounds (when the least-violation solve
     /// fails too).
     CentreBound,
+    /// The forces of the last call that returned the optimum or the least-violation forces (when this call's
+    /// budget ran out first).
+    LastGood,
 }
 
 impl std::fmt::Display for GfoFallback {
@@ -143,6 +211,7 @@ impl std::fmt::Display for GfoFallback {
         f.write_str(match self {
             GfoFallback::LeastViolation => "least-violation",
             GfoFallback::CentreBound => "centre-bound",
+            GfoFallback::LastGood => "last-good",
         })
     }
 }
@@ -186,8 +255,11 @@ pub struct GfoResult {
     pub solve_time: Duration,
     /// Interior-point iterations (of both attempts when the careful retry ran, see the module doc).
     pub iterations: u32,
-    /// Clarabel's own status word (e.g. `Solved`, `PrimalInfeasible`).
+    /// Clarabel's own status word (e.g. `Solved`, `PrimalInfeasible`; `OverBudget` for an attempt skipped
+    /// because the budget was spent).
     pub solver_status: String,
+    /// The budget ran out before a checked solution or least-violation forces (module doc, "Budget").
+    pub over_budget: bool,
 }
 
 /// Constraint violations of `forces` for the GFO problem (eq. 7 as solved, see the module doc).
@@ -221,6 +293,9 @@ pub struct GfoSolver {
     exact: Core,
     /// The least-violation problem of the fallback (module doc), set up at the first fallback.
     relaxed: Core,
+    budget: GfoBudget,
+    /// Forces of the last call that returned the optimum or the least-violation forces.
+    last_good: Option<Vec<Vector3<f64>>>,
 }
 
 /// One clarabel problem of fixed structure: the exact GFO or its least-violation relaxation.
@@ -260,7 +335,28 @@ impl GfoSolver {
             n,
             exact: Core::new(n, false),
             relaxed: Core::new(n, true),
+            budget: GfoBudget::default(),
+            last_good: None,
         })
+    }
+
+    /// The solver with `budget` for every call instead of the default one; errors for `max_iterations = 0`.
+    pub fn with_budget(mut self, budget: GfoBudget) -> Result<Self> {
+        if budget.max_iterations == 0 {
+            return Err(Error::invalid_found(
+                "GFO",
+                "max_iterations",
+                "at least one iteration",
+                0,
+            ));
+        }
+        self.budget = budget;
+        Ok(self)
+    }
+
+    /// The budget of every call.
+    pub fn budget(&self) -> GfoBudget {
+        self.budget
     }
 
     /// Number of contacts this solver is built for.
@@ -304,6 +400,11 @@ impl GfoSolver {
             bounds.f_max
         };
         self.exact.fill(contacts, &bases, ls, w_ext, bounds, fs);
+        let mut left = Remaining {
+            iterations: self.budget.max_iterations,
+            deadline: self.budget.time_limit.map(|d| start + d),
+            exhausted: false,
+        };
 
         // Fast attempt without iterative refinement; anything but a checked solution is retried once
         // with refinement on, so that "infeasible" and "failed" come from the careful solve.
@@ -318,25 +419,35 @@ impl GfoSolver {
             mut iterations,
         ) = self
             .exact
-            .fast_then_refined(contacts, bounds, w_ext, &bases, fs);
+            .fast_then_refined(contacts, bounds, w_ext, &bases, fs, &mut left);
         let mut fallback_kind = None;
+        let mut over_budget = false;
         if status != GfoStatus::Solved {
             // The least-violation forces: inside every cone and bound, the wrench balanced as well as
             // they allow (module doc); the centre-bound forces only if that solve fails too.
             self.relaxed.fill(contacts, &bases, ls, w_ext, bounds, fs);
             let (r, it) = self
                 .relaxed
-                .fast_then_refined(contacts, bounds, w_ext, &bases, fs);
+                .fast_then_refined(contacts, bounds, w_ext, &bases, fs, &mut left);
             iterations += it;
             if r.status == GfoStatus::Solved {
                 forces = r.forces;
                 residuals = r.residuals;
                 fallback_kind = Some(GfoFallback::LeastViolation);
+            } else if let (true, Some(last)) = (left.exhausted, &self.last_good) {
+                over_budget = true;
+                forces = last.clone();
+                residuals = gfo_residuals(contacts, bounds, w_ext, &forces);
+                fallback_kind = Some(GfoFallback::LastGood);
             } else {
+                over_budget = left.exhausted;
                 forces = fallback_forces(contacts, &normals, bounds)?;
                 residuals = gfo_residuals(contacts, bounds, w_ext, &forces);
                 fallback_kind = Some(GfoFallback::CentreBound);
             }
+        }
+        if !over_budget && fallback_kind != Some(GfoFallback::CentreBound) {
+            self.last_good = Some(forces.clone());
         }
         let objective = forces.iter().map(|f| f.norm()).sum();
         Ok(GfoResult {
@@ -349,6 +460,7 @@ impl GfoSolver {
             solve_time: start.elapsed(),
             iterations,
             solver_status,
+            over_budget,
         })
     }
 }
@@ -378,20 +490,22 @@ impl Core {
         w_ext: &Vector6<f64>,
         bases: &[Matrix3<f64>],
         fs: f64,
+        left: &mut Remaining,
     ) -> (Attempt, u32) {
-        let a = self.attempt(false, contacts, bounds, w_ext, bases, fs);
-        if a.status == GfoStatus::Solved || a.certified {
+        let a = self.attempt(false, contacts, bounds, w_ext, bases, fs, left);
+        if a.status == GfoStatus::Solved || a.certified || left.exhausted {
             let iterations = a.iterations;
             return (a, iterations);
         }
-        let b = self.attempt(true, contacts, bounds, w_ext, bases, fs);
+        let b = self.attempt(true, contacts, bounds, w_ext, bases, fs, left);
         let iterations = a.iterations + b.iterations;
         (b, iterations)
     }
 
     /// One clarabel solve (refinement on or off) with the status mapping and the residual check. For the
     /// least-violation problem "solved" means its optimum meets the cones and bounds (the wrench residual
-    /// is what it minimises, not a constraint).
+    /// is what it minimises, not a constraint). Skipped (status failed, `OverBudget`) when `left` is spent.
+    #[allow(clippy::too_many_arguments)]
     fn attempt(
         &mut self,
         refine: bool,
@@ -400,13 +514,18 @@ impl Core {
         w_ext: &Vector6<f64>,
         bases: &[Matrix3<f64>],
         fs: f64,
+        left: &mut Remaining,
     ) -> Attempt {
         let n = bases.len();
         let relaxed = self.relaxed;
-        let Some(solver) = self.run(refine) else {
-            return Attempt::setup_failed();
+        let Some(limits) = left.take() else {
+            return Attempt::failed("OverBudget");
+        };
+        let Some(solver) = self.run(settings(refine, limits)) else {
+            return Attempt::failed("SetupFailed");
         };
         let raw = solver.solution.status;
+        left.spend(solver.solution.iterations, raw);
         let x = &solver.solution.x;
         let mut a = Attempt {
             status: match raw {
@@ -505,16 +624,20 @@ impl Core {
         }
     }
 
-    /// Sets up clarabel (first call) or updates its data, then solves with iterative refinement on or
-    /// off. None if setup failed.
-    fn run(&mut self, refine: bool) -> Option<&DefaultSolver<f64>> {
+    /// Sets up clarabel (first call) or updates its data, then solves with `settings`. None if setup failed.
+    fn run(&mut self, settings: DefaultSettings<f64>) -> Option<&DefaultSolver<f64>> {
         let n = (self.colptr.len() - 1 - usize::from(self.relaxed)) / 4;
         let cols = self.colptr.len() - 1;
         let mut ok = false;
         if let Some(s) = self.solver.as_mut() {
             ok = s.update_A(&self.a_vals).is_ok() && s.update_b(&self.b).is_ok();
-            if ok && s.settings().iterative_refinement_enable != refine {
-                ok = s.update_settings(settings(refine)).is_ok();
+            let now = s.settings();
+            if ok
+                && (now.iterative_refinement_enable != settings.iterative_refinement_enable
+                    || now.max_iter != settings.max_iter
+                    || now.time_limit != settings.time_limit)
+            {
+                ok = s.update_settings(settings.clone()).is_ok();
             }
         }
         if !ok {
@@ -544,7 +667,7 @@ impl Core {
             cones.push(SupportedConeT::NonnegativeConeT(2 * n));
             cones.extend((0..n).map(|_| SupportedConeT::SecondOrderConeT(3)));
             cones.extend((0..n).map(|_| SupportedConeT::SecondOrderConeT(4)));
-            self.solver = DefaultSolver::new(&p, &q, &a, &self.b, &cones, settings(refine)).ok();
+            self.solver = DefaultSolver::new(&p, &q, &a, &self.b, &cones, settings).ok();
             self.setups += 1;
         }
         let s = self.solver.as_mut()?;
@@ -554,11 +677,13 @@ impl Core {
 }
 
 /// Clarabel settings: quiet, tight tolerances, structure kept fixed for data updates; iterative refinement
-/// of the KKT solves only on the careful retry (it costs about a third of the solve time).
-fn settings(refine: bool) -> DefaultSettings<f64> {
+/// of the KKT solves only on the careful retry (it costs about a third of the solve time); the iteration and
+/// time limits (s) what is left of the call's budget.
+fn settings(refine: bool, (max_iter, time_limit): (u32, f64)) -> DefaultSettings<f64> {
     DefaultSettings {
         verbose: false,
-        max_iter: 100,
+        max_iter,
+        time_limit,
         tol_feas: 1e-8,
         tol_gap_abs: 1e-8,
         tol_gap_rel: 1e-8,
@@ -582,10 +707,11 @@ struct Attempt {
 }
 
 impl Attempt {
-    fn setup_failed() -> Self {
+    /// An attempt that did not run (`why`: `SetupFailed`, `OverBudget`).
+    fn failed(why: &str) -> Self {
         Attempt {
             status: GfoStatus::Failed,
-            solver_status: "SetupFailed".to_string(),
+            solver_status: why.to_string(),
             certified: false,
             forces: Vec::new(),
             residuals: GfoResiduals::default(),

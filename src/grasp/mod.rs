@@ -13,8 +13,8 @@ mod vsf;
 
 pub use balance::{balance, BalanceResult, BALANCE_REGULARISER};
 pub use gfo::{
-    gfo_residuals, Contact, GfoBounds, GfoFallback, GfoResiduals, GfoResult, GfoSolver, GfoStatus,
-    GFO_TOLERANCE,
+    gfo_residuals, Contact, GfoBounds, GfoBudget, GfoFallback, GfoResiduals, GfoResult, GfoSolver,
+    GfoStatus, GFO_MAX_ITERATIONS, GFO_TOLERANCE,
 };
 pub use matrix::{grasp_matrix, net_wrench, normal_basis, normal_tangential, skew};
 pub use vsf::{VirtualSprings, DEFAULT_SQUEEZE_PER_WEIGHT, REST_LENGTH_RATIO};

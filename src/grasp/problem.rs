@@ -311,6 +311,8 @@ impl GfoReport {
                     " -- FALLBACK forces (least violation: inside the cones and bounds, wrench not balanced), not an optimum",
                 Some(GfoFallback::CentreBound) =>
                     " -- FALLBACK forces (centre-bound, balanced), not an optimum",
+                Some(GfoFallback::LastGood) =>
+                    " -- FALLBACK forces (the last good ones: the iteration budget ran out), not an optimum",
                 None => "",
             },
             self.solver_status,

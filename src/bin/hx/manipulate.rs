@@ -137,12 +137,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let o = run_simulated(&run)?;
     let statuses: Vec<String> = o.statuses.iter().map(|(k, v)| format!("{k} {v}")).collect();
     println!(
-        "{}: {} ticks, {:.2} s simulated; forces: {}; solver mean {:.1} us, max {:.1} us",
+        "{}: {} ticks, {:.2} s simulated; forces: {}; solver mean {:.1} us, p50 {:.1} us, p99 {:.1} us, max {:.1} us",
         output.display(),
         o.ticks,
         o.end_time,
         statuses.join(", "),
         o.solve_time_mean_s * 1e6,
+        o.solve_time_p50_s * 1e6,
+        o.solve_time_p99_s * 1e6,
         o.solve_time_max_s * 1e6
     );
     if o.failed {

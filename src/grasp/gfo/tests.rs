@@ -130,7 +130,14 @@ fn least_violation_of_a_feasible_problem_is_the_optimum() {
     let bases: Vec<Matrix3<f64>> = normals.iter().map(normal_basis).collect();
     let (ls, fs) = (0.04, w / 2.0);
     s.relaxed.fill(&cs, &bases, ls, &wext, &b, fs);
-    let r = s.relaxed.attempt(true, &cs, &b, &wext, &bases, fs);
+    let mut left = Remaining {
+        iterations: GFO_MAX_ITERATIONS,
+        deadline: None,
+        exhausted: false,
+    };
+    let r = s
+        .relaxed
+        .attempt(true, &cs, &b, &wext, &bases, fs, &mut left);
     assert_eq!(r.status, GfoStatus::Solved);
     assert!(r.residuals.max() < 1e-6, "{:?}", r.residuals);
     for (a, e) in r.forces.iter().zip(&exact.forces) {
@@ -189,4 +196,71 @@ fn bad_input_is_an_error() {
     };
     assert!(s.solve(&opposed(0.5), &bad, &Vector6::zeros()).is_err());
     assert!(GfoSolver::new(0).is_err());
+}
+
+#[test]
+fn iteration_budget_bounds_a_call_and_falls_back_to_the_last_good_forces() {
+    let b = GfoBounds {
+        f_min: 1.5,
+        f_max: 10.0,
+    };
+    let w = Vector6::new(0.0, 0.0, -2.0, 0.0, 0.0, 0.0);
+    // one iteration: no call can finish; before any good call the forces are the centre-bound ones
+    let mut s = GfoSolver::new(2)
+        .unwrap()
+        .with_budget(GfoBudget {
+            max_iterations: 1,
+            time_limit: None,
+        })
+        .unwrap();
+    let r = s.solve(&opposed(0.5), &b, &w).unwrap();
+    assert_eq!(r.status, GfoStatus::Failed, "{r:?}");
+    assert!(r.over_budget && r.fallback);
+    assert_eq!(r.fallback_kind, Some(GfoFallback::CentreBound));
+    assert!(r.iterations <= 1, "{}", r.iterations);
+    // a solver with the default budget solves it; cut to one iteration it returns those forces again
+    let mut s = GfoSolver::new(2).unwrap();
+    let good = s.solve(&opposed(0.5), &b, &w).unwrap();
+    assert_eq!(good.status, GfoStatus::Solved, "{good:?}");
+    assert!(!good.over_budget);
+    assert!(good.iterations <= GFO_MAX_ITERATIONS);
+    let mut s = s
+        .with_budget(GfoBudget {
+            max_iterations: 1,
+            time_limit: None,
+        })
+        .unwrap();
+    let r = s.solve(&opposed(0.5), &b, &w).unwrap();
+    assert!(r.over_budget, "{r:?}");
+    assert_eq!(r.fallback_kind, Some(GfoFallback::LastGood));
+    assert_eq!(r.forces, good.forces);
+    assert!(r.residuals.max() <= GFO_TOLERANCE, "{:?}", r.residuals);
+}
+
+#[test]
+fn zero_iteration_budget_is_an_error() {
+    let e = GfoSolver::new(2).unwrap().with_budget(GfoBudget {
+        max_iterations: 0,
+        time_limit: None,
+    });
+    assert!(e.is_err());
+}
+
+#[test]
+fn a_spent_time_limit_skips_every_attempt() {
+    let mut s = GfoSolver::new(2)
+        .unwrap()
+        .with_budget(GfoBudget {
+            max_iterations: GFO_MAX_ITERATIONS,
+            time_limit: Some(Duration::ZERO),
+        })
+        .unwrap();
+    let b = GfoBounds {
+        f_min: 1.5,
+        f_max: 10.0,
+    };
+    let r = s.solve(&opposed(0.5), &b, &Vector6::zeros()).unwrap();
+    assert!(r.over_budget, "{r:?}");
+    assert_eq!(r.iterations, 0);
+    assert_eq!(r.solver_status, "OverBudget");
 }
