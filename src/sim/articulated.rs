@@ -104,231 +104,23 @@ impl ArticulatedRig {
                 .iter()
                 .map(|(lo, hi)| 0f64.max(*lo).min(*hi)),
         );
-        let poses = model.fk(&q0);
-        // A link hanging from its parent by a fixed joint is rigidly part of it: it joins its parent's body (its
-        // mass, inertia and colliders added there) instead of being a multibody link of its own. Same physics,
-        // fewer links (every multibody link costs a 6 x ndofs Jacobian term in the mass matrix, every substep).
-        let nl = tree.links.len();
-        let mut owner: Vec<usize> = (0..nl).collect();
-        let mut offset = vec![Isometry3::identity(); nl];
-        let mut order = vec![tree.root];
-        let mut k = 0;
-        while k < order.len() {
-            for &j in &tree.links[order[k]].child_joints {
-                let joint = &tree.joints[j];
-                let c = joint.child;
-                if joint.kind == JointKind::Fixed {
-                    owner[c] = owner[order[k]];
-                    offset[c] = offset[order[k]] * joint.origin;
-                }
-                order.push(c);
-            }
-            k += 1;
-        }
-        let mut mprops: Vec<Option<MassProperties>> = vec![None; nl];
-        for (i, link) in tree.links.iter().enumerate() {
-            let iner = &link.inertial;
-            let mass = if iner.mass > 0.0 { iner.mass } else { 1e-3 };
-            let mut inertia = iner.inertia;
-            // keep the smallest principal inertia sane for the solver
-            inertia += Matrix3::identity() * 1e-8;
-            // inertia about the com in the owner body's axes
-            let r = offset[i].rotation.to_rotation_matrix();
-            let m = r.matrix() * inertia * r.matrix().transpose();
-            let mat = rapier3d::math::Matrix::from_cols_array(&[
-                m[(0, 0)] as f32,
-                m[(1, 0)] as f32,
-                m[(2, 0)] as f32,
-                m[(0, 1)] as f32,
-                m[(1, 1)] as f32,
-                m[(2, 1)] as f32,
-                m[(0, 2)] as f32,
-                m[(1, 2)] as f32,
-                m[(2, 2)] as f32,
-            ]);
-            let mp = MassProperties::with_inertia_matrix(
-                vec_to_rapier(&(offset[i] * iner.com).coords),
-                mass as f32,
-                mat,
-            );
-            let o = owner[i];
-            mprops[o] = Some(match mprops[o] {
-                Some(acc) => acc + mp,
-                None => mp,
-            });
-        }
+        let merge = Merge::of(model);
+        let mprops = merge.mass_properties(model);
         let pw = &mut world.pw;
-        let mut link_bodies = vec![RigidBodyHandle::invalid(); nl];
-        for &i in &order {
-            if owner[i] != i {
-                link_bodies[i] = link_bodies[owner[i]];
-                continue;
-            }
-            let mut b = RigidBodyBuilder::dynamic()
-                .pose(pose_to_rapier(&(palm * poses[i])))
-                .gravity_scale(1.0)
-                .can_sleep(false);
-            if let Some(mp) = mprops[i] {
-                b = b.additional_mass_properties(mp);
-            }
-            link_bodies[i] = pw.insert_body(b);
-        }
-        let mut first_collider: Vec<Option<ColliderHandle>> = vec![None; nl];
-        for (i, link) in tree.links.iter().enumerate() {
-            for g in &link.collisions {
-                let shape = shape_of(model, i, &g.shape)?;
-                let c = pw.insert_collider(
-                    ColliderBuilder::new(shape)
-                        .position(pose_to_rapier(&(offset[i] * g.origin)))
-                        .density(0.0)
-                        .friction(10.0)
-                        .friction_combine_rule(CoefficientCombineRule::Min)
-                        .collision_groups(hand_groups()),
-                    Some(link_bodies[i]),
-                );
-                first_collider[i].get_or_insert(c);
-            }
-        }
+        let link_bodies = insert_link_bodies(pw, model, &merge, &mprops, palm, &q0);
+        let first_collider = insert_colliders(pw, model, &merge, &link_bodies)?;
         let palm_body = link_bodies[tree.root];
-        // the arms: a vertical prismatic joint from a fixed anchor (one per multibody: two multibodies sharing
-        // an anchor would be merged into one) to the palm, and to each finger's base
-        let up = palm.rotation.inverse() * Vector3::z();
-        let ra = rotation_x_to(&up);
-        let frame = Isometry3::from_parts(Default::default(), ra);
-        let arm_to = |pw: &mut PhysicsWorld, body: RigidBodyHandle| {
-            let anchor = pw.insert_body(RigidBodyBuilder::fixed().pose(pose_to_rapier(palm)));
-            let arm_joint = GenericJointBuilder::new(JointAxesMask::LOCKED_PRISMATIC_AXES)
-                .local_frame1(pose_to_rapier(&frame))
-                .local_frame2(pose_to_rapier(&frame))
-                .motor_model(JointAxis::LinX, MotorModel::AccelerationBased)
-                .motor_position(JointAxis::LinX, 0.0, ARM_STIFFNESS, ARM_DAMPING)
-                .build();
-            pw.insert_multibody_joint(anchor, body, arm_joint)
-                .ok_or_else(|| Error::failed("simulator: the arm joint could not be created"))
-        };
-        let mut arms = vec![arm_to(pw, palm_body)?];
-        // the multibody of each link (0: the palm's, k: finger k's), for the weight each arm carries
-        let mut group = vec![0usize; nl];
-        // every joint whose parent is (merged into) the palm starts a finger: its base is a massless body at
-        // the palm's pose, on an arm of its own
-        let mut bases = Vec::new();
-        let mut parent_body = link_bodies.clone();
-        for &l in order.iter().skip(1) {
-            let Some(ji) = tree.links[l].parent_joint else {
-                continue;
-            };
-            let j = &tree.joints[ji];
-            if owner[l] == l && owner[j.parent] == tree.root {
-                let base = pw.insert_body(
-                    RigidBodyBuilder::dynamic()
-                        .pose(pose_to_rapier(palm))
-                        .can_sleep(false),
-                );
-                arms.push(arm_to(pw, base)?);
-                bases.push(base);
-                parent_body[l] = base;
-                group[l] = bases.len();
-            } else {
-                group[l] = group[owner[j.parent]];
-            }
-        }
-        // the fingers, parents before children
-        let mut act: Vec<Option<ActJoint>> = (0..model.dof()).map(|_| None).collect();
-        for &l in order.iter().skip(1) {
-            let Some(ji) = tree.links[l].parent_joint else {
-                continue;
-            };
-            let j = &tree.joints[ji];
-            if owner[l] != l {
-                continue; // merged into its parent
-            }
-            let ra = rotation_x_to(&j.axis);
-            let frame1 =
-                offset[j.parent] * j.origin * Isometry3::from_parts(Default::default(), ra);
-            let frame2 = Isometry3::from_parts(Default::default(), ra);
-            let mask = match j.kind {
-                JointKind::Revolute | JointKind::Continuous => JointAxesMask::LOCKED_REVOLUTE_AXES,
-                JointKind::Prismatic => JointAxesMask::LOCKED_PRISMATIC_AXES,
-                JointKind::Fixed => JointAxesMask::LOCKED_FIXED_AXES,
-            };
-            let mut b = GenericJointBuilder::new(mask)
-                .local_frame1(pose_to_rapier(&frame1))
-                .local_frame2(pose_to_rapier(&frame2));
-            let axis = if j.kind == JointKind::Prismatic {
-                JointAxis::LinX
-            } else {
-                JointAxis::AngX
-            };
-            if matches!(j.kind, JointKind::Revolute | JointKind::Prismatic)
-                && j.lower.is_finite()
-                && j.upper.is_finite()
-            {
-                b = b.limits(axis, [j.lower as f32, j.upper as f32]);
-            }
-            if j.kind != JointKind::Fixed {
-                b = b
-                    .motor_model(axis, MotorModel::ForceBased)
-                    .motor_position(axis, 0.0, 0.0, 0.0);
-            }
-            let parent = if owner[j.parent] == tree.root {
-                parent_body[l]
-            } else {
-                link_bodies[j.parent]
-            };
-            let handle = pw
-                .insert_multibody_joint(parent, link_bodies[l], b.build())
-                .ok_or_else(|| {
-                    Error::failed(format!("simulator: joint {} could not be created", j.name))
-                })?;
-            if let Some(a) = j.actuated {
-                act[a] = Some(ActJoint {
-                    handle,
-                    parent,
-                    child: link_bodies[l],
-                    frame1,
-                    frame2,
-                    prismatic: j.kind == JointKind::Prismatic,
-                });
-            }
-        }
-        let joints = act
-            .into_iter()
-            .enumerate()
-            .map(|(i, a)| {
-                a.ok_or_else(|| {
-                    Error::failed(format!("simulator: actuated joint {i} not in the tree"))
-                })
-            })
-            .collect::<Result<Vec<_>>>()?;
-        // joints that start outside their limits are moved into them before the first step
-        for (i, a) in joints.iter().enumerate() {
-            if q0[i] == 0.0 {
-                continue;
-            }
-            if let Some((mb, link)) = pw.multibody_joints.get_mut(a.handle) {
-                // the root (the anchor) and the degrees of freedom are only set up by a first forward
-                // kinematics that reads the root's pose from its body
-                mb.forward_kinematics(&pw.bodies, true);
-                let Some(id) = mb.link(link).map(|l| l.assembly_id()) else {
-                    continue;
-                };
-                let mut disp = vec![0.0f32; mb.ndofs()];
-                disp[id] = q0[i] as f32;
-                mb.apply_displacements(&disp);
-                mb.forward_kinematics(&pw.bodies, false);
-                mb.update_rigid_bodies(&mut pw.bodies, true);
-            }
-        }
-        let mut weights = vec![0.0; bases.len() + 1];
-        for l in 0..nl {
-            if owner[l] == l {
-                if let Some(mp) = mprops[l] {
-                    weights[group[l]] += mp.mass() as f64 * (-pw.gravity.z as f64);
-                }
+        let bases = insert_arms(pw, model, &merge, palm_body, palm)?;
+        let joints = insert_finger_joints(pw, model, &merge, &link_bodies, &bases)?;
+        snap_into_limits(pw, &joints, &q0);
+        let mut weights = vec![0.0; bases.bases.len() + 1];
+        for (l, mp) in mprops.iter().enumerate() {
+            if let (true, Some(mp)) = (merge.owner[l] == l, mp) {
+                weights[bases.group[l]] += mp.mass() as f64 * (-pw.gravity.z as f64);
             }
         }
         let arm_loads = std::iter::once(palm_body)
-            .chain(bases.iter().copied())
+            .chain(bases.bases.iter().copied())
             .zip(weights)
             .collect();
         let mut tip_colliders = Vec::new();
@@ -344,12 +136,12 @@ impl ArticulatedRig {
         }
         Ok(ArticulatedRig {
             palm: palm_body,
-            arms,
-            bases,
+            arms: bases.arms,
+            bases: bases.bases,
             arm_loads,
             joints,
             link_bodies,
-            link_offsets: offset,
+            link_offsets: merge.offset,
             tip_colliders,
         })
     }
@@ -497,5 +289,318 @@ impl ArticulatedRig {
                 vec_from_rapier(b.velocity_at_point(b.position().transform_point(c)))
             })
             .collect()
+    }
+}
+
+/// Which rapier body each tree link belongs to. A link hanging from its parent by a fixed joint is rigidly
+/// part of it: it joins its parent's body (its mass, inertia and colliders added there) instead of being a
+/// multibody link of its own. Same physics, fewer links (every multibody link costs a 6 x ndofs Jacobian term
+/// in the mass matrix, every substep).
+struct Merge {
+    /// The link owning each link's body (itself unless merged).
+    owner: Vec<usize>,
+    /// Pose of each link in its owner's body.
+    offset: Vec<Isometry3<f64>>,
+    /// The links, parents before children (breadth first from the root).
+    order: Vec<usize>,
+}
+
+impl Merge {
+    fn of(model: &HandModel) -> Merge {
+        let tree = &model.tree;
+        let nl = tree.links.len();
+        let mut owner: Vec<usize> = (0..nl).collect();
+        let mut offset = vec![Isometry3::identity(); nl];
+        let mut order = vec![tree.root];
+        let mut k = 0;
+        while k < order.len() {
+            for &j in &tree.links[order[k]].child_joints {
+                let joint = &tree.joints[j];
+                let c = joint.child;
+                if joint.kind == JointKind::Fixed {
+                    owner[c] = owner[order[k]];
+                    offset[c] = offset[order[k]] * joint.origin;
+                }
+                order.push(c);
+            }
+            k += 1;
+        }
+        Merge {
+            owner,
+            offset,
+            order,
+        }
+    }
+
+    /// Mass properties of each owner body (the sum over the links merged into it), `None` for merged links.
+    fn mass_properties(&self, model: &HandModel) -> Vec<Option<MassProperties>> {
+        let tree = &model.tree;
+        let mut mprops: Vec<Option<MassProperties>> = vec![None; tree.links.len()];
+        for (i, link) in tree.links.iter().enumerate() {
+            let iner = &link.inertial;
+            let mass = if iner.mass > 0.0 { iner.mass } else { 1e-3 };
+            let mut inertia = iner.inertia;
+            // keep the smallest principal inertia sane for the solver
+            inertia += Matrix3::identity() * 1e-8;
+            // inertia about the com in the owner body's axes
+            let r = self.offset[i].rotation.to_rotation_matrix();
+            let m = r.matrix() * inertia * r.matrix().transpose();
+            let mat = rapier3d::math::Matrix::from_cols_array(&[
+                m[(0, 0)] as f32,
+                m[(1, 0)] as f32,
+                m[(2, 0)] as f32,
+                m[(0, 1)] as f32,
+                m[(1, 1)] as f32,
+                m[(2, 1)] as f32,
+                m[(0, 2)] as f32,
+                m[(1, 2)] as f32,
+                m[(2, 2)] as f32,
+            ]);
+            let mp = MassProperties::with_inertia_matrix(
+                vec_to_rapier(&(self.offset[i] * iner.com).coords),
+                mass as f32,
+                mat,
+            );
+            let o = self.owner[i];
+            mprops[o] = Some(match mprops[o] {
+                Some(acc) => acc + mp,
+                None => mp,
+            });
+        }
+        mprops
+    }
+}
+
+/// One dynamic body per owner link at its pose for joints `q0` (palm at `palm`); merged links get their
+/// owner's body.
+fn insert_link_bodies(
+    pw: &mut PhysicsWorld,
+    model: &HandModel,
+    merge: &Merge,
+    mprops: &[Option<MassProperties>],
+    palm: &Isometry3<f64>,
+    q0: &DVector<f64>,
+) -> Vec<RigidBodyHandle> {
+    let poses = model.fk(q0);
+    let mut link_bodies = vec![RigidBodyHandle::invalid(); model.tree.links.len()];
+    for &i in &merge.order {
+        if merge.owner[i] != i {
+            link_bodies[i] = link_bodies[merge.owner[i]];
+            continue;
+        }
+        let mut b = RigidBodyBuilder::dynamic()
+            .pose(pose_to_rapier(&(palm * poses[i])))
+            .gravity_scale(1.0)
+            .can_sleep(false);
+        if let Some(mp) = mprops[i] {
+            b = b.additional_mass_properties(mp);
+        }
+        link_bodies[i] = pw.insert_body(b);
+    }
+    link_bodies
+}
+
+/// The links' collision shapes on their bodies; returns each link's first collider.
+fn insert_colliders(
+    pw: &mut PhysicsWorld,
+    model: &HandModel,
+    merge: &Merge,
+    link_bodies: &[RigidBodyHandle],
+) -> Result<Vec<Option<ColliderHandle>>> {
+    let mut first_collider: Vec<Option<ColliderHandle>> = vec![None; model.tree.links.len()];
+    for (i, link) in model.tree.links.iter().enumerate() {
+        for g in &link.collisions {
+            let shape = shape_of(model, i, &g.shape)?;
+            let c = pw.insert_collider(
+                ColliderBuilder::new(shape)
+                    .position(pose_to_rapier(&(merge.offset[i] * g.origin)))
+                    .density(0.0)
+                    .friction(10.0)
+                    .friction_combine_rule(CoefficientCombineRule::Min)
+                    .collision_groups(hand_groups()),
+                Some(link_bodies[i]),
+            );
+            first_collider[i].get_or_insert(c);
+        }
+    }
+    Ok(first_collider)
+}
+
+/// The arms and the finger bases.
+struct Bases {
+    /// The arm joints: the palm's, then one per finger base.
+    arms: Vec<MultibodyJointHandle>,
+    /// The finger bases.
+    bases: Vec<RigidBodyHandle>,
+    /// The body each finger's first joint hangs from (its base; the link's own body for other links).
+    parent_body: Vec<RigidBodyHandle>,
+    /// The multibody of each link (0: the palm's, k: finger k's), for the weight each arm carries.
+    group: Vec<usize>,
+}
+
+/// A vertical motorised prismatic arm joint (`frame`: x up) from a new fixed anchor at `palm` to `body`.
+fn insert_arm(
+    pw: &mut PhysicsWorld,
+    palm: &Isometry3<f64>,
+    frame: &Isometry3<f64>,
+    body: RigidBodyHandle,
+) -> Result<MultibodyJointHandle> {
+    let anchor = pw.insert_body(RigidBodyBuilder::fixed().pose(pose_to_rapier(palm)));
+    let arm_joint = GenericJointBuilder::new(JointAxesMask::LOCKED_PRISMATIC_AXES)
+        .local_frame1(pose_to_rapier(frame))
+        .local_frame2(pose_to_rapier(frame))
+        .motor_model(JointAxis::LinX, MotorModel::AccelerationBased)
+        .motor_position(JointAxis::LinX, 0.0, ARM_STIFFNESS, ARM_DAMPING)
+        .build();
+    pw.insert_multibody_joint(anchor, body, arm_joint)
+        .ok_or_else(|| Error::failed("simulator: the arm joint could not be created"))
+}
+
+/// The arms: a vertical prismatic joint from a fixed anchor (one per multibody: two multibodies sharing an
+/// anchor would be merged into one) to the palm, and to each finger's base. Every joint whose parent is
+/// (merged into) the palm starts a finger: its base is a massless body at the palm's pose, on an arm of its own.
+fn insert_arms(
+    pw: &mut PhysicsWorld,
+    model: &HandModel,
+    merge: &Merge,
+    palm_body: RigidBodyHandle,
+    palm: &Isometry3<f64>,
+) -> Result<Bases> {
+    let tree = &model.tree;
+    let nl = tree.links.len();
+    let up = palm.rotation.inverse() * Vector3::z();
+    let frame = Isometry3::from_parts(Default::default(), rotation_x_to(&up));
+    let mut b = Bases {
+        arms: vec![insert_arm(pw, palm, &frame, palm_body)?],
+        bases: Vec::new(),
+        parent_body: vec![RigidBodyHandle::invalid(); nl],
+        group: vec![0usize; nl],
+    };
+    for &l in merge.order.iter().skip(1) {
+        let Some(ji) = tree.links[l].parent_joint else {
+            continue;
+        };
+        let j = &tree.joints[ji];
+        if merge.owner[l] == l && merge.owner[j.parent] == tree.root {
+            let base = pw.insert_body(
+                RigidBodyBuilder::dynamic()
+                    .pose(pose_to_rapier(palm))
+                    .can_sleep(false),
+            );
+            b.arms.push(insert_arm(pw, palm, &frame, base)?);
+            b.bases.push(base);
+            b.parent_body[l] = base;
+            b.group[l] = b.bases.len();
+        } else {
+            b.group[l] = b.group[merge.owner[j.parent]];
+        }
+    }
+    Ok(b)
+}
+
+/// The fingers' joints, parents before children (revolute joints with limits and a motor); returns the
+/// actuated ones in `q` order.
+fn insert_finger_joints(
+    pw: &mut PhysicsWorld,
+    model: &HandModel,
+    merge: &Merge,
+    link_bodies: &[RigidBodyHandle],
+    bases: &Bases,
+) -> Result<Vec<ActJoint>> {
+    let tree = &model.tree;
+    let mut act: Vec<Option<ActJoint>> = (0..model.dof()).map(|_| None).collect();
+    for &l in merge.order.iter().skip(1) {
+        let Some(ji) = tree.links[l].parent_joint else {
+            continue;
+        };
+        let j = &tree.joints[ji];
+        if merge.owner[l] != l {
+            continue; // merged into its parent
+        }
+        let ra = rotation_x_to(&j.axis);
+        let frame1 =
+            merge.offset[j.parent] * j.origin * Isometry3::from_parts(Default::default(), ra);
+        let frame2 = Isometry3::from_parts(Default::default(), ra);
+        let parent = if merge.owner[j.parent] == tree.root {
+            bases.parent_body[l]
+        } else {
+            link_bodies[j.parent]
+        };
+        let handle = pw
+            .insert_multibody_joint(parent, link_bodies[l], finger_joint(j, &frame1, &frame2))
+            .ok_or_else(|| {
+                Error::failed(format!("simulator: joint {} could not be created", j.name))
+            })?;
+        if let Some(a) = j.actuated {
+            act[a] = Some(ActJoint {
+                handle,
+                parent,
+                child: link_bodies[l],
+                frame1,
+                frame2,
+                prismatic: j.kind == JointKind::Prismatic,
+            });
+        }
+    }
+    act.into_iter()
+        .enumerate()
+        .map(|(i, a)| {
+            a.ok_or_else(|| Error::failed(format!("simulator: actuated joint {i} not in the tree")))
+        })
+        .collect()
+}
+
+/// The rapier joint of one URDF joint (x of both frames = the joint axis): its limits and a free motor.
+fn finger_joint(
+    j: &crate::hand::Joint,
+    frame1: &Isometry3<f64>,
+    frame2: &Isometry3<f64>,
+) -> GenericJoint {
+    let mask = match j.kind {
+        JointKind::Revolute | JointKind::Continuous => JointAxesMask::LOCKED_REVOLUTE_AXES,
+        JointKind::Prismatic => JointAxesMask::LOCKED_PRISMATIC_AXES,
+        JointKind::Fixed => JointAxesMask::LOCKED_FIXED_AXES,
+    };
+    let mut b = GenericJointBuilder::new(mask)
+        .local_frame1(pose_to_rapier(frame1))
+        .local_frame2(pose_to_rapier(frame2));
+    let axis = if j.kind == JointKind::Prismatic {
+        JointAxis::LinX
+    } else {
+        JointAxis::AngX
+    };
+    if matches!(j.kind, JointKind::Revolute | JointKind::Prismatic)
+        && j.lower.is_finite()
+        && j.upper.is_finite()
+    {
+        b = b.limits(axis, [j.lower as f32, j.upper as f32]);
+    }
+    if j.kind != JointKind::Fixed {
+        b = b
+            .motor_model(axis, MotorModel::ForceBased)
+            .motor_position(axis, 0.0, 0.0, 0.0);
+    }
+    b.build()
+}
+
+/// Joints that start outside their limits (`q0[i] != 0`) are moved to `q0` before the first step.
+fn snap_into_limits(pw: &mut PhysicsWorld, joints: &[ActJoint], q0: &DVector<f64>) {
+    for (i, a) in joints.iter().enumerate() {
+        if q0[i] == 0.0 {
+            continue;
+        }
+        if let Some((mb, link)) = pw.multibody_joints.get_mut(a.handle) {
+            // the root (the anchor) and the degrees of freedom are only set up by a first forward
+            // kinematics that reads the root's pose from its body
+            mb.forward_kinematics(&pw.bodies, true);
+            let Some(id) = mb.link(link).map(|l| l.assembly_id()) else {
+                continue;
+            };
+            let mut disp = vec![0.0f32; mb.ndofs()];
+            disp[id] = q0[i] as f32;
+            mb.apply_displacements(&disp);
+            mb.forward_kinematics(&pw.bodies, false);
+            mb.update_rigid_bodies(&mut pw.bodies, true);
+        }
     }
 }
