@@ -85,7 +85,7 @@ pub struct Outcome {
     /// Simulated (or real) time at the end (s).
     pub end_time: f64,
     /// Ticks per force status (`solved`, `infeasible-relaxed`, `failed-relaxed`, `infeasible-fallback`,
-    /// `failed-fallback`, `vsf`).
+    /// `failed-fallback`, `over-budget-last-good`, `over-budget-centre-bound`, `vsf`).
     pub statuses: BTreeMap<String, usize>,
     /// Mean and largest solver time (s).
     pub solve_time_mean_s: f64,
@@ -95,7 +95,13 @@ pub struct Outcome {
     pub solve_time_p50_s: f64,
     /// 99th percentile of the solver time of a tick (s; nearest rank).
     pub solve_time_p99_s: f64,
+    /// Ticks per solver-time bin: `solve_time_histogram[i]` counts the ticks with a time in
+    /// (`SOLVE_TIME_BINS_S[i - 1]`, `SOLVE_TIME_BINS_S[i]`], the last one those above the last edge.
+    pub solve_time_histogram: Vec<usize>,
 }
+
+/// Upper edges of the solver-time bins of [`Outcome::solve_time_histogram`] (s): a 1 kHz loop's tick is 1 ms.
+pub const SOLVE_TIME_BINS_S: [f64; 7] = [25e-6, 50e-6, 100e-6, 200e-6, 500e-6, 1e-3, 2e-3];
 
 struct Channels {
     joints: ChannelId,
@@ -464,6 +470,7 @@ pub fn manipulate<H: Hand + ?Sized>(
     };
     outcome.solve_time_p50_s = percentile(&mut solve_times, 0.5);
     outcome.solve_time_p99_s = percentile(&mut solve_times, 0.99);
+    outcome.solve_time_histogram = histogram(&solve_times, &SOLVE_TIME_BINS_S);
     log.metadata(OUTCOME_METADATA, outcome.metadata())?;
     Ok(outcome)
 }
@@ -479,6 +486,16 @@ fn percentile(v: &mut [f64], p: f64) -> f64 {
     v[rank - 1]
 }
 
+/// Counts of `v` per bin of upper edges `edges` (ascending): bin `i` holds the values in
+/// (`edges[i - 1]`, `edges[i]`], one more bin the values above the last edge.
+fn histogram(v: &[f64], edges: &[f64]) -> Vec<usize> {
+    let mut h = vec![0; edges.len() + 1];
+    for x in v {
+        h[edges.partition_point(|e| e < x)] += 1;
+    }
+    h
+}
+
 impl Outcome {
     /// A run that has not failed yet, at `t`.
     fn started(t: f64) -> Outcome {
@@ -492,6 +509,7 @@ impl Outcome {
             solve_time_max_s: 0.0,
             solve_time_p50_s: 0.0,
             solve_time_p99_s: 0.0,
+            solve_time_histogram: vec![0; SOLVE_TIME_BINS_S.len() + 1],
         }
     }
 
@@ -589,7 +607,7 @@ pub fn task_name(dmp: &std::path::Path) -> String {
 
 #[cfg(test)]
 mod tests {
-    use super::percentile;
+    use super::{histogram, percentile};
 
     #[test]
     fn percentile_is_the_nearest_rank() {
@@ -599,5 +617,15 @@ mod tests {
         assert_eq!(percentile(&mut v, 1.0), 200.0);
         assert_eq!(percentile(&mut [3.0], 0.99), 3.0);
         assert_eq!(percentile(&mut [], 0.5), 0.0);
+    }
+
+    #[test]
+    fn histogram_bins_are_closed_above() {
+        let edges = [1.0, 2.0];
+        assert_eq!(
+            histogram(&[0.5, 1.0, 1.5, 2.0, 2.5, 9.0], &edges),
+            vec![2, 2, 2]
+        );
+        assert_eq!(histogram(&[], &edges), vec![0, 0, 0]);
     }
 }

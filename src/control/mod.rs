@@ -16,7 +16,7 @@ mod manipulation;
 
 pub use manipulation::{
     manipulate, task_name, ManipulateParams, Method, Outcome, DEFAULT_VSF_SQUEEZE_PER_WEIGHT,
-    OUTCOME_METADATA,
+    OUTCOME_METADATA, SOLVE_TIME_BINS_S,
 };
 
 use crate::error::{Error, Result};
@@ -234,7 +234,8 @@ pub struct TickForces {
     pub forces: Vec<Vector3<f64>>,
     /// `solved`, `infeasible-relaxed`, `failed-relaxed` (least-violation fallback), `infeasible-fallback`,
     /// `failed-fallback` (centre-bound fallback; see `hx::grasp::GfoFallback`), `over-budget-last-good` (the
-    /// GFO's iteration budget ran out: the last good forces, `hx::grasp::GfoBudget`) or `vsf`.
+    /// GFO's iteration budget ran out: the last good forces, `hx::grasp::GfoBudget`), `over-budget-centre-bound`
+    /// (it ran out before any good solve: the centre-bound forces) or `vsf`.
     pub status: &'static str,
     /// Solver time (s), 0 for the VSF.
     pub solve_time_s: f64,
@@ -352,6 +353,9 @@ impl GraspForces {
                 let status = match (res.status, res.fallback_kind) {
                     (GfoStatus::Solved, _) => "solved",
                     (_, Some(GfoFallback::LastGood)) => "over-budget-last-good",
+                    (_, Some(GfoFallback::CentreBound)) if res.over_budget => {
+                        "over-budget-centre-bound"
+                    }
                     (GfoStatus::Infeasible, Some(GfoFallback::LeastViolation)) => {
                         "infeasible-relaxed"
                     }

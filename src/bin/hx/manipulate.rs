@@ -147,6 +147,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         o.solve_time_p99_s * 1e6,
         o.solve_time_max_s * 1e6
     );
+    if o.solve_time_histogram.iter().any(|&n| n > 0) && o.solve_time_max_s > 0.0 {
+        println!(
+            "solver time per tick: {}",
+            solve_time_bins(&o.solve_time_histogram)
+        );
+    }
     if o.failed {
         return Err(hx::Error::failed(format!(
             "run logged as a failure: {}",
@@ -156,4 +162,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     println!("outcome: success");
     Ok(())
+}
+
+/// The solver-time histogram as `<= 25 us: n, ..., > 2000 us: n` (empty bins left out).
+fn solve_time_bins(h: &[usize]) -> String {
+    let edges = hx::control::SOLVE_TIME_BINS_S;
+    h.iter()
+        .enumerate()
+        .filter(|(_, &n)| n > 0)
+        .map(|(i, n)| match edges.get(i) {
+            Some(e) => format!("<= {:.0} us: {n}", e * 1e6),
+            None => format!("> {:.0} us: {n}", edges[edges.len() - 1] * 1e6),
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
 }
