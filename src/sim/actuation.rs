@@ -147,11 +147,16 @@ impl SimHand {
         );
         let palm = self.palm_pose();
         let mut tau = self.extra_tau.clone();
+        // one forward kinematics of q for the step, shared by the gravity compensation and the Jacobians
+        let poses = self.model.fk(&self.q);
         if self.cmd.gravity_compensation {
             let g = palm.rotation.inverse() * Vector3::new(0.0, 0.0, -9.81);
-            tau += self.model.gravity_torques(&self.q, &g);
+            let mut tau_g = DVector::zeros(n);
+            self.model
+                .tree
+                .gravity_torques_into(&poses, &g, tau_g.as_mut_slice());
+            tau += tau_g;
         }
-        let poses = self.model.fk(&self.q);
         let mut j = nalgebra::Matrix6xX::zeros(n);
         if let Some(goals) = &self.tip_goals {
             // the fingertips fidelity's Cartesian impedance at the tip centre, J^T (K (x(q_t) - x(q)) - D v):

@@ -27,6 +27,33 @@ pub(crate) struct ActJoint {
     /// Joint frame in the child body.
     pub frame2: Isometry3<f64>,
     pub prismatic: bool,
+    /// Lower and upper limit (rad or m), `None` for an unlimited joint.
+    pub limits: Option<(f64, f64)>,
+}
+
+impl ActJoint {
+    /// The joint's degree of freedom in rapier's joint frame.
+    fn axis(&self) -> JointAxis {
+        if self.prismatic {
+            JointAxis::LinX
+        } else {
+            JointAxis::AngX
+        }
+    }
+}
+
+/// Distance from a joint limit (rad or m) within which the limit takes part in a step whatever the joint's
+/// velocity (see [`limit_is_near`]).
+const LIMIT_MARGIN: f64 = 0.02;
+
+/// Whether a joint at `q` moving at `qd` can reach a limit of `(lower, upper)` within the step `dt`, with a
+/// margin: `LIMIT_MARGIN` plus four times the distance `qd` covers in the step. A rapier limit constraint
+/// acts only on a joint beyond its limit (its impulse bounds are zero inside them), so leaving out the ones
+/// that cannot act in the step changes nothing but the solver's work (every limit of every joint is a
+/// constraint of its multibody, with a mass-matrix solve, every substep).
+fn limit_is_near(q: f64, qd: f64, (lower, upper): (f64, f64), dt: f64) -> bool {
+    let m = LIMIT_MARGIN + 4.0 * qd.abs() * dt;
+    q < lower + m || q > upper - m
 }
 
 /// The multibody hand.
@@ -179,7 +206,9 @@ impl ArticulatedRig {
         (q, qd)
     }
 
-    /// Sets each joint motor: position target with gains, or off (free) when `targets` is `None`.
+    /// Sets each joint for the next step: with `targets`, a motor to its target with gains `kp`, `kd`; without,
+    /// free (a motor with damping `kd_free` only). The joint limits take part in the step only when the joint
+    /// can reach them in it (`limit_is_near`).
     pub fn set_motors(
         &self,
         world: &mut World,
@@ -188,25 +217,36 @@ impl ArticulatedRig {
         kd: f64,
         kd_free: f64,
     ) {
+        let dt = world.settings.dt;
         for (i, j) in self.joints.iter().enumerate() {
-            if let Some((mb, link)) = world.pw.multibody_joints.get_mut(j.handle) {
-                if let Some(l) = mb.link_mut(link) {
-                    let axis = if j.prismatic {
-                        JointAxis::LinX
-                    } else {
-                        JointAxis::AngX
-                    };
-                    match targets {
-                        Some(t) => {
-                            l.joint
-                                .data
-                                .set_motor_position(axis, t[i] as f32, kp as f32, kd as f32)
-                        }
-                        None => l
-                            .joint
-                            .data
-                            .set_motor_position(axis, 0.0, 0.0, kd_free as f32),
-                    };
+            let Some((mb, link)) = world.pw.multibody_joints.get_mut(j.handle) else {
+                continue;
+            };
+            let axis = j.axis();
+            let Some((id, q)) = mb
+                .link(link)
+                .map(|l| (l.assembly_id(), l.joint().coords()[axis as usize]))
+            else {
+                continue;
+            };
+            let qd = mb.generalized_velocity()[id];
+            let Some(l) = mb.link_mut(link) else {
+                continue;
+            };
+            let near = j
+                .limits
+                .is_some_and(|lim| limit_is_near(q as f64, qd as f64, lim, dt));
+            l.joint.data.limit_axes.set(axis.into(), near);
+            match targets {
+                Some(t) => {
+                    l.joint
+                        .data
+                        .set_motor_position(axis, t[i] as f32, kp as f32, kd as f32);
+                }
+                None => {
+                    l.joint
+                        .data
+                        .set_motor_position(axis, 0.0, 0.0, kd_free as f32);
                 }
             }
         }
@@ -539,6 +579,7 @@ fn insert_finger_joints(
                 frame1,
                 frame2,
                 prismatic: j.kind == JointKind::Prismatic,
+                limits: limited(j).then_some((j.lower, j.upper)),
             });
         }
     }
@@ -569,10 +610,7 @@ fn finger_joint(
     } else {
         JointAxis::AngX
     };
-    if matches!(j.kind, JointKind::Revolute | JointKind::Prismatic)
-        && j.lower.is_finite()
-        && j.upper.is_finite()
-    {
+    if limited(j) {
         b = b.limits(axis, [j.lower as f32, j.upper as f32]);
     }
     if j.kind != JointKind::Fixed {
@@ -581,6 +619,13 @@ fn finger_joint(
             .motor_position(axis, 0.0, 0.0, 0.0);
     }
     b.build()
+}
+
+/// Whether a URDF joint has limits in the simulator (a revolute or prismatic joint with finite ones).
+fn limited(j: &crate::hand::Joint) -> bool {
+    matches!(j.kind, JointKind::Revolute | JointKind::Prismatic)
+        && j.lower.is_finite()
+        && j.upper.is_finite()
 }
 
 /// Joints that start outside their limits (`q0[i] != 0`) are moved to `q0` before the first step.
