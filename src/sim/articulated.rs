@@ -29,6 +29,8 @@ pub(crate) struct ActJoint {
     pub prismatic: bool,
     /// Lower and upper limit (rad or m), `None` for an unlimited joint.
     pub limits: Option<(f64, f64)>,
+    /// rapier's own damping of the joint (its default, N m s/rad or N s/m).
+    pub damping: f32,
 }
 
 impl ActJoint {
@@ -207,8 +209,9 @@ impl ArticulatedRig {
     }
 
     /// Sets each joint for the next step: with `targets`, a motor to its target with gains `kp`, `kd`; without,
-    /// free (a motor with damping `kd_free` only). The joint limits take part in the step only when the joint
-    /// can reach them in it (`limit_is_near`).
+    /// free, with viscous damping `kd_free` on top of rapier's own joint damping, both implicit in the
+    /// multibody's mass matrix (no motor constraint for the solver). The joint limits take part in the step
+    /// only when the joint can reach them in it (`limit_is_near`).
     pub fn set_motors(
         &self,
         world: &mut World,
@@ -230,6 +233,12 @@ impl ArticulatedRig {
                 continue;
             };
             let qd = mb.generalized_velocity()[id];
+            mb.damping_mut()[id] = j.damping
+                + if targets.is_none() {
+                    kd_free as f32
+                } else {
+                    0.0
+                };
             let Some(l) = mb.link_mut(link) else {
                 continue;
             };
@@ -243,11 +252,7 @@ impl ArticulatedRig {
                         .data
                         .set_motor_position(axis, t[i] as f32, kp as f32, kd as f32);
                 }
-                None => {
-                    l.joint
-                        .data
-                        .set_motor_position(axis, 0.0, 0.0, kd_free as f32);
-                }
+                None => l.joint.data.motor_axes.remove(axis.into()),
             }
         }
     }
@@ -572,6 +577,10 @@ fn insert_finger_joints(
                 Error::failed(format!("simulator: joint {} could not be created", j.name))
             })?;
         if let Some(a) = j.actuated {
+            let damping = match pw.multibody_joints.get(handle) {
+                Some((mb, link)) => mb.link(link).map_or(0.0, |l| mb.damping()[l.assembly_id()]),
+                None => 0.0,
+            };
             act[a] = Some(ActJoint {
                 handle,
                 parent,
@@ -580,6 +589,7 @@ fn insert_finger_joints(
                 frame2,
                 prismatic: j.kind == JointKind::Prismatic,
                 limits: limited(j).then_some((j.lower, j.upper)),
+                damping,
             });
         }
     }
