@@ -88,10 +88,11 @@ use std::time::{Duration, Instant};
 /// Largest constraint residual (N or N m) a result may have to be reported [`GfoStatus::Solved`].
 pub const GFO_TOLERANCE: f64 = 1e-6;
 
-/// Interior-point iterations a call may use over all its attempts by default ([`GfoBudget`]). Measured
-/// (`hx manipulate`, task 2, obj1 and obj2 on the articulated hand): a solved tick takes 9-13 iterations, an
-/// infeasible one (exact, then least-violation) 25-40; 60 iterations take about 0.3 ms on the 2-core CI machine.
-pub const GFO_MAX_ITERATIONS: u32 = 60;
+/// Interior-point iterations a call may use over all its attempts by default ([`GfoBudget`]): clarabel's former
+/// per-attempt limit, now for the whole call. Measured (hx gfo on the infeasible family of `tests/grasp.rs`,
+/// 2-5 contacts tilted 10-40 deg, mu below tan(tilt)): the exact attempt plus the least-violation ones take up
+/// to 62 iterations on a 640-problem grid and 69 on the worst case proptest found; 60 cut that one short.
+pub const GFO_MAX_ITERATIONS: u32 = 100;
 
 /// Work bound of one GFO call (module doc, "Budget").
 #[derive(Debug, Clone, Copy, PartialEq)]
