@@ -634,51 +634,21 @@ fn scaled(s: &Spread, k: f64, unit: &str, digits: usize) -> String {
     }
 }
 
-/// `benchmark.md`: the summary, per family, and the explorations that stopped.
-pub fn to_markdown(f: &BenchmarkFile) -> String {
-    let s = &f.summary;
-    let st = &f.settings;
-    let mut m = String::new();
-    let _ = writeln!(m, "# hx benchmark\n");
-    let seeds: Vec<String> = f.suite.seeds.iter().map(|x| x.to_string()).collect();
-    let _ = writeln!(
-        m,
-        "Suite: {} ({} objects) x seeds {} = {} cases{}. Task {} (DMP: {}, {} s), {} hand, exploration \
-         parameters `{}`; GFO bounds {}-{} N, baseline squeeze {} object weights.\n",
-        f.suite.source,
-        f.suite.objects.len(),
-        seeds.join(","),
-        f.suite.objects.len() * f.suite.seeds.len(),
-        match f.shard {
-            Some(sh) => format!(
-                "; this is shard {}/{}: {} of them",
-                sh.index,
-                sh.count,
-                f.cases.len()
-            ),
-            None => String::new(),
-        },
-        st.task,
-        st.dmp,
-        st.task_duration_s,
-        st.fidelity,
-        st.explore,
-        st.gfo_f_min_n,
-        st.gfo_f_max_n,
-        st.vsf_squeeze_per_weight
-    );
-    let pct = |a: usize, b: usize| {
-        if b == 0 {
-            format!("{a} / 0")
-        } else {
-            format!("{a} / {b} ({:.1} %)", 100.0 * a as f64 / b as f64)
-        }
-    };
-    let _ = writeln!(m, "| measure | value |\n|---|---|");
-    let rows = [
+/// `a / b (x %)`.
+fn percent_of(a: usize, b: usize) -> String {
+    if b == 0 {
+        format!("{a} / 0")
+    } else {
+        format!("{a} / {b} ({:.1} %)", 100.0 * a as f64 / b as f64)
+    }
+}
+
+/// The summary table's rows of `benchmark.md`: measure, value.
+fn summary_rows(s: &Summary) -> Vec<(String, String)> {
+    vec![
         (
             "explorations finished (no safety stop)".to_string(),
-            pct(s.explorations_finished, s.cases),
+            percent_of(s.explorations_finished, s.cases),
         ),
         (
             "normal error, all fingers, thumb included (median / p90)".into(),
@@ -732,7 +702,45 @@ pub fn to_markdown(f: &BenchmarkFile) -> String {
             "e_rot, baseline (median / p90 of successful runs)".into(),
             deg(&s.baseline_e_rot_rad),
         ),
-    ];
+    ]
+}
+
+/// `benchmark.md`: the summary, per family, and the explorations that stopped.
+pub fn to_markdown(f: &BenchmarkFile) -> String {
+    let s = &f.summary;
+    let st = &f.settings;
+    let mut m = String::new();
+    let _ = writeln!(m, "# hx benchmark\n");
+    let seeds: Vec<String> = f.suite.seeds.iter().map(|x| x.to_string()).collect();
+    let _ = writeln!(
+        m,
+        "Suite: {} ({} objects) x seeds {} = {} cases{}. Task {} (DMP: {}, {} s), {} hand, exploration \
+         parameters `{}`; GFO bounds {}-{} N, baseline squeeze {} object weights.\n",
+        f.suite.source,
+        f.suite.objects.len(),
+        seeds.join(","),
+        f.suite.objects.len() * f.suite.seeds.len(),
+        match f.shard {
+            Some(sh) => format!(
+                "; this is shard {}/{}: {} of them",
+                sh.index,
+                sh.count,
+                f.cases.len()
+            ),
+            None => String::new(),
+        },
+        st.task,
+        st.dmp,
+        st.task_duration_s,
+        st.fidelity,
+        st.explore,
+        st.gfo_f_min_n,
+        st.gfo_f_max_n,
+        st.vsf_squeeze_per_weight
+    );
+    let pct = percent_of;
+    let _ = writeln!(m, "| measure | value |\n|---|---|");
+    let rows = summary_rows(s);
     for (k, v) in rows {
         let _ = writeln!(m, "| {k} | {v} |");
     }

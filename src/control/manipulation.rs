@@ -14,6 +14,7 @@ use crate::log::msg::{
 };
 use crate::log::{ChannelId, LogWriter};
 use nalgebra::{Isometry3, Point3, Vector3, Vector6};
+use serde_json::Value;
 use std::collections::BTreeMap;
 
 /// Name of the metadata record written at the end of a run with its outcome.
@@ -336,48 +337,28 @@ pub fn manipulate<H: Hand + ?Sized>(
     };
     let rollout = dmp.rollout(&dmp.start, &goal, params.duration, 1.0 / dt);
     let mut outcome = Outcome::started(obs0.t);
-    let mut solve_sum = 0.0;
-    let mut solve_times = Vec::new();
+    let mut solve_times = SolveTimes::default();
     let mut phase = Phase::Hold;
     let mut phase_start = obs0.t;
     let mut task_start: Option<TaskStart> = None;
     let mut lost_since: Option<f64> = None;
     let mut tick = 0usize;
-    let event =
-        |log: &mut LogWriter, t: f64, stage: Stage, kind: EventKind, data: serde_json::Value| {
-            log.write(events, t, &Event::new(t, stage, kind, data))
-        };
-    event(
-        log,
-        obs0.t,
-        Stage::Hold,
-        EventKind::Start,
-        serde_json::Value::Null,
-    )?;
+    let event = |log: &mut LogWriter, t: f64, stage: Stage, kind: EventKind, data: Value| {
+        log.write(events, t, &Event::new(t, stage, kind, data))
+    };
+    event(log, obs0.t, Stage::Hold, EventKind::Start, Value::Null)?;
 
     loop {
         let obs: Observation = hand.observe();
         let t = obs.t;
         // Phase transitions.
         let Some(next) = phase.next(t - phase_start, t, params) else {
-            event(log, t, Stage::Task, EventKind::End, serde_json::Value::Null)?;
+            event(log, t, Stage::Task, EventKind::End, Value::Null)?;
             break;
         };
         if next.name() != phase.name() {
-            event(
-                log,
-                t,
-                phase.stage(),
-                EventKind::End,
-                serde_json::Value::Null,
-            )?;
-            event(
-                log,
-                t,
-                next.stage(),
-                EventKind::Start,
-                serde_json::Value::Null,
-            )?;
+            event(log, t, phase.stage(), EventKind::End, Value::Null)?;
+            event(log, t, next.stage(), EventKind::Start, Value::Null)?;
             phase_start = t;
             if let Phase::Task = next {
                 // The task starts from the virtual frame and marker pose the hand holds now.
@@ -404,10 +385,7 @@ pub fn manipulate<H: Hand + ?Sized>(
         }
         let (w_ext, arm) = phase.load(t, &weight, params);
         let tf = forces.forces(&obs.tips, &frame, &w_ext)?;
-        *outcome.statuses.entry(tf.status.to_string()).or_insert(0) += 1;
-        solve_sum += tf.solve_time_s;
-        solve_times.push(tf.solve_time_s);
-        outcome.solve_time_max_s = outcome.solve_time_max_s.max(tf.solve_time_s);
+        solve_times.record(&mut outcome, &tf);
 
         let truth = if tick.is_multiple_of(log_every) {
             hand.true_object_pose()
@@ -463,16 +441,38 @@ pub fn manipulate<H: Hand + ?Sized>(
     }
     outcome.ticks = tick;
     outcome.end_time = hand.observe().t;
-    outcome.solve_time_mean_s = if tick > 0 {
-        solve_sum / tick as f64
-    } else {
-        0.0
-    };
-    outcome.solve_time_p50_s = percentile(&mut solve_times, 0.5);
-    outcome.solve_time_p99_s = percentile(&mut solve_times, 0.99);
-    outcome.solve_time_histogram = histogram(&solve_times, &SOLVE_TIME_BINS_S);
+    solve_times.summarise(&mut outcome, tick);
     log.metadata(OUTCOME_METADATA, outcome.metadata())?;
     Ok(outcome)
+}
+
+/// The GFO solve times of a run's ticks, summarised into its [`Outcome`].
+#[derive(Default)]
+struct SolveTimes {
+    sum: f64,
+    all: Vec<f64>,
+}
+
+impl SolveTimes {
+    /// Books a tick's solve: its status count, time and the maximum.
+    fn record(&mut self, outcome: &mut Outcome, tf: &TickForces) {
+        *outcome.statuses.entry(tf.status.to_string()).or_insert(0) += 1;
+        self.sum += tf.solve_time_s;
+        self.all.push(tf.solve_time_s);
+        outcome.solve_time_max_s = outcome.solve_time_max_s.max(tf.solve_time_s);
+    }
+
+    /// The mean over the run's `ticks` completed ticks, the p50 and p99 and the histogram.
+    fn summarise(mut self, outcome: &mut Outcome, ticks: usize) {
+        outcome.solve_time_mean_s = if ticks > 0 {
+            self.sum / ticks as f64
+        } else {
+            0.0
+        };
+        outcome.solve_time_p50_s = percentile(&mut self.all, 0.5);
+        outcome.solve_time_p99_s = percentile(&mut self.all, 0.99);
+        outcome.solve_time_histogram = histogram(&self.all, &SOLVE_TIME_BINS_S);
+    }
 }
 
 /// The `p` quantile (0 < p <= 1) of `v` by nearest rank (the smallest value with at least `p` of them at or
