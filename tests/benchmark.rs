@@ -88,6 +88,10 @@ fn tiny_suite_end_to_end_and_shards_merge_into_the_unsharded_outputs() {
                         assert!((f["mu_error"].as_f64().unwrap() - d).abs() < 1e-12);
                     }
                     "unidentified" => assert!(f["mu"].is_null() && f["mu_error"].is_null()),
+                    "lower_bound" => {
+                        assert!(f["mu"].is_null() && f["mu_error"].is_null(), "{f}");
+                        assert!(f["mu_lower_bound"].as_f64().unwrap() > 0.0, "{f}");
+                    }
                     other => panic!("mu_status {other}"),
                 }
             }
