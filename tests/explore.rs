@@ -133,13 +133,75 @@ fn probe_finds_the_normal_of_a_finger_that_did_not_slip() {
             alpha > 0.5f64.atan() - 0.01 && alpha < 0.5f64.atan() + 0.06,
             "{alpha}"
         );
-        // the thumb is not probed by default; the others are not probed at all
-        assert!(m.fingers[3].probe.is_none() && m.fingers[0].probe.is_none());
+        // the thumb, which did not slip, is probed by default and gets its normal; the stage-1 slippers
+        // are not probed
+        assert!(m.fingers[3].probe.is_some() && m.fingers[0].probe.is_none());
+        assert!(e.normal_deg[3] < 1.0, "{:?}", e.normal_deg);
         assert!(e.mu_abs.unwrap() <= 0.05, "mu {:?}", m.mu);
         assert!(m.duration.probe_s > 0.0);
+        // every stage-2 trial leaves at least two anchors (`stage2.min_anchors`): in parallel the three
+        // searched fingers go in two groups
+        let anchors: Vec<usize> = ex
+            .trace
+            .events
+            .iter()
+            .filter(|e| e.stage == Stage::Stage2 && e.kind == EventKind::TrialStart)
+            .map(|e| e.data["anchors"].as_array().map_or(0, |a| a.len()))
+            .collect();
+        assert!(
+            !anchors.is_empty() && anchors.iter().all(|&k| k >= 2),
+            "{anchors:?}"
+        );
         // offline re-estimation reproduces the model exactly
         assert_eq!(&estimate(&ex.trace, &params(mode).judge(), "t").unwrap(), m);
     }
+}
+
+/// Eq. 2 on a slide 20 deg off the command's tangential part: the commanded direction (the paper) gives a
+/// normal error of about atan(tan(theta) sin(20 deg)), theta the command's 50 deg from the normal; the sensed
+/// force of the sliding contact, on the cone in the plane of the normal and the slide, gives the normal.
+#[test]
+fn eq2_on_the_sensed_force_finds_the_normal_of_a_slide_off_the_command() {
+    let n = Vector3::z();
+    let (t1, t2) = (Vector3::x(), Vector3::y());
+    let theta = 50f64.to_radians();
+    let commanded = n * theta.cos() + t1 * theta.sin();
+    let phi = 20f64.to_radians();
+    let slide = t1 * phi.cos() + t2 * phi.sin();
+    let mu = 0.4;
+    let sensed = (n + slide * mu) * 2.0;
+    let tips: Vec<Fingertips> = (0..30)
+        .map(|k| Fingertips {
+            t: k as f64 * 1e-3,
+            position: vec![[0.0; 3]; 2],
+            force: vec![[sensed.x, sensed.y, sensed.z], [0.0, 0.0, 1.0]],
+            touch: vec![true; 2],
+        })
+        .collect();
+    let slip = Slip {
+        d: slide * 1.5e-3,
+        t: 0.029,
+        t_ref: 0.0,
+    };
+    let angle = |rule: bool| {
+        let (_, nrm) = slip_normal(&tips, 0, &commanded, Some(slip), rule).unwrap();
+        nrm.angle(&n).to_degrees()
+    };
+    let expected = (theta.tan() * phi.sin()).atan().to_degrees();
+    assert!(
+        (angle(false) - expected).abs() < 0.5,
+        "{} vs {expected}",
+        angle(false)
+    );
+    assert!(angle(false) > 20.0);
+    assert!(angle(true) < 1e-6, "{}", angle(true));
+    // without a touching reading in the window the sensed rule falls back to the command
+    let mut free = tips.clone();
+    for s in &mut free {
+        s.touch[0] = false;
+    }
+    let (_, nrm) = slip_normal(&free, 0, &commanded, Some(slip), true).unwrap();
+    assert!((nrm.angle(&n).to_degrees() - angle(false)).abs() < 1e-9);
 }
 
 #[test]
@@ -1023,21 +1085,27 @@ fn unreached_cone_edge_gives_a_lower_bound_not_an_estimate() {
         UnitQuaternion::identity(),
     );
     let mu = 2.5; // cone 68 deg
-    let mut h = PlaneHand::new(facets, mu, pose);
+    let mut h = PlaneHand::new(facets.clone(), mu, pose);
     let p = ExploreParams::default();
     let ex = run(&mut h, &p).unwrap();
     let m = &ex.model;
     assert_eq!(m.version, 2);
     assert_eq!(m.mu, None, "no value invented");
     let want = 60f64.to_radians().tan();
-    for f in &m.fingers[..3] {
+    // every finger is probed by default, the thumb too, and held under every probe
+    for f in &m.fingers {
         assert!(!f.slipped_stage1 && f.probe.is_none(), "{}", f.name);
         assert_eq!(f.mu, None);
         let b = f.mu_lower_bound.expect("a bound");
         assert!((b - want).abs() < 1e-6 && b <= mu, "{} {b}", f.name);
     }
-    // the thumb held under one direction only: no bound
-    assert_eq!(m.fingers[3].mu_lower_bound, None);
+    // without the thumb probe the thumb held under one direction only: no bound
+    let mut p = ExploreParams::default();
+    p.probes.fingers = hx::explore::ProbeFingers::Fingers;
+    let mut h2 = PlaneHand::new(facets, mu, pose);
+    let m2 = run(&mut h2, &p).unwrap().model;
+    assert_eq!(m2.fingers[3].mu_lower_bound, None);
+    assert!(m2.fingers[0].mu_lower_bound.is_some());
     assert!((m.mu_lower_bound.unwrap() - want).abs() < 1e-6);
     assert!(m.summary().contains(">= 1.732"), "{}", m.summary());
     // the file round-trips and a version-1 file with a bound is refused

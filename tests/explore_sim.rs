@@ -264,3 +264,62 @@ fn params_file_of_a_preset_explores_as_the_preset() {
         paper
     );
 }
+
+/// A generated 9-facet prism (family suite seed 101, object 0; facets inclined up to 30 deg) on the
+/// articulated hand: the pre-grasp's settling toward the centre of the tips leaves the ring out of touch
+/// (the object shifts under the others), and the exploration could not start ("exploration needs every
+/// finger in touch at the start; ring is not"). The pre-grasp closes such a finger again from where it is.
+#[test]
+fn a_finger_the_pregrasp_left_out_of_touch_closes_again() {
+    use hx::hand::HandSensors;
+    let g = hx::sim::family::generate_one(hx::sim::family::Selection::All, 101, 0);
+    assert_eq!(g.file, "prism-000.json");
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join(&g.file);
+    std::fs::write(&path, g.json.to_string()).unwrap();
+    let scene = hx::sim::Scene::grasped(&hx::sim::SceneOptions::trial(
+        path.to_str().unwrap(),
+        hx::sim::Fidelity::Articulated,
+        0,
+    ))
+    .unwrap();
+    let o = scene.hand.observe();
+    assert!(
+        o.touch.iter().all(|&t| t),
+        "touch after the pre-grasp: {:?}",
+        o.touch
+    );
+}
+
+/// obj3 seed 2 on the articulated hand with hx's defaults (the thumb probed, normals from the sensed
+/// force): after the thumb's probe two fingers lose touch at once in stage 2, and each is re-approached in
+/// turn (a second loss while one finger was pending stopped the run). The thumb's normal is estimated.
+#[test]
+fn obj3_explores_with_the_thumb_probed_and_two_fingers_recovered() {
+    let o = SimExploreOptions {
+        object: "obj3".into(),
+        fidelity: hx::sim::Fidelity::Articulated,
+        seed: 2,
+        params: ExploreParams::default(),
+        log: None,
+        command_line: "test".into(),
+    };
+    let mut lines = vec![];
+    let out = explore_simulated(&o, &mut |p| lines.push(p.message.clone())).unwrap();
+    let m = out
+        .model
+        .unwrap_or_else(|e| panic!("{e}\n{}", lines.join("\n")));
+    let e = m.errors.as_ref().unwrap();
+    eprintln!("{}", m.summary());
+    assert!(m.fingers[3].probe.is_some(), "the thumb is probed");
+    assert!(
+        e.normal_deg[3] < 5.0,
+        "thumb normal error {:?}",
+        e.normal_deg
+    );
+    assert!(median(e.normal_deg.clone()) < 3.0, "{:?}", e.normal_deg);
+    assert_eq!(m.params.normal_rule, "sensed");
+    assert!(lines.iter().any(|l| l.contains("re-approached")));
+    let back = estimate(&out.trace, &ExploreParams::default().judge(), "t").unwrap();
+    assert_eq!(back, m);
+}

@@ -6,8 +6,8 @@
 use super::math;
 use super::model::*;
 use super::trace::{
-    arr, is_reference, pt, reading_slips, refined_slip, sensed_slip_angle, stage1_outcome, v3,
-    Event, Fingertips, JudgeParams, Pose, StartData, Trace,
+    arr, is_reference, pt, reading_slips, refined_slip, sensed_slip_angle, slip_normal, v3, Event,
+    Fingertips, JudgeParams, Pose, Slip, StartData, Trace,
 };
 use crate::error::{Error, Result};
 use crate::log::msg::{EventKind, Stage};
@@ -101,6 +101,7 @@ pub fn reestimate_trace(
             .sensed_friction
             .or(sd.sensed_friction)
             .unwrap_or(false),
+        sensed_normal: sd.sensed_normal.unwrap_or(false),
     };
     estimate(trace, &jp, src)
 }
@@ -223,6 +224,11 @@ pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactMode
                 "sensed-median".into()
             } else {
                 "commanded-min".into()
+            },
+            normal_rule: if p.sensed_normal {
+                "sensed".into()
+            } else {
+                "commanded".into()
             },
         },
         duration: Durations {
@@ -453,17 +459,25 @@ impl Judgement<'_> {
         init: &Point3<f64>,
         inv: &Isometry3<f64>,
     ) -> FingerModel {
+        let normal_of = |k: usize, tr: &Trial| {
+            let slip = self.at(k, i).map(|(d, t, t_ref)| Slip { d, t, t_ref });
+            slip_normal(
+                &self.trace.tips,
+                i,
+                &tr.directions[i],
+                slip,
+                self.p.sensed_normal,
+            )
+        };
         let outcome = self
             .searching(Stage::Stage1, i)
-            .find_map(|(k, tr)| stage1_outcome(&tr.directions[i], self.at(k, i).map(|a| a.0)));
+            .find_map(|(k, tr)| normal_of(k, tr));
         let slipped = outcome.is_some();
         let probe = if slipped {
             None
         } else {
-            self.searching(Stage::Probe, i).find_map(|(k, tr)| {
-                stage1_outcome(&tr.directions[i], self.at(k, i).map(|a| a.0))
-                    .map(|(d, nrm)| (tr.directions[i], d, nrm))
-            })
+            self.searching(Stage::Probe, i)
+                .find_map(|(k, tr)| normal_of(k, tr).map(|(d, nrm)| (tr.directions[i], d, nrm)))
         };
         let (normal, search_ref) = match (outcome, probe) {
             (Some(o), _) => (o.1, f_c),

@@ -31,9 +31,9 @@ pub use logio::{read_log, reestimate, write_log, write_log_in};
 pub use math::DEFAULT_SLIP_THRESHOLD;
 pub use model::*;
 pub use params::{
-    parse_distance, Balance, ExploreParams, FrictionRule, Preset, ProbeFingers, ProbeOrder, Probes,
-    Regrasp, RegraspTarget, Safety, SearchMode, SlipJudging, SlipReference, Stage1, Stage1Mode,
-    Stage2, TorqueWeight,
+    parse_distance, Balance, ExploreParams, FrictionRule, NormalRule, Preset, ProbeFingers,
+    ProbeOrder, Probes, Regrasp, RegraspTarget, Safety, SearchMode, SlipJudging, SlipReference,
+    Stage1, Stage1Mode, Stage2, TorqueWeight,
 };
 pub use params_file::{
     params_file_json, parse_params, read_params, PARAMS_GROUPS, PARAMS_KIND, PARAMS_VERSION,
@@ -42,5 +42,5 @@ pub use probe::probe_direction;
 pub use procedure::{explore, explore_into, Exploration, Progress};
 pub use trace::{
     anchors_moved, coulomb_consistent, is_reference, reading_slips, refined_slip, slip_at,
-    slip_relative, stage1_outcome, JudgeParams, Trace,
+    slip_normal, slip_relative, stage1_outcome, JudgeParams, Slip, Trace,
 };

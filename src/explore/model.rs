@@ -158,10 +158,18 @@ pub struct ModelParams {
     /// How `alpha_mu` was made: `"commanded-min"` (the paper; the default when absent) or `"sensed-median"`.
     #[serde(default = "commanded_min")]
     pub alpha_rule: String,
+    /// The force of eq. 2 that made the normals: `"commanded"` (the paper; the default when absent) or
+    /// `"sensed"` (the mean sensed force over the slide).
+    #[serde(default = "commanded")]
+    pub normal_rule: String,
 }
 
 fn commanded_min() -> String {
     "commanded-min".into()
+}
+
+fn commanded() -> String {
+    "commanded".into()
 }
 
 /// Time spent (s).
@@ -577,6 +585,11 @@ impl ModelParams {
                 ["commanded-min", "sensed-median"],
             ),
             ("params.mode", &self.mode, ["sequential", "parallel"]),
+            (
+                "params.normal_rule",
+                &self.normal_rule,
+                ["commanded", "sensed"],
+            ),
         ];
         for (field, value, [a, b]) in names {
             if value != a && value != b {

@@ -98,6 +98,21 @@ pub struct SlipJudging {
     pub refine: bool,
     /// Where a finger's cone half-angle `alpha_mu` comes from. Only the model changes, not the trials.
     pub friction_rule: FrictionRule,
+    /// The force of eq. 2, which turns a slip into a normal. The normals direct the later trials, so
+    /// the trials change with it.
+    pub normal_rule: NormalRule,
+}
+
+/// The force that eq. 2 projects off the slip vector to make a finger's normal.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NormalRule {
+    /// The commanded force direction `f_ci` (the paper's eq. 2); model `params.normal_rule` = `commanded`.
+    Commanded,
+    /// The mean sensed force over the slide (hx; see [`slip_normal`](super::trace::slip_normal)): under
+    /// Coulomb friction it lies in the plane of the normal and the slide, whatever was commanded; model
+    /// `params.normal_rule` = `sensed`.
+    Sensed,
 }
 
 /// The reference of the slip test of eq. 5.
@@ -233,6 +248,11 @@ pub struct Stage2 {
     /// outcome in the guarded trial is void, the repeat decides (event fields `repeat_guarded` on the trial
     /// and `repeat` on the repeat).
     pub repeat_guarded: bool,
+    /// The fewest anchors a parallel trial leaves with the rigid anchor reference (1..=3; hx 2, the paper
+    /// and core 1): the non-thumb fingers are searched in groups of at most `n - min_anchors`
+    /// (the stage-2 groups, `src/explore/stage2.rs`). One anchor, the thumb, fits only the
+    /// object's translation.
+    pub min_anchors: usize,
 }
 
 /// The regrasps back to the contacts between trials (position control while pressing along the normals).
@@ -358,6 +378,7 @@ impl Default for ExploreParams {
                 coulomb_check: true,
                 refine: true,
                 friction_rule: FrictionRule::Sensed,
+                normal_rule: NormalRule::Sensed,
             },
             stage1: Stage1 {
                 hold_s: 3.0,
@@ -365,7 +386,7 @@ impl Default for ExploreParams {
                 after_slip_s: Some(0.75),
             },
             probes: Probes {
-                fingers: ProbeFingers::Fingers,
+                fingers: ProbeFingers::FingersAndThumb,
                 order: ProbeOrder::ConeFirst {
                     margin: 4f64.to_radians(),
                 },
@@ -379,6 +400,7 @@ impl Default for ExploreParams {
                 search_steps: 5,
                 motion_limit: Some(1.5e-3),
                 repeat_guarded: false,
+                min_anchors: 2,
             },
             regrasp: Regrasp {
                 target: RegraspTarget::InitialRelativeToThumb,
@@ -429,6 +451,9 @@ impl ExploreParams {
         p.stage1.after_slip_s = None;
         p.stage2.motion_limit = None;
         p.slip.friction_rule = FrictionRule::Commanded;
+        p.slip.normal_rule = NormalRule::Commanded;
+        p.probes.fingers = ProbeFingers::Fingers;
+        p.stage2.min_anchors = 1;
         p
     }
 
@@ -438,6 +463,7 @@ impl ExploreParams {
             slip_threshold: self.slip.threshold,
             settle_s: self.slip.settle_s,
             sensed_friction: self.slip.friction_rule == FrictionRule::Sensed,
+            sensed_normal: self.slip.normal_rule == NormalRule::Sensed,
         }
     }
 
@@ -541,6 +567,14 @@ impl ExploreParams {
                 "stage2.search_steps",
                 "1..=30",
                 self.stage2.search_steps,
+            ));
+        }
+        if self.stage2.min_anchors == 0 || self.stage2.min_anchors > 3 {
+            return Err(Error::invalid_found(
+                src,
+                "stage2.min_anchors",
+                "1..=3",
+                self.stage2.min_anchors,
             ));
         }
         let tilt_max = self.probes.tilt_max;

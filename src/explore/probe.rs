@@ -95,7 +95,7 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                     &safe,
                 )?;
                 index += 1;
-                let got = stage1_outcome(&d, s[j]);
+                let got = self.slip_normal(j, &d, s[j]);
                 if let Some((_, nrm)) = got {
                     fd.normals[j] = nrm;
                     self.normals[j] = Some(nrm);

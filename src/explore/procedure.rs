@@ -5,7 +5,9 @@
 use super::estimate::estimate;
 use super::math;
 use super::model::{ContactModel, GroundTruth};
-use super::params::{ExploreParams, FrictionRule, SlipReference, Stage1Mode, TorqueWeight};
+use super::params::{
+    ExploreParams, FrictionRule, NormalRule, SlipReference, Stage1Mode, TorqueWeight,
+};
 use super::trace::*;
 use crate::error::{Error, Result};
 use crate::hand::{Command, Hand, HandSensors, Observation};
@@ -50,8 +52,9 @@ pub(super) struct Explorer<'a, H: Hand + ?Sized> {
     pub(super) repeat: bool,
     /// The last trial was ended by the motion guard.
     pub(super) guarded: bool,
-    /// A finger that lost touch (beyond `safety.touch_grace_s`) and awaits recovery ([`Self::recover`]).
-    pub(super) lost: Option<usize>,
+    /// The fingers that lost touch (beyond `safety.touch_grace_s`) and await recovery, in the order they
+    /// lost it ([`Self::recover`]).
+    pub(super) lost: Vec<usize>,
     /// The finger being recovered: its lack of touch is not a stop while it re-approaches.
     pub(super) recovering: Option<usize>,
 }
@@ -120,7 +123,7 @@ pub fn explore_into<H: Hand + ?Sized>(
         normals: vec![None; n],
         repeat: false,
         guarded: false,
-        lost: None,
+        lost: vec![],
         recovering: None,
         sample,
         obs,
@@ -143,6 +146,7 @@ pub fn explore_into<H: Hand + ?Sized>(
             slip_threshold: Some(params.slip.threshold),
             settle_s: Some(params.slip.settle_s),
             sensed_friction: Some(params.slip.friction_rule == FrictionRule::Sensed),
+            sensed_normal: Some(params.slip.normal_rule == NormalRule::Sensed),
             stage1_rounds: Some(params.stage1.mode == Stage1Mode::Rounds),
             rigid_reference: Some(params.slip.reference == SlipReference::Anchors),
             probe: Some(params.probes.fingers.any()),
@@ -340,17 +344,15 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                 self.lost_since[i] = None;
             } else {
                 let since = *self.lost_since[i].get_or_insert(t);
-                if self.recovering == Some(i) || self.lost == Some(i) {
+                if self.recovering == Some(i) || self.lost.contains(&i) {
                     continue;
                 }
                 if t - since >= self.p.safety.touch_grace_s {
                     // with recovery, the phase under way ends and the finger re-approaches
-                    // (`recover`); one finger at a time
-                    if self.p.safety.recover_timeout_s.is_some()
-                        && self.recovering.is_none()
-                        && self.lost.is_none()
-                    {
-                        self.lost = Some(i);
+                    // (`recover`), one finger after the other; a finger that loses touch while another
+                    // re-approaches waits for its turn
+                    if self.p.safety.recover_timeout_s.is_some() {
+                        self.lost.push(i);
                         continue;
                     }
                     return Err(Error::failed(format!(
@@ -372,6 +374,23 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
             )));
         }
         Ok(())
+    }
+
+    /// The outcome of finger `i`'s slip `slip` under the command `commanded`: `(slip vector, normal of
+    /// eq. 2)` by `slip.normal_rule` ([`slip_normal`]), from the trace as [`estimate`] reads it.
+    pub(super) fn slip_normal(
+        &self,
+        i: usize,
+        commanded: &Vector3<f64>,
+        slip: Option<Slip>,
+    ) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        slip_normal(
+            &self.trace.tips,
+            i,
+            commanded,
+            slip,
+            self.p.slip.normal_rule == NormalRule::Sensed,
+        )
     }
 
     /// True when `dir` is finger `i`'s normal estimate (it presses along it).

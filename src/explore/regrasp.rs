@@ -88,7 +88,7 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                 .map(|i| (self.obs.tips[i] - goals[i]).norm())
                 .fold(0.0, f64::max);
             let done = err <= self.p.regrasp.tolerance;
-            let lost = self.lost.is_some();
+            let lost = !self.lost.is_empty();
             if done || lost || self.obs.t - t0 >= self.p.regrasp.timeout_s {
                 self.event(
                     stage,
@@ -122,9 +122,15 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
     /// Ends when the finger touches again; if it does not within `safety.recover_timeout_s`, the exploration
     /// stops. Events: `regrasp_start` / `regrasp_end` with the finger and `recover: true`.
     pub(super) fn recover(&mut self, stage: Stage, dirs: &[Vector3<f64>]) -> Result<()> {
-        let Some(i) = self.lost.take() else {
-            return Ok(());
-        };
+        while !self.lost.is_empty() {
+            let i = self.lost.remove(0);
+            self.recover_finger(stage, dirs, i)?;
+        }
+        Ok(())
+    }
+
+    /// [`Self::recover`] of finger `i`.
+    fn recover_finger(&mut self, stage: Stage, dirs: &[Vector3<f64>], i: usize) -> Result<()> {
         let Some(timeout) = self.p.safety.recover_timeout_s else {
             return Ok(());
         };

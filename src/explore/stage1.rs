@@ -63,7 +63,7 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
             held += self.obs.t - t0;
             let mut new = vec![];
             for &i in &pending {
-                if let Some((_, nrm)) = stage1_outcome(&f_c[i], s1[i]) {
+                if let Some((_, nrm)) = self.slip_normal(i, &f_c[i], s1[i]) {
                     normals[i] = nrm;
                     self.normals[i] = Some(nrm);
                     slip1[i] = true;

@@ -34,7 +34,11 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
     }
 
     /// The stage-2 groups: one finger each (sequential); in parallel, the non-thumb fingers together and the
-    /// thumb (if it was probed) alone.
+    /// thumb (if it was probed) alone. With the rigid anchor reference, a parallel group leaves at least
+    /// `stage2.min_anchors` anchors out of it (hx: 2, groups of at most `n - 2` fingers, in finger order): one anchor (the thumb) fits only the
+    /// object's translation, and a rotation of the object under the searched fingers' tilted forces moves
+    /// the far fingers 1-2 mm relative to it, a false slip at an angle well inside the cone (a friction
+    /// estimate far below the truth); two anchors fit the rotation too ([`math::rigid_residual`]).
     pub(super) fn groups(&self, searched: &[usize]) -> Vec<Vec<usize>> {
         match self.p.stage2.mode {
             SearchMode::Sequential => searched.iter().map(|&i| vec![i]).collect(),
@@ -44,10 +48,12 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                     .copied()
                     .filter(|&i| i != self.thumb)
                     .collect();
-                let mut g = vec![];
-                if !rest.is_empty() {
-                    g.push(rest);
-                }
+                let size = if self.p.slip.reference == SlipReference::Anchors {
+                    self.n.saturating_sub(self.p.stage2.min_anchors).max(1)
+                } else {
+                    rest.len().max(1)
+                };
+                let mut g: Vec<Vec<usize>> = rest.chunks(size).map(|c| c.to_vec()).collect();
                 if searched.contains(&self.thumb) {
                     g.push(vec![self.thumb]);
                 }

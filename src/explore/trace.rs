@@ -33,6 +33,8 @@ pub struct JudgeParams {
     /// A finger's cone angle from the sensed force of its slipping stage-2 trials ([`sensed_slip_angle`]),
     /// instead of the smallest commanded angle that slipped (the paper).
     pub sensed_friction: bool,
+    /// Eq. 2 with the mean sensed force over the slide ([`slip_normal`]) instead of the commanded direction.
+    pub sensed_normal: bool,
 }
 
 /// Sensed-force window before a slip detection (s) of [`sensed_slip_angle`].
@@ -55,14 +57,7 @@ pub fn sensed_slip_angle(
     t_slip: f64,
     normal: &Vector3<f64>,
 ) -> Option<f64> {
-    let t0 = t_from.max(t_slip - SENSED_WINDOW_S);
-    let (sum, count) = tips
-        .iter()
-        .filter(|s| s.t >= t0 && s.t <= t_slip && s.touch[i])
-        .fold((Vector3::zeros(), 0usize), |(a, c), s| {
-            (a + v3(&s.force[i]), c + 1)
-        });
-    (count > 0 && sum.norm() > 0.0).then(|| math::angle_between(&sum, normal))
+    sensed_force_sum(tips, i, t_from, t_slip).map(|f| math::angle_between(&f, normal))
 }
 
 pub(crate) fn pt(a: &[f64; 3]) -> Point3<f64> {
@@ -269,6 +264,18 @@ pub fn anchors_moved(
     })
 }
 
+/// A finger's slip in a trial: its slip vector (m, palm frame), the time of the reading that passed the
+/// threshold and the time of the trial's reference reading (s).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Slip {
+    /// The slip vector (refined over the slide with `slip.refine`).
+    pub d: Vector3<f64>,
+    /// When the slip was detected.
+    pub t: f64,
+    /// The trial's reference reading.
+    pub t_ref: f64,
+}
+
 /// Stage-1 outcome of one finger: `Some((slip vector, normal of eq. 2))` if it slipped and the slip tells
 /// a normal apart (a slip parallel to the force does not: the finger is then treated as not slipping).
 pub fn stage1_outcome(
@@ -277,6 +284,53 @@ pub fn stage1_outcome(
 ) -> Option<(Vector3<f64>, Vector3<f64>)> {
     let s = slip?;
     math::normal_from_slip(f_c, &s).map(|n| (s, n))
+}
+
+/// The sum of the sensed forces of finger `i` over the touching readings in
+/// `[max(t_from, t_slip - SENSED_WINDOW_S), t_slip]` (the direction of their mean); `None` without such a
+/// reading or if it is zero.
+pub fn sensed_force_sum(
+    tips: &[Fingertips],
+    i: usize,
+    t_from: f64,
+    t_slip: f64,
+) -> Option<Vector3<f64>> {
+    let t0 = t_from.max(t_slip - SENSED_WINDOW_S);
+    let (sum, count) = tips
+        .iter()
+        .filter(|s| s.t >= t0 && s.t <= t_slip && s.touch.get(i).copied().unwrap_or(false))
+        .fold((Vector3::zeros(), 0usize), |(a, c), s| {
+            (a + v3(&s.force[i]), c + 1)
+        });
+    (count > 0 && sum.norm() > 0.0).then_some(sum)
+}
+
+/// The outcome of a slip, `(slip vector, normal)`, by eq. 2 with the commanded direction `commanded` (the
+/// paper) or, with `sensed`, with the mean sensed force over the slide ([`sensed_force_sum`]).
+///
+/// The paper's form takes the commanded force `f_ci`; it is exact only if the finger slides along the
+/// tangential part of its command. A finger that is not a pure force source (impedance, balancing, joint
+/// damping) slides up to tens of degrees off it, and eq. 2 turns a slide `phi` off the command into a normal
+/// error of about `atan(tan(theta) sin(phi))`, `theta` the command's angle to the normal: a probe tilted
+/// 60 deg makes that error 1.7 times `sin(phi)`. The sliding contact's own force is the physically right
+/// input: under Coulomb friction it lies in the plane of the normal and the slide (kinetic friction opposes
+/// the slide), so `f - (f . s) s` is the normal whatever the command, with an error of about
+/// `atan(tan(alpha_mu) sin(phi))` only, `alpha_mu` the cone's half-angle. Falls back to the commanded
+/// direction without a touching reading in the window.
+pub fn slip_normal(
+    tips: &[Fingertips],
+    i: usize,
+    commanded: &Vector3<f64>,
+    slip: Option<Slip>,
+    sensed: bool,
+) -> Option<(Vector3<f64>, Vector3<f64>)> {
+    let s = slip?;
+    let force = if sensed {
+        sensed_force_sum(tips, i, s.t_ref, s.t).unwrap_or(*commanded)
+    } else {
+        *commanded
+    };
+    math::normal_from_slip(&force, &s.d).map(|n| (s.d, n))
 }
 
 /// What the start event carries.
@@ -296,6 +350,10 @@ pub(crate) struct StartData {
     /// Cone angles from the sensed force at slips (absent in older logs: false, the commanded angle).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sensed_friction: Option<bool>,
+    /// Normals (eq. 2) from the sensed force over the slide (absent in older logs: false, the commanded
+    /// direction).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensed_normal: Option<bool>,
     /// Extensions used online (informative; the trial events carry what re-estimation needs).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stage1_rounds: Option<bool>,

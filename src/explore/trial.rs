@@ -12,7 +12,7 @@ use serde_json::json;
 impl<H: Hand + ?Sized> Explorer<'_, H> {
     /// One force trial: `dirs` for every finger, balanced; the `searched` fingers are judged for slip and
     /// a slipping one is switched to `safe(i, slip)`. Ends when every searched finger slipped or after
-    /// `hold` s. Returns the slip vector of each finger (None: no slip).
+    /// `hold` s. Returns the slip of each finger (None: no slip).
     #[allow(clippy::too_many_arguments)]
     pub(super) fn trial(
         &mut self,
@@ -24,7 +24,7 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
         hold: f64,
         end_on_first: bool,
         safe: &dyn Fn(usize, &Vector3<f64>) -> Vector3<f64>,
-    ) -> Result<Vec<Option<Vector3<f64>>>> {
+    ) -> Result<Vec<Option<Slip>>> {
         let t_start = self.obs.t;
         // the holding confirmation in stage 1 only: there a false slip gives a wrong normal; in stage 2 it
         // would delay true slips (the finger slides further before it is switched to its normal)
@@ -111,7 +111,7 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                 (Some(r), Some(lim)) => anchors_moved(r, &self.sample, anchors, lim),
                 _ => false,
             };
-            let lost = self.lost.is_some();
+            let lost = !self.lost.is_empty();
             if (all && !searched.is_empty())
                 || (end_on_first && any)
                 || moved
@@ -154,7 +154,16 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                     }
                 }
                 self.recover(stage, &dirs)?;
-                return Ok(slips);
+                let t_ref = reference.as_ref().map_or(t_start, |r| r.t);
+                return Ok((0..self.n)
+                    .map(|i| {
+                        slips[i].map(|d| Slip {
+                            d,
+                            t: when[i],
+                            t_ref,
+                        })
+                    })
+                    .collect());
             }
             let cmd = Command {
                 tip_forces: Some(forces.clone()),

@@ -21,6 +21,13 @@ use nalgebra::{
 };
 use rapier3d::prelude::*;
 
+/// The pre-grasp's closing force (N) along each finger's approach direction once it touches, and the least
+/// force of the settling ramp.
+const PREGRASP_CLOSE_FORCE: f64 = 0.3;
+
+/// How many times the pre-grasp closes again the fingers that its settling left out of touch.
+pub const PREGRASP_RECLOSE_ROUNDS: usize = 2;
+
 /// How far above the pre-grasp pose the articulated hand starts at least (m): it preshapes there, then descends.
 const PRESHAPE_RAISE: f64 = 0.05;
 /// Clearance kept between the articulated hand and the object's top while it preshapes (m).
@@ -367,8 +374,9 @@ impl SimHand {
 
     /// Pre-grasp: from the open pose (tips 8 mm outside the grasp points, along the direction from the
     /// grasp-point centre) closes each finger toward that centre until it touches, then holds every finger
-    /// with [`SimConfig::hold_force`] toward the centre of the tips (position targets at the contacts).
-    /// Fails if a finger has not touched after 1.5 s.
+    /// with [`SimConfig::hold_force`] toward the centre of the tips (position targets at the contacts). A finger
+    /// that the settling leaves out of touch closes again from where it is (up to
+    /// [`PREGRASP_RECLOSE_ROUNDS`] times). Fails if a finger has not touched after 1.5 s of closing.
     pub fn pregrasp(&mut self) -> Result<()> {
         self.pregrasp_with(|_| Ok(()))
     }
@@ -401,13 +409,48 @@ impl SimHand {
         let centre = mid_range(&start);
         let dirs: Vec<Vector3<f64>> = start.iter().map(|p| (centre - p).normalize()).collect();
         let mut touched: Vec<Option<Point3<f64>>> = vec![None; nf];
+        self.close_until_touch(&start, &dirs, &mut touched, &mut each_step)?;
+        self.settle_grasp(&touched, &mut each_step)?;
+        // a finger the settling left out of touch (the object shifted under the others) closes again
+        // from where it is, and the grasp settles again
+        for _ in 0..PREGRASP_RECLOSE_ROUNDS {
+            if self.obs.touch.iter().all(|&t| t) {
+                break;
+            }
+            let here = self.true_tip_centres();
+            for k in 0..nf {
+                touched[k] = if self.obs.touch[k] {
+                    Some(here[k])
+                } else {
+                    None
+                };
+            }
+            self.close_until_touch(&here, &dirs, &mut touched, &mut each_step)?;
+            self.settle_grasp(&touched, &mut each_step)?;
+        }
+        Ok(())
+    }
+
+    /// The pre-grasp's closing: every finger not `touched` yet moves from `start` along `dirs` (at
+    /// 3 cm/s, at most 3 cm) until it touches, and is then held at its touch point pressing 0.3 N along its
+    /// direction. Fails if a finger has not touched after 1.5 s.
+    fn close_until_touch<F>(
+        &mut self,
+        start: &[Point3<f64>],
+        dirs: &[Vector3<f64>],
+        touched: &mut [Option<Point3<f64>>],
+        each_step: &mut F,
+    ) -> Result<()>
+    where
+        F: FnMut(&SimHand) -> Result<()>,
+    {
+        let nf = self.model.fingers.len();
         let speed = 0.03;
-        let close_force = 0.3;
         let t0 = self.obs.t;
         loop {
             let t = self.obs.t - t0;
             if touched.iter().all(|x| x.is_some()) {
-                break;
+                return Ok(());
             }
             if t > 1.5 {
                 let missing: Vec<&str> = (0..nf)
@@ -429,7 +472,7 @@ impl SimHand {
                 match touched[k] {
                     Some(p) => {
                         targets.push(p);
-                        forces.push(dirs[k] * close_force);
+                        forces.push(dirs[k] * PREGRASP_CLOSE_FORCE);
                     }
                     None => {
                         targets.push(start[k] + dirs[k] * (speed * t).min(0.03));
@@ -446,7 +489,14 @@ impl SimHand {
             self.advance()?;
             each_step(self)?;
         }
-        // settle and ramp the grasp force up
+    }
+
+    /// The pre-grasp's settling: 0.1 s ramping every finger's force toward the centre of the tips up to
+    /// [`SimConfig::hold_force`], position targets at the `touched` points.
+    fn settle_grasp<F>(&mut self, touched: &[Option<Point3<f64>>], each_step: &mut F) -> Result<()>
+    where
+        F: FnMut(&SimHand) -> Result<()>,
+    {
         let ramp = 100;
         for i in 0..=ramp {
             let tips = self.true_tip_centres();
@@ -454,7 +504,7 @@ impl SimHand {
             let f = self.cfg.hold_force * i as f64 / ramp as f64;
             let forces = tips
                 .iter()
-                .map(|p| (c - p).normalize() * f.max(close_force))
+                .map(|p| (c - p).normalize() * f.max(PREGRASP_CLOSE_FORCE))
                 .collect();
             let targets = touched
                 .iter()
