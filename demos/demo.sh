@@ -30,4 +30,4 @@ done
 echo "== inspect one run log"
 $HX inspect "$OUT/runs/$OBJ-task2-baseline-1.mcap"
 echo "== evaluate"
-$HX evaluate "$OUT"/runs/*.mcap --out "$OUT/results"
+$HX evaluate "$OUT"/runs/*.mcap -o "$OUT/results"

@@ -6,7 +6,7 @@
 # Usage: experiment.sh PATH/TO/hx [OUT] [SHARD]
 #   SHARD i/n runs only the jobs k with k mod n = i (k = 0..29), e.g. from a Slurm array
 #   (SHARD=$SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT) or GNU parallel; evaluate afterwards with
-#   `hx evaluate OUT/runs/*.mcap --out OUT/results` (run without SHARD, the script does it itself).
+#   `hx evaluate OUT/runs/*.mcap -o OUT/results` (run without SHARD, the script does it itself).
 #   REPS (default 10) and JOBS (default: nproc) override the repetitions and parallel jobs; FIDELITY
 #   (articulated or fingertips; default: hx's, the articulated hand) the simulated hand of the explorations
 #   and runs (the demonstrations are recorded with `hx record`'s default).
@@ -60,5 +60,5 @@ for obj in obj1 obj2 obj3; do
 done > "$OUT/jobs-$i-of-$n.txt"
 HX_EXPERIMENT_JOB=1 xargs -P "$JOBS" -L 1 sh "$0" "$HX" "$OUT" "$SHARD" < "$OUT/jobs-$i-of-$n.txt"
 if [ "$n" = 1 ]; then
-  $HX evaluate "$OUT"/runs/*.mcap --out "$OUT/results"
+  $HX evaluate "$OUT"/runs/*.mcap -o "$OUT/results"
 fi

@@ -10,6 +10,7 @@ pub mod frame;
 pub mod grasp;
 pub mod hand;
 pub mod inspect;
+pub mod kind;
 pub mod log;
 pub mod output;
 pub mod sim;

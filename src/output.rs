@@ -156,6 +156,15 @@ pub fn read_input(path: &Path, kind: InputKind) -> Result<Vec<u8>> {
             }
         }
         if &head[..got] != b"\x89MCAP0\r\n" {
+            let other = read_input(path, InputKind::Json)
+                .ok()
+                .and_then(|b| crate::kind::identify_bytes(&b));
+            if let Some(k) = other.filter(|k| *k != crate::kind::FileKind::Log) {
+                return Err(Error::mcap(
+                    path,
+                    format!("this is {}, not an MCAP log", k.described()),
+                ));
+            }
             return Err(Error::mcap(
                 path,
                 "not a readable MCAP file (truncated or corrupted?): at byte 0: no MCAP magic at the start",
@@ -180,7 +189,29 @@ pub fn read_file(path: &Path) -> Result<Vec<u8>> {
 /// Reads and parses a JSON file (at most [`InputKind::Json`]'s cap), naming the file (and serde's
 /// line/column) on error.
 pub fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
+    read_json_inner(path, None)
+}
+
+/// [`read_json`] of a file expected to be of `kind`: a file of another hx kind is named as such ("this is
+/// a contact model, not a DMP model") instead of by its first mismatching field.
+pub fn read_json_of<T: serde::de::DeserializeOwned>(
+    path: &Path,
+    kind: crate::kind::FileKind,
+) -> Result<T> {
+    read_json_inner(path, Some(kind))
+}
+
+fn read_json_inner<T: serde::de::DeserializeOwned>(
+    path: &Path,
+    expected: Option<crate::kind::FileKind>,
+) -> Result<T> {
     let bytes = read_input(path, InputKind::Json)?;
+    if let Some(message) = expected.and_then(|k| crate::kind::mismatch(&bytes, k)) {
+        return Err(Error::Json {
+            path: path.to_path_buf(),
+            message,
+        });
+    }
     serde_json::from_slice(&bytes).map_err(|e| Error::Json {
         path: path.to_path_buf(),
         message: crate::error::escape(&e.to_string()),

@@ -396,7 +396,8 @@ fn outputs_are_written_and_deterministic() {
     let d2 = tempfile::tempdir().unwrap();
     let w = hx::eval::write_outputs(&ev, d1.path(), &Default::default()).unwrap();
     hx::eval::write_outputs(&ev, d2.path(), &Default::default()).unwrap();
-    assert_eq!(w.len(), 5);
+    assert_eq!(w.written.len(), 5);
+    assert!(w.not_drawn.is_empty(), "{:?}", w.not_drawn);
     for name in [
         "table1.md",
         "table1.csv",
@@ -622,4 +623,117 @@ fn cli_with_no_valid_input_or_no_successful_run_writes_nothing_and_fails() {
         "{stderr}"
     );
     assert!(!out.exists());
+}
+
+// ---- figures fit for a column ----
+
+/// The SVG's physical width (inches) and viewBox width (user units) of its root element.
+fn svg_size(svg: &str) -> (f64, f64) {
+    let root = &svg[..svg.find('>').unwrap()];
+    let attr = |name: &str| {
+        let at = root.find(&format!(" {name}=\"")).unwrap() + name.len() + 3;
+        root[at..at + root[at..].find('"').unwrap()].to_string()
+    };
+    let width = attr("width");
+    let inches: f64 = width.strip_suffix("in").unwrap().parse().unwrap();
+    let view: Vec<f64> = attr("viewBox")
+        .split(' ')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    (inches, view[2])
+}
+
+/// Every `font-size="N"` in the SVG, in points at its physical width.
+fn font_sizes_pt(svg: &str) -> Vec<f64> {
+    let (inches, units) = svg_size(svg);
+    let pt_per_unit = inches * 72.0 / units;
+    svg.split("font-size=\"")
+        .skip(1)
+        .map(|s| s[..s.find('"').unwrap()].parse::<f64>().unwrap() * pt_per_unit)
+        .collect()
+}
+
+/// Black 2-unit strokes: Fig. 7's error bars (axes and grid are thinner or grey).
+fn error_bar_strokes(svg: &str) -> usize {
+    svg.matches("stroke=\"#000000\" stroke-width=\"2\"").count()
+}
+
+#[test]
+fn figures_are_one_column_wide_with_text_of_at_least_7_pt_and_subscripts() {
+    let ev = small_experiment();
+    for (name, svg) in [
+        ("fig7", hx::eval::figures::fig7_svg(&ev).unwrap()),
+        (
+            "fig8",
+            hx::eval::figures::fig8_svg(&ev, "obj1", "task2").unwrap(),
+        ),
+    ] {
+        let (inches, units) = svg_size(&svg);
+        assert_eq!(inches, 3.5, "{name}");
+        assert_eq!(units, hx::eval::figures::FIG_WIDTH as f64, "{name}");
+        let sizes = font_sizes_pt(&svg);
+        assert!(sizes.len() > 10, "{name}: {} font sizes", sizes.len());
+        let smallest = sizes.iter().copied().fold(f64::INFINITY, f64::min);
+        assert!(smallest >= 7.0, "{name}: text of {smallest} pt");
+    }
+    let fig7 = hx::eval::figures::fig7_svg(&ev).unwrap();
+    for sub in ["pos", "rot"] {
+        assert!(
+            fig7.contains(&format!(
+                "e<tspan dy=\"4\" font-size=\"14\">{sub}</tspan><tspan dy=\"-4\"> ["
+            )),
+            "e_{sub} with a subscript and its unit"
+        );
+    }
+    assert!(fig7.contains("[cm]") && fig7.contains("[deg]") && fig7.contains("[%]"));
+    assert!(!fig7.contains("e_pos") && !fig7.contains("e_rot"));
+    // four runs per group: error bars and Fig. 8's std bands are drawn
+    assert!(error_bar_strokes(&fig7) > 0);
+    assert!(hx::eval::figures::fig8_svg(&ev, "obj1", "task2")
+        .unwrap()
+        .contains("<polygon"));
+}
+
+#[test]
+fn one_run_per_group_draws_no_error_bars_and_no_bands() {
+    let runs = vec![
+        record(&good_exploration(0)),
+        record(&synthetic("baseline", 0, 2.0, 8.0, 0.002, &[], 2.0)),
+    ];
+    let ev = build_evaluation(runs, Vec::new(), 0.5);
+    let fig7 = hx::eval::figures::fig7_svg(&ev).unwrap();
+    assert!(fig7.contains("<rect"), "the bars are drawn");
+    assert_eq!(error_bar_strokes(&fig7), 0, "no error bar at n = 1");
+    let fig8 = hx::eval::figures::fig8_svg(&ev, "obj1", "task2").unwrap();
+    assert!(
+        fig8.contains("(n=1)") && !fig8.contains("<polygon"),
+        "no band at n = 1"
+    );
+}
+
+#[test]
+fn empty_figures_are_not_written_and_say_why() {
+    let mut a = synthetic("baseline", 1, 1.0, 5.0, 0.0, &[], 2.0);
+    a.label.failed = true;
+    let ev = build_evaluation(vec![record(&a)], Vec::new(), 0.5);
+    let dir = tempfile::tempdir().unwrap();
+    let out = hx::eval::write_outputs(&ev, dir.path(), &Default::default()).unwrap();
+    assert!(!dir.path().join("fig7.svg").exists());
+    assert!(!dir.path().join("fig8.svg").exists());
+    assert_eq!(out.not_drawn.len(), 2, "{:?}", out.not_drawn);
+    assert!(out.not_drawn[0].starts_with("fig7.svg not drawn: "));
+    assert!(out.not_drawn[1].contains("fig8.svg not drawn: no successful run of obj1 / task2"));
+    // a requested case without runs is not drawn either
+    let ev = small_experiment();
+    let fig8 = hx::eval::Fig8Case {
+        object: Some("obj9".into()),
+        task: Some("task2".into()),
+    };
+    let out = hx::eval::write_outputs(&ev, dir.path(), &fig8).unwrap();
+    assert!(dir.path().join("fig7.svg").exists() && !dir.path().join("fig8.svg").exists());
+    assert!(
+        out.not_drawn[0].contains("obj9 / task2"),
+        "{:?}",
+        out.not_drawn
+    );
 }

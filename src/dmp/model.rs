@@ -344,7 +344,7 @@ impl ModelFile {
 
     /// Reads and validates a model file.
     pub fn read(path: &Path) -> Result<(ModelFile, PoseDmp, Demo)> {
-        let m: ModelFile = crate::output::read_json(path)?;
+        let m: ModelFile = crate::output::read_json_of(path, crate::kind::FileKind::DmpModel)?;
         let (dmp, demo) = m.to_dmp(&path.display().to_string())?;
         Ok((m, dmp, demo))
     }
@@ -451,7 +451,8 @@ impl TrajectoryFile {
     /// Reads and validates a trajectory file as a [`Demo`].
     pub fn read(path: &Path) -> Result<Demo> {
         let src = path.display().to_string();
-        let f: TrajectoryFile = crate::output::read_json(path)?;
+        let f: TrajectoryFile =
+            crate::output::read_json_of(path, crate::kind::FileKind::Trajectory)?;
         if f.version != TRAJECTORY_VERSION {
             return Err(Error::invalid_found(&src, "version", "1", f.version));
         }

@@ -69,7 +69,7 @@ pub const EMBEDDED: [&str; 2] = ["task1", "task2"];
 impl Task {
     /// Loads a task file.
     pub fn load(path: &Path) -> Result<Task> {
-        let f: TaskFile = crate::output::read_json(path)?;
+        let f: TaskFile = crate::output::read_json_of(path, crate::kind::FileKind::Task)?;
         Task::from_file(f, &path.display().to_string())
     }
 
@@ -96,7 +96,16 @@ impl Task {
         if EMBEDDED.contains(&name) || spec.starts_with("task:") {
             Task::embedded(name)
         } else {
-            Task::load(Path::new(spec))
+            let path = Path::new(spec);
+            if !path.exists() {
+                return Err(Error::invalid_found(
+                    "--task",
+                    "task",
+                    format!("one of {} or an existing task file", EMBEDDED.join(", ")),
+                    spec,
+                ));
+            }
+            Task::load(path)
         }
     }
 

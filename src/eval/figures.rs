@@ -1,6 +1,10 @@
 //! SVG figures like the paper's Fig. 7 (bars with std and significance asterisks) and Fig. 8 (orientation
 //! tracking, mean +- std over repetitions vs the reference). Drawn with plotters' SVG backend; text is
 //! emitted as SVG `<text>` elements (plotters' built-in naive font metrics, no system fonts needed).
+//!
+//! Both figures are sized for one column of a two-column paper: `width="3.5in"` with a viewBox
+//! [`FIG_WIDTH`] units wide, so one unit is 0.5 pt and the smallest text, [`MIN_FONT`] units, is 7 pt at
+//! that width. Metric names carry a real subscript (`e<tspan dy="4" font-size="14">pos</tspan>`).
 
 use super::metrics::sample_previous;
 use super::stats::summarize;
@@ -19,19 +23,96 @@ fn color(method: &str) -> RGBColor {
     }
 }
 
+/// Width of both figures' viewBox (user units); the SVG's width is 3.5 in, so a unit is 0.5 pt.
+pub const FIG_WIDTH: u32 = 504;
+/// Height of both figures' viewBox (user units): 4.25 in at 3.5 in width.
+pub const FIG_HEIGHT: u32 = 612;
+/// Physical width of both figures (inches).
+pub const FIG_WIDTH_IN: f64 = 3.5;
+/// Smallest font size in the figures (user units): 7 pt at [`FIG_WIDTH_IN`].
+pub const MIN_FONT: u32 = 14;
+/// Font of the axis descriptions and the title (user units, 8 pt).
+const LABEL_FONT: u32 = 16;
+/// How far a subscript sits below the baseline (user units).
+const SUB_SHIFT: u32 = 4;
+/// Font of Fig. 7's significance asterisks (user units).
+const STAR_FONT: u32 = 24;
+
+/// The smallest whole plotters font size that plotters' SVG backend writes as at least `font-size="units"`
+/// (it divides by 1.24, and its chart labels take whole sizes): 14 -> 18 (14.5), 16 -> 20 (16.1).
+fn font(units: u32) -> f64 {
+    (f64::from(units) * 1.24).ceil()
+}
+
+/// Sets the SVG's physical size (3.5 in wide, the viewBox kept) and writes the metric names with a real
+/// subscript: `e_pos` as `e` + `pos` shifted below the baseline (`<tspan dy>`, which every SVG renderer
+/// draws) at [`MIN_FONT`].
+fn finish_svg(svg: String) -> String {
+    let size = format!("width=\"{FIG_WIDTH}\" height=\"{FIG_HEIGHT}\"");
+    let inches = format!(
+        "width=\"{FIG_WIDTH_IN}in\" height=\"{}in\"",
+        FIG_WIDTH_IN * f64::from(FIG_HEIGHT) / f64::from(FIG_WIDTH)
+    );
+    let mut out = svg.replacen(&size, &inches, 1);
+    for name in ["pos", "rot"] {
+        let plain = format!("e_{name}");
+        let mut done = String::with_capacity(out.len());
+        let mut rest = out.as_str();
+        while let Some(at) = rest.find(&plain) {
+            // the subscript, then the rest of the text element shifted back to the baseline
+            let after = &rest[at + plain.len()..];
+            let end = after.find("</text>").unwrap_or(after.len());
+            done.push_str(&rest[..at]);
+            done.push_str(&format!(
+                "e<tspan dy=\"{SUB_SHIFT}\" font-size=\"{MIN_FONT}\">{name}</tspan><tspan dy=\"-{SUB_SHIFT}\">{}</tspan>",
+                &after[..end]
+            ));
+            rest = &after[end..];
+        }
+        done.push_str(rest);
+        out = done;
+    }
+    out
+}
+
+/// Why Fig. 7 would be empty (no successful run of any case has a value), or `None` when it has bars.
+pub fn fig7_empty(ev: &Evaluation) -> Option<String> {
+    let any = cases(&ev.groups).iter().any(|(o, t)| {
+        ["baseline", "exploration"].iter().any(|me| {
+            ev.group(o, t, me)
+                .is_some_and(|g| Metric::ALL.iter().any(|&m| g.summary(m).mean.is_some()))
+        })
+    });
+    (!any).then(|| "fig7.svg not drawn: no successful run to show".to_string())
+}
+
+/// Why Fig. 8 of `object` / `task` would be empty (no successful run of the case with orientation data),
+/// or `None` when it has curves.
+pub fn fig8_empty(ev: &Evaluation, object: &str, task: &str) -> Option<String> {
+    let any = ev.runs.iter().any(|r| {
+        r.label.object == object
+            && r.label.task == task
+            && !r.label.failed
+            && r.orientation.as_ref().is_some_and(|o| !o.t.is_empty())
+    });
+    (!any).then(|| {
+        format!("fig8.svg not drawn: no successful run of {object} / {task} with orientation data")
+    })
+}
+
 fn plot_err<E: std::fmt::Display>(what: &str) -> impl FnOnce(E) -> Error + '_ {
     move |e| Error::failed(format!("drawing {what}: {e}"))
 }
 
 /// Fig. 7: one row per metric (contact loss %, e_rot deg, e_pos cm), per object x task case a baseline and
-/// an exploration bar (mean over successful runs) with a std line; `*` above the pair where p < .05.
+/// an exploration bar (mean over successful runs) with a std line where the group has two runs or more;
+/// `*` above the pair where p < .05. Each case is labelled with its object and, below, its task.
 pub fn fig7_svg(ev: &Evaluation) -> Result<String> {
     let cases = cases(&ev.groups);
     let n = cases.len().max(1);
-    let width = (200 + 130 * n).max(560) as u32;
     let mut buf = String::new();
     {
-        let root = SVGBackend::with_string(&mut buf, (width, 900)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut buf, (FIG_WIDTH, FIG_HEIGHT)).into_drawing_area();
         root.fill(&WHITE).map_err(plot_err("fig7"))?;
         let rows = root.split_evenly((3, 1));
         for (row, (area, m)) in rows.iter().zip(Metric::ALL).enumerate() {
@@ -39,7 +120,8 @@ pub fn fig7_svg(ev: &Evaluation) -> Result<String> {
             let bar = |object: &str, task: &str, method: &str| {
                 ev.group(object, task, method).map(|g| {
                     let s = g.summary(m);
-                    (s.mean.map(|v| v * k), s.std.map(|v| v * k))
+                    let std = if s.n >= 2 { s.std.map(|v| v * k) } else { None };
+                    (s.mean.map(|v| v * k), std)
                 })
             };
             let mut ymax: f64 = 0.0;
@@ -51,39 +133,56 @@ pub fn fig7_svg(ev: &Evaluation) -> Result<String> {
                 }
             }
             // headroom for the asterisks and (first row) the legend
-            let ymax = if ymax > 0.0 { ymax * 1.45 } else { 1.0 };
-            let labels = cases.clone();
+            let headroom = if row == 0 { 2.0 } else { 1.45 };
+            let ymax = if ymax > 0.0 { ymax * headroom } else { 1.0 };
             let mut chart = ChartBuilder::on(area)
-                .margin(12)
-                .caption(m.title(), ("sans-serif", 20))
-                .x_label_area_size(30)
-                .y_label_area_size(60)
+                .margin(6)
+                .x_label_area_size(36)
+                .y_label_area_size(70)
                 .build_cartesian_2d(-0.5f64..(n as f64 - 0.5), 0f64..ymax)
                 .map_err(plot_err("fig7"))?;
             chart
                 .configure_mesh()
                 .disable_x_mesh()
                 .y_max_light_lines(1)
-                .x_labels(n + 1)
-                .x_label_formatter(&move |x: &f64| {
-                    let i = x.round();
-                    if (x - i).abs() > 1e-6 || i < 0.0 || i as usize >= labels.len() {
-                        return String::new();
-                    }
-                    let (o, t) = &labels[i as usize];
-                    format!("{o} / {t}")
+                .x_labels(0)
+                .x_label_style(("sans-serif", font(MIN_FONT)))
+                .y_label_style(("sans-serif", font(MIN_FONT)))
+                .axis_desc_style(("sans-serif", font(LABEL_FONT)))
+                .y_desc(match m {
+                    Metric::ContactLoss => "contact loss [%]".to_string(),
+                    _ => format!("{} [{}]", m.key(), m.human_unit()),
                 })
-                .y_desc(format!("{} [{}]", m.key(), m.human_unit()))
                 .draw()
                 .map_err(plot_err("fig7"))?;
+            // case labels: the object, and below it the task
+            let centre = plotters::style::text_anchor::Pos::new(
+                plotters::style::text_anchor::HPos::Center,
+                plotters::style::text_anchor::VPos::Top,
+            );
+            let style = ("sans-serif", font(MIN_FONT))
+                .into_font()
+                .color(&BLACK)
+                .pos(centre);
+            for (i, (o, t)) in cases.iter().enumerate() {
+                let (px, py) = chart.backend_coord(&(i as f64, 0.0));
+                for (line, text) in [o, t].into_iter().enumerate() {
+                    root.draw(&Text::new(
+                        text.clone(),
+                        (px, py + 4 + line as i32 * (MIN_FONT as i32 + 2)),
+                        style.clone(),
+                    ))
+                    .map_err(plot_err("fig7"))?;
+                }
+            }
             for (mi, me) in ["baseline", "exploration"].into_iter().enumerate() {
                 let off = if mi == 0 { -0.19 } else { 0.19 };
                 let c = color(me);
-                let bars: Vec<(f64, f64, f64)> = cases
+                let bars: Vec<(f64, f64, Option<f64>)> = cases
                     .iter()
                     .enumerate()
                     .filter_map(|(i, (o, t))| match bar(o, t, me) {
-                        Some((Some(mean), std)) => Some((i as f64 + off, mean, std.unwrap_or(0.0))),
+                        Some((Some(mean), std)) => Some((i as f64 + off, mean, std)),
                         _ => None,
                     })
                     .collect();
@@ -96,22 +195,27 @@ pub fn fig7_svg(ev: &Evaluation) -> Result<String> {
                     .legend(move |(x, y)| {
                         Rectangle::new([(x, y - 5), (x + 14, y + 5)], c.filled())
                     });
+                // error bars only where the std exists (n >= 2)
                 chart
-                    .draw_series(bars.iter().flat_map(|&(x, mean, std)| {
-                        let lo = (mean - std).max(0.0);
-                        let hi = mean + std;
-                        [
-                            PathElement::new(vec![(x, lo), (x, hi)], BLACK.stroke_width(2)),
-                            PathElement::new(
-                                vec![(x - 0.06, hi), (x + 0.06, hi)],
-                                BLACK.stroke_width(2),
-                            ),
-                            PathElement::new(
-                                vec![(x - 0.06, lo), (x + 0.06, lo)],
-                                BLACK.stroke_width(2),
-                            ),
-                        ]
-                    }))
+                    .draw_series(
+                        bars.iter()
+                            .filter_map(|&(x, mean, std)| Some((x, mean, std?)))
+                            .flat_map(|(x, mean, std)| {
+                                let lo = (mean - std).max(0.0);
+                                let hi = mean + std;
+                                [
+                                    PathElement::new(vec![(x, lo), (x, hi)], BLACK.stroke_width(2)),
+                                    PathElement::new(
+                                        vec![(x - 0.06, hi), (x + 0.06, hi)],
+                                        BLACK.stroke_width(2),
+                                    ),
+                                    PathElement::new(
+                                        vec![(x - 0.06, lo), (x + 0.06, lo)],
+                                        BLACK.stroke_width(2),
+                                    ),
+                                ]
+                            }),
+                    )
                     .map_err(plot_err("fig7"))?;
             }
             let stars: Vec<(f64, f64)> = cases
@@ -137,12 +241,13 @@ pub fn fig7_svg(ev: &Evaluation) -> Result<String> {
                     Text::new(
                         "*",
                         (x, y),
-                        ("sans-serif", 28).into_font().color(&BLACK).pos(
-                            plotters::style::text_anchor::Pos::new(
+                        ("sans-serif", font(STAR_FONT))
+                            .into_font()
+                            .color(&BLACK)
+                            .pos(plotters::style::text_anchor::Pos::new(
                                 plotters::style::text_anchor::HPos::Center,
                                 plotters::style::text_anchor::VPos::Center,
-                            ),
-                        ),
+                            )),
                     )
                 }))
                 .map_err(plot_err("fig7"))?;
@@ -152,6 +257,7 @@ pub fn fig7_svg(ev: &Evaluation) -> Result<String> {
             chart
                 .configure_series_labels()
                 .position(SeriesLabelPosition::UpperRight)
+                .label_font(("sans-serif", font(MIN_FONT)))
                 .background_style(WHITE.mix(0.8))
                 .border_style(BLACK)
                 .draw()
@@ -159,7 +265,7 @@ pub fn fig7_svg(ev: &Evaluation) -> Result<String> {
         }
         root.present().map_err(plot_err("fig7"))?;
     }
-    Ok(buf)
+    Ok(finish_svg(buf))
 }
 
 /// Mean and std over runs of one orientation component on a time grid.
@@ -253,12 +359,12 @@ pub fn fig8_svg(ev: &Evaluation, object: &str, task: &str) -> Result<String> {
         .collect();
     let mut buf = String::new();
     {
-        let root = SVGBackend::with_string(&mut buf, (900, 900)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut buf, (FIG_WIDTH, FIG_HEIGHT)).into_drawing_area();
         root.fill(&WHITE).map_err(plot_err("fig8"))?;
         let root = root
             .titled(
                 &format!("orientation tracking: {object} / {task}"),
-                ("sans-serif", 22),
+                ("sans-serif", font(LABEL_FONT)),
             )
             .map_err(plot_err("fig8"))?;
         let rows = root.split_evenly((3, 1));
@@ -281,20 +387,26 @@ pub fn fig8_svg(ev: &Evaluation, object: &str, task: &str) -> Result<String> {
             }
             let pad = ((hi - lo) * 0.1).max(0.5);
             let mut chart = ChartBuilder::on(area)
-                .margin(10)
-                .x_label_area_size(30)
-                .y_label_area_size(60)
+                .margin(6)
+                .x_label_area_size(46)
+                .y_label_area_size(70)
                 .build_cartesian_2d(0f64..t_end, (lo - pad)..(hi + pad))
                 .map_err(plot_err("fig8"))?;
             chart
                 .configure_mesh()
                 .max_light_lines(1)
+                .x_labels(6)
+                .y_labels(5)
+                .x_label_style(("sans-serif", font(MIN_FONT)))
+                .y_label_style(("sans-serif", font(MIN_FONT)))
+                .axis_desc_style(("sans-serif", font(LABEL_FONT)))
                 .x_desc("time [s]")
-                .y_desc(format!("rotation about {name} [deg]"))
+                .y_desc(format!("rot. about {name} [deg]"))
                 .draw()
                 .map_err(plot_err("fig8"))?;
             for (me, b) in &bands {
                 let c = color(me);
+                let n_runs = methods.iter().find(|m| m.0 == *me).map_or(0, |m| m.1.len());
                 let mut poly: Vec<(f64, f64)> = grid
                     .iter()
                     .zip(b.mean.iter().zip(&b.std))
@@ -306,19 +418,19 @@ pub fn fig8_svg(ev: &Evaluation, object: &str, task: &str) -> Result<String> {
                         .rev()
                         .map(|(&t, (m, s))| (t, m - s)),
                 );
-                chart
-                    .draw_series([Polygon::new(poly, c.mix(0.2).filled())])
-                    .map_err(plot_err("fig8"))?;
+                // the +- std band only where there is a std (n >= 2)
+                if n_runs >= 2 {
+                    chart
+                        .draw_series([Polygon::new(poly, c.mix(0.2).filled())])
+                        .map_err(plot_err("fig8"))?;
+                }
                 chart
                     .draw_series(LineSeries::new(
                         grid.iter().copied().zip(b.mean.iter().copied()),
                         c.stroke_width(2),
                     ))
                     .map_err(plot_err("fig8"))?
-                    .label(format!(
-                        "{me} (n={})",
-                        methods.iter().find(|m| m.0 == *me).map_or(0, |m| m.1.len())
-                    ))
+                    .label(format!("{me} (n={n_runs})"))
                     .legend(move |(x, y)| {
                         PathElement::new(vec![(x, y), (x + 16, y)], c.stroke_width(2))
                     });
@@ -341,6 +453,7 @@ pub fn fig8_svg(ev: &Evaluation, object: &str, task: &str) -> Result<String> {
             chart
                 .configure_series_labels()
                 .position(SeriesLabelPosition::UpperLeft)
+                .label_font(("sans-serif", font(MIN_FONT)))
                 .background_style(WHITE.mix(0.8))
                 .border_style(BLACK)
                 .draw()
@@ -348,5 +461,5 @@ pub fn fig8_svg(ev: &Evaluation, object: &str, task: &str) -> Result<String> {
         }
         root.present().map_err(plot_err("fig8"))?;
     }
-    Ok(buf)
+    Ok(finish_svg(buf))
 }

@@ -28,10 +28,20 @@ pub struct Fig8Case {
     pub task: Option<String>,
 }
 
-/// Writes `table1.md`, `table1.csv`, `table1.json`, `fig7.svg` and `fig8.svg` (when a case exists) into
-/// `dir`, each atomically; returns the paths written.
-pub fn write_outputs(ev: &Evaluation, dir: &Path, fig8: &Fig8Case) -> Result<Vec<PathBuf>> {
+/// What [`write_outputs`] wrote, and the figures it did not draw with why.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Outputs {
+    /// The files written.
+    pub written: Vec<PathBuf>,
+    /// One line per figure left out because it would be empty (`fig8.svg not drawn: ...`).
+    pub not_drawn: Vec<String>,
+}
+
+/// Writes `table1.md`, `table1.csv`, `table1.json`, `fig7.svg` and `fig8.svg` into `dir`, each atomically;
+/// a figure that would be empty is not written and is named in [`Outputs::not_drawn`].
+pub fn write_outputs(ev: &Evaluation, dir: &Path, fig8: &Fig8Case) -> Result<Outputs> {
     let mut written = Vec::new();
+    let mut not_drawn = Vec::new();
     let mut put = |name: &str, bytes: &[u8]| -> Result<()> {
         let p = dir.join(name);
         write_bytes_atomic(&p, bytes)?;
@@ -40,12 +50,22 @@ pub fn write_outputs(ev: &Evaluation, dir: &Path, fig8: &Fig8Case) -> Result<Vec
     };
     put("table1.md", ev.to_markdown().as_bytes())?;
     put("table1.csv", ev.to_csv().as_bytes())?;
-    put("fig7.svg", figures::fig7_svg(ev)?.as_bytes())?;
-    if let Some((o, t)) = figures::fig8_case(ev, fig8.object.as_deref(), fig8.task.as_deref()) {
-        put("fig8.svg", figures::fig8_svg(ev, &o, &t)?.as_bytes())?;
+    match figures::fig7_empty(ev) {
+        Some(why) => not_drawn.push(why),
+        None => put("fig7.svg", figures::fig7_svg(ev)?.as_bytes())?,
+    }
+    match figures::fig8_case(ev, fig8.object.as_deref(), fig8.task.as_deref()) {
+        Some((o, t)) => match figures::fig8_empty(ev, &o, &t) {
+            Some(why) => not_drawn.push(why),
+            None => put("fig8.svg", figures::fig8_svg(ev, &o, &t)?.as_bytes())?,
+        },
+        None => not_drawn.push(
+            "fig8.svg not drawn: no such object / task case (--fig8-object, --fig8-task)"
+                .to_string(),
+        ),
     }
     let p = dir.join("table1.json");
     write_json_atomic(&p, &ev.to_json())?;
     written.push(p);
-    Ok(written)
+    Ok(Outputs { written, not_drawn })
 }

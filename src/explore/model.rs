@@ -368,7 +368,8 @@ impl ContactModel {
 
     /// Reads and validates a contact model file; errors name the file and the field.
     pub fn load(path: &Path) -> Result<ContactModel> {
-        let m: ContactModel = crate::output::read_json(path)?;
+        let m: ContactModel =
+            crate::output::read_json_of(path, crate::kind::FileKind::ContactModel)?;
         m.validate(&path.display().to_string())?;
         Ok(m)
     }

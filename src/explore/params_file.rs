@@ -50,6 +50,12 @@ pub fn params_file_json(params: &ExploreParams, preset: Preset) -> Result<String
 /// they start from.
 pub fn read_params(path: &Path) -> Result<(ExploreParams, Preset)> {
     let bytes = read_input(path, InputKind::Json)?;
+    if let Some(message) = crate::kind::mismatch(&bytes, crate::kind::FileKind::ExploreParams) {
+        return Err(Error::Json {
+            path: path.to_path_buf(),
+            message,
+        });
+    }
     parse_params(&bytes, &path.display().to_string())
 }
 

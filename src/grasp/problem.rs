@@ -65,7 +65,7 @@ impl GfoProblem {
 
 /// Reads and validates a problem file; errors name the file and the field.
 pub fn load(path: &Path) -> Result<GfoProblem> {
-    let raw: RawProblem = crate::output::read_json(path)?;
+    let raw: RawProblem = crate::output::read_json_of(path, crate::kind::FileKind::GfoProblem)?;
     validate(&path.display().to_string(), raw)
 }
 

@@ -40,6 +40,12 @@ impl HandConfig {
     /// Reads and validates a config file.
     pub fn read(path: &Path) -> Result<HandConfig> {
         let bytes = crate::output::read_file(path)?;
+        if let Some(message) = crate::kind::mismatch(&bytes, crate::kind::FileKind::HandConfig) {
+            return Err(Error::Json {
+                path: path.to_path_buf(),
+                message,
+            });
+        }
         Self::parse(&bytes, &path.display().to_string())
     }
 

@@ -4,7 +4,7 @@ use super::world::PhysicsSettings;
 use crate::error::{Error, Result};
 
 /// How the hand is simulated. The articulated hand is the default; the fingertips fidelity is for fast sweeps.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
 pub enum Fidelity {
     /// The hand as rapier multibodies from the URDF, one per finger (`docs/sim.md`).
     #[default]

@@ -136,7 +136,7 @@ pub fn load_mesh(path: &Path) -> Result<(Sidecar, Vec<Part>)> {
             ),
         ));
     }
-    let sidecar: Sidecar = crate::output::read_json(&side)?;
+    let sidecar: Sidecar = crate::output::read_json_of(&side, crate::kind::FileKind::MeshSidecar)?;
     let side_src = side.display().to_string();
     if sidecar.version != SIDECAR_VERSION {
         return Err(Error::invalid_found(

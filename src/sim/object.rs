@@ -223,6 +223,12 @@ impl ObjectSpec {
             return ObjectSpec::from_mesh(path);
         }
         let bytes = crate::output::read_file(path)?;
+        if let Some(message) = crate::kind::mismatch(&bytes, crate::kind::FileKind::Object) {
+            return Err(Error::Json {
+                path: path.to_path_buf(),
+                message,
+            });
+        }
         let text = String::from_utf8(bytes).map_err(|_| Error::Json {
             path: path.to_path_buf(),
             message: "not UTF-8 text".into(),

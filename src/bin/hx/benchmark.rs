@@ -6,7 +6,6 @@ use hx::dmp::{LearnOptions, ModelFile};
 use hx::sim::bench::{
     merge, run_benchmark, write_outputs, BenchmarkOptions, CaseProgress, Shard, Suite,
 };
-use std::io::IsTerminal;
 use std::path::PathBuf;
 
 /// The shipped demonstration of task 2 (`make demos`), learned when no `--dmp` is given.
@@ -34,7 +33,13 @@ struct MergeArgs {
     #[arg(required = true, num_args = 1..)]
     shards: Vec<PathBuf>,
     /// Folder to write the merged outputs into.
-    #[arg(short = 'o', long = "out", required = true)]
+    #[arg(
+        short = 'o',
+        long = "output",
+        alias = "out",
+        required = true,
+        value_name = "DIR"
+    )]
     out: PathBuf,
 }
 
@@ -43,9 +48,8 @@ struct MergeArgs {
 struct RunArgs {
     /// A folder of object files (from `hx objects generate`).
     suite: Option<PathBuf>,
-    /// Generate the suite in memory instead: prism, frustum, cylinder, wedge, grooved, tilted-box,
-    /// compound, or all.
-    #[arg(long)]
+    /// Generate the suite in memory instead: a family, or all.
+    #[arg(long, value_parser = crate::objects::family_values())]
     family: Option<String>,
     /// With --family: how many objects.
     #[arg(long, default_value_t = 7, requires = "family")]
@@ -66,24 +70,21 @@ struct RunArgs {
     #[arg(long)]
     duration: Option<f64>,
     /// Simulator fidelity.
-    #[arg(long, default_value = "articulated")]
-    fidelity: String,
+    #[arg(long, value_enum, default_value_t = hx::sim::Fidelity::Articulated)]
+    fidelity: hx::sim::Fidelity,
     /// The explorations' parameters: a params file (as `hx explore --params`).
     #[arg(long, value_name = "FILE", conflicts_with = "preset")]
     params: Option<PathBuf>,
     /// The explorations' parameters: a preset, `hx`, `paper` or `core` (as `hx explore --preset`) [default: hx].
-    #[arg(long, value_enum, hide_possible_values = true)]
+    #[arg(long, value_enum)]
     preset: Option<hx::explore::Preset>,
     /// Folder to write benchmark.json, benchmark.csv, benchmark.md and errors.svg into.
-    #[arg(short = 'o', long = "out")]
+    #[arg(short = 'o', long = "output", alias = "out", value_name = "DIR")]
     out: Option<PathBuf>,
-    /// No progress on stderr.
-    #[arg(short, long)]
-    quiet: bool,
 }
 
 /// Runs `hx benchmark`.
-pub fn run(args: Args) -> anyhow::Result<()> {
+pub fn run(args: Args, ui: &crate::ui::Ui) -> anyhow::Result<()> {
     if let Some(Command::Merge(m)) = args.command {
         let merged = merge(&m.shards)?;
         for p in write_outputs(&merged, &m.out)? {
@@ -93,7 +94,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let a = args.run;
     let Some(out) = a.out.clone() else {
-        return Err(hx::Error::invalid("hx benchmark", "-o", "an output folder (-o DIR)").into());
+        return Err(
+            hx::Error::invalid("hx benchmark", "-o/--output", "an output folder (-o DIR)").into(),
+        );
     };
     let seeds = hx::sim::bench::parse_seeds(&a.seeds)?;
     let shard: Shard = a.shard.parse()?;
@@ -108,7 +111,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .into());
         }
     }
-    let fidelity = a.fidelity.parse()?;
+    let fidelity = a.fidelity;
     let (explore, _) = crate::explore::load_params(a.params.as_deref(), a.preset)?;
     let explore_name = match (&a.params, a.preset) {
         (Some(f), _) => f.display().to_string(),
@@ -154,16 +157,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let total = suite.objects.len() * seeds.len();
     let mine = (0..total).filter(|&k| shard.has(k)).count();
-    let bar = (!a.quiet && std::io::stderr().is_terminal()).then(|| {
-        let b = indicatif::ProgressBar::new(mine as u64);
-        if let Ok(style) = indicatif::ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:40}] {pos}/{len} cases, eta {eta} {msg}",
-        ) {
-            b.set_style(style.progress_chars("=> "));
-        }
-        b
-    });
-    if !a.quiet {
+    let bar = ui.bar(
+        mine as u64,
+        "{elapsed_precise} [{bar:40}] {pos}/{len} cases, eta {eta} {msg}",
+    );
+    let quiet = ui.verbosity == crate::ui::Verbosity::Quiet;
+    if !quiet {
         eprintln!(
             "hx benchmark: {} objects x {} seeds = {total} cases, {mine} in shard {}/{}, {} threads",
             suite.objects.len(),
@@ -173,7 +172,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             rayon::current_num_threads()
         );
     }
-    let quiet = a.quiet;
     let progress = |p: &CaseProgress| {
         let c = p.case;
         let line = format!(

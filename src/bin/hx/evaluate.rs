@@ -1,7 +1,6 @@
-//! `hx evaluate RUN.mcap... [--out results/] [--json] [--touch-threshold N]`
+//! `hx evaluate RUN.mcap... [-o results/] [--json] [--touch-threshold N]`
 
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use std::io::IsTerminal;
+use crate::ui::{self, Ui};
 use std::path::PathBuf;
 
 /// Table I, Welch's t-tests and Fig. 7/8 from manipulation run logs (paper Sec. V).
@@ -11,7 +10,13 @@ pub struct Args {
     #[arg(required = true)]
     files: Vec<PathBuf>,
     /// Output folder for table1.{md,csv,json}, fig7.svg and fig8.svg.
-    #[arg(long, default_value = "results")]
+    #[arg(
+        short = 'o',
+        long = "output",
+        alias = "out",
+        default_value = "results",
+        value_name = "DIR"
+    )]
     out: PathBuf,
     /// Print table1.json to stdout instead of the markdown table.
     #[arg(long)]
@@ -27,7 +32,7 @@ pub struct Args {
     fig8_task: Option<String>,
 }
 
-pub fn run(args: Args) -> anyhow::Result<()> {
+pub fn run(args: Args, ui: &Ui) -> anyhow::Result<()> {
     if !(args.touch_threshold.is_finite() && args.touch_threshold >= 0.0) {
         return Err(hx::Error::invalid_found(
             "command line",
@@ -37,19 +42,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         )
         .into());
     }
-    let bar = ProgressBar::with_draw_target(
-        Some(args.files.len() as u64),
-        if std::io::stderr().is_terminal() {
-            ProgressDrawTarget::stderr()
-        } else {
-            ProgressDrawTarget::hidden()
-        },
+    let bar = ui.bar(
+        args.files.len() as u64,
+        "evaluating {bar:30} {pos}/{len} logs",
     );
-    if let Ok(style) = ProgressStyle::with_template("evaluating {bar:30} {pos}/{len} logs") {
-        bar.set_style(style);
-    }
-    let ev = hx::eval::evaluate_logs(&args.files, args.touch_threshold, &|| bar.inc(1));
-    bar.finish_and_clear();
+    let ev = hx::eval::evaluate_logs(&args.files, args.touch_threshold, &|| {
+        if let Some(b) = &bar {
+            b.inc(1)
+        }
+    });
+    ui::clear(bar);
     if ev.runs.iter().all(|r| r.label.failed) {
         // nothing to tabulate: no output rather than empty tables
         for s in &ev.skipped {
@@ -74,14 +76,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         object: args.fig8_object,
         task: args.fig8_task,
     };
-    let written = hx::eval::write_outputs(&ev, &args.out, &fig8)?;
+    let outputs = hx::eval::write_outputs(&ev, &args.out, &fig8)?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&ev.to_json())?);
     } else {
         print!("{}", ev.to_markdown());
     }
-    for p in &written {
-        eprintln!("hx: wrote {}", p.display());
+    if ui.verbosity == ui::Verbosity::Normal {
+        for p in &outputs.written {
+            eprintln!("hx: wrote {}", p.display());
+        }
+    }
+    for why in &outputs.not_drawn {
+        ui.warn(why);
     }
     for s in &ev.skipped {
         eprintln!("hx: skipped {}: {}", s.source, s.error);

@@ -2,7 +2,10 @@
 //! the offline form re-estimates the contact model from a recorded exploration log (from hx or any robot
 //! whose log follows the channels of docs/explore.md).
 
+use crate::ui::{self, Ui};
 use hx::explore::{ExploreParams, FrictionRule, Preset, SearchMode};
+use hx::sim::Fidelity;
+use serde_json::json;
 use std::path::PathBuf;
 
 /// Arguments of `hx explore`.
@@ -18,9 +21,9 @@ pub struct Args {
     /// Noise seed of the simulator.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Simulated hand: fingertips or articulated.
-    #[arg(long, default_value = "articulated")]
-    fidelity: String,
+    /// Simulated hand.
+    #[arg(long, value_enum, default_value_t = Fidelity::Articulated)]
+    fidelity: Fidelity,
     /// The exploration parameters: a params file (kind hx.explore_params, docs/explore.md); the fields it
     /// leaves out come from its preset.
     #[arg(long, value_name = "FILE", conflicts_with = "preset")]
@@ -28,7 +31,7 @@ pub struct Args {
     /// The exploration parameters: `hx` (hx's procedure, the default), `paper` (the paper's Alg. 1-2 without
     /// hx's extensions) or `core` (hx without the anti-rotation extensions, the motion guard and the sensed
     /// friction rule).
-    #[arg(long, value_enum, hide_possible_values = true)]
+    #[arg(long, value_enum)]
     preset: Option<Preset>,
     /// Print the parameters (the preset or file with the options below) as a complete params file, and exit.
     #[arg(long)]
@@ -38,15 +41,19 @@ pub struct Args {
     #[arg(long)]
     slip_threshold: Option<String>,
     /// Stage-2 search mode, `parallel` or `sequential` (the paper) [default: the parameters' (parallel)].
-    #[arg(long, value_enum, hide_possible_values = true)]
+    #[arg(long, value_enum)]
     mode: Option<SearchMode>,
     /// A finger's cone angle from the `sensed` force at its stage-2 slips or the smallest `commanded` angle
     /// that slipped (the paper's Alg. 2) [default: the parameters' (sensed); offline: the recorded one].
-    #[arg(long, value_enum, hide_possible_values = true)]
+    #[arg(long, value_enum)]
     friction_from: Option<FrictionRule>,
     /// Where to write the contact model (JSON); without it only the summary is printed.
     #[arg(short = 'o', long)]
     output: Option<PathBuf>,
+    /// Print the contact model and the files written as a JSON object (SI units, docs/cli.md) instead of
+    /// the text summary.
+    #[arg(long)]
+    json: bool,
 }
 
 /// The exploration parameters of `--params FILE` or `--preset P` (default hx), and the preset they start
@@ -65,7 +72,7 @@ pub fn load_params(
 }
 
 /// Runs `hx explore`.
-pub fn run(args: Args) -> anyhow::Result<()> {
+pub fn run(args: Args, ui: &Ui) -> anyhow::Result<()> {
     let slip_threshold = args
         .slip_threshold
         .as_deref()
@@ -96,16 +103,20 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             let (params, _) = online(&args)?;
             let opts = hx::sim::SimExploreOptions {
                 object: object.clone(),
-                fidelity: args.fidelity.parse()?,
+                fidelity: args.fidelity,
                 seed: args.seed,
                 params,
                 log: args.log.clone(),
                 command_line: std::env::args().collect::<Vec<_>>().join(" "),
             };
+            let spinner = ui.spinner(format!("hx explore: {object}"));
             let out = hx::sim::explore_simulated(&opts, &mut |p| {
-                println!("[{}] {}", p.stage, p.message)
-            })?;
-            if let Some(l) = &args.log {
+                let line = format!("[{}] {}", p.stage, p.message);
+                ui.progress_line(spinner.as_ref(), &line);
+            });
+            ui::clear(spinner);
+            let out = out?;
+            if let (Some(l), false) = (&args.log, args.json) {
                 println!("wrote {}", l.display());
             }
             out.model?
@@ -136,9 +147,22 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             )?
         }
     };
-    print!("{}", model.summary());
     if let Some(out) = &args.output {
         model.save(out)?;
+    }
+    if args.json {
+        let path = |p: &Option<PathBuf>| p.as_ref().map(|p| p.display().to_string());
+        return ui::print_json(&json!({
+            "command": "explore",
+            "version": 1,
+            "output": path(&args.output),
+            "log": if args.object.is_some() { path(&args.log) } else { None },
+            "input_log": if args.object.is_none() { path(&args.log) } else { None },
+            "contact_model": serde_json::to_value(&model)?,
+        }));
+    }
+    print!("{}", model.summary());
+    if let Some(out) = &args.output {
         println!("wrote {}", out.display());
     }
     Ok(())

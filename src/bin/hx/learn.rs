@@ -1,8 +1,10 @@
 //! `hx learn`: learn a pose DMP from a demonstration and report how well it reproduces it.
 
+use crate::ui::{self, Ui};
 use hx::dmp::pose::DEFAULT_BASIS;
 use hx::dmp::source::{SourceOptions, DEFAULT_RATE};
 use hx::dmp::{Constants, Encoding, LearnOptions, ModelFile};
+use serde_json::json;
 use std::path::PathBuf;
 
 /// Learn DMPs of the virtual object frame from a demonstration.
@@ -19,8 +21,8 @@ pub struct Args {
     /// Basis functions per dimension.
     #[arg(long, default_value_t = DEFAULT_BASIS)]
     pub basis: usize,
-    /// Orientation encoding: `axes` (the paper's 9 DMPs) or `quaternion` (Ude et al. 2014).
-    #[arg(long, default_value = "quaternion")]
+    /// Orientation encoding.
+    #[arg(long, value_enum, default_value_t = Encoding::Quaternion)]
     pub orientation: Encoding,
     /// Sample rate (Hz) of task demos; denser demos are thinned to it.
     #[arg(long, default_value_t = DEFAULT_RATE)]
@@ -30,10 +32,13 @@ pub struct Args {
     /// channel, else its one JointState channel, whatever their topics.
     #[arg(long)]
     pub topic: Option<String>,
+    /// Print the summary as a JSON object (SI units, docs/cli.md) instead of text.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Runs `hx learn`.
-pub fn run(args: Args) -> anyhow::Result<()> {
+pub fn run(args: Args, _ui: &Ui) -> anyhow::Result<()> {
     let opt = LearnOptions {
         encoding: args.orientation,
         basis: args.basis,
@@ -49,6 +54,31 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .output
         .unwrap_or_else(|| hx::dmp::default_model_path(&args.demo[0]));
     ModelFile::new(&l.dmp, &l.demo, &args.demo.join(" + ")).write(&out)?;
+    if args.json {
+        let e = &l.errors;
+        return ui::print_json(&json!({
+            "command": "learn",
+            "version": 1,
+            "encoding": match l.dmp.encoding {
+                Encoding::Axes => "axes",
+                Encoding::Quaternion => "quaternion",
+            },
+            "basis": l.dmp.basis.len(),
+            "samples": l.demo.t.len(),
+            "duration_s": l.dmp.duration,
+            "demos": args.demo,
+            "output": out.display().to_string(),
+            "position_rmse_m": e.position_rmse,
+            "position_max_m": e.position_max,
+            "orientation_rmse_rad": e.orientation_rmse,
+            "orientation_max_rad": e.orientation_max,
+            "orthogonality_drift": l.reproduction.drift.map(|d| json!({
+                "max_dot": d.max_dot,
+                "max_x_norm": d.max_x_norm,
+                "max_z_norm": d.max_z_norm,
+            })),
+        }));
+    }
     println!(
         "learned {}, {} basis functions each, from {} samples over {:.2} s ({} demo{}) -> {}",
         match l.dmp.encoding {

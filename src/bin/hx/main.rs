@@ -13,6 +13,7 @@ mod objects;
 mod record;
 mod reproduce;
 mod sim;
+mod ui;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -24,6 +25,9 @@ use std::process::ExitCode;
     about = "Haptic exploration and robust in-hand manipulation of unknown objects"
 )]
 struct Cli {
+    /// No progress and no warnings on stderr (errors are still printed).
+    #[arg(short, long, global = true)]
+    quiet: bool,
     #[command(subcommand)]
     command: Cmd,
 }
@@ -104,19 +108,26 @@ fn install_signal_cleanup() {
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
+    let ui = ui::Ui {
+        verbosity: if cli.quiet {
+            ui::Verbosity::Quiet
+        } else {
+            ui::Verbosity::Normal
+        },
+    };
     match cli.command {
         Cmd::Inspect(a) => inspect::run(a),
         Cmd::Hand(a) => hand::run(a),
         Cmd::Objects(a) => objects::run(a),
-        Cmd::Sim(a) => sim::run(a),
+        Cmd::Sim(a) => sim::run(a, &ui),
         Cmd::Gfo(a) => gfo::run(a),
-        Cmd::Record(a) => record::run(a),
-        Cmd::Learn(a) => learn::run(a),
+        Cmd::Record(a) => record::run(a, &ui),
+        Cmd::Learn(a) => learn::run(a, &ui),
         Cmd::Reproduce(a) => reproduce::run(a),
-        Cmd::Explore(a) => explore::run(a),
-        Cmd::Manipulate(a) => manipulate::run(a),
-        Cmd::Evaluate(a) => evaluate::run(a),
-        Cmd::Benchmark(a) => benchmark::run(a),
+        Cmd::Explore(a) => explore::run(a, &ui),
+        Cmd::Manipulate(a) => manipulate::run(a, &ui),
+        Cmd::Evaluate(a) => evaluate::run(a, &ui),
+        Cmd::Benchmark(a) => benchmark::run(a, &ui),
     }
 }
 

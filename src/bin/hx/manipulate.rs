@@ -1,8 +1,10 @@
 //! `hx manipulate`: lift the object and execute a learned task on the simulated hand, with the method's
 //! GFO forces (`--contact`) or the virtual-spring baseline (`--baseline vsf`); writes the run log.
 
+use crate::ui::{self, Ui};
 use hx::control::{task_name, ManipulateParams, Method, DEFAULT_VSF_SQUEEZE_PER_WEIGHT};
-use hx::sim::{run_simulated, SimulatedRun};
+use hx::sim::{run_simulated, Fidelity, SimulatedRun};
+use serde_json::json;
 use std::path::PathBuf;
 
 /// Arguments of `hx manipulate`.
@@ -18,9 +20,9 @@ pub struct Args {
     /// The method: grasp forces from the GFO with this contact model (from `hx explore`).
     #[arg(long)]
     contact: Option<PathBuf>,
-    /// The baseline: virtual springs (`vsf`).
-    #[arg(long, value_parser = ["vsf"])]
-    baseline: Option<String>,
+    /// The baseline: virtual springs.
+    #[arg(long, value_enum)]
+    baseline: Option<BaselineArg>,
     /// Seed of the simulator's noise.
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -34,8 +36,8 @@ pub struct Args {
     #[arg(long)]
     task: Option<String>,
     /// Simulator fidelity.
-    #[arg(long, default_value = "articulated")]
-    fidelity: String,
+    #[arg(long, value_enum, default_value_t = Fidelity::Articulated)]
+    fidelity: Fidelity,
     /// Lower bound of the GFO normal forces (N); the default is about the baseline's initial squeeze (3
     /// object weights for the 0.1-0.14 kg objects), so both methods grip about as hard.
     #[arg(long, default_value_t = 3.0)]
@@ -61,6 +63,16 @@ pub struct Args {
     /// JSON logs of hx before version 2, for tools that read only those).
     #[arg(long, value_enum, default_value_t = LogFormatArg::Ros2)]
     log_format: LogFormatArg,
+    /// Print the summary as a JSON object (SI units, docs/cli.md) instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+/// `--baseline`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum BaselineArg {
+    /// Virtual springs toward the grasp centre (Sec. V).
+    Vsf,
 }
 
 /// `--log-format`.
@@ -85,7 +97,7 @@ impl LogFormatArg {
 const MAX_DURATION_S: f64 = 600.0;
 
 /// Runs `hx manipulate`.
-pub fn run(args: Args) -> anyhow::Result<()> {
+pub fn run(args: Args, ui: &Ui) -> anyhow::Result<()> {
     let method = match (&args.contact, &args.baseline) {
         (Some(p), _) => Method::Exploration(p.clone()),
         _ => Method::Baseline,
@@ -146,7 +158,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         object: args.object.clone(),
         method,
         seed: args.seed,
-        fidelity: args.fidelity.parse()?,
+        fidelity: args.fidelity,
         bounds: hx::grasp::GfoBounds {
             f_min: args.f_min,
             f_max: args.f_max,
@@ -157,7 +169,56 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         log_format: args.log_format.format(),
         command: std::env::args().collect::<Vec<_>>().join(" "),
     };
-    let o = run_simulated(&run)?;
+    let spinner = ui.spinner(format!(
+        "hx manipulate: {} on {} ({:.1} s task)",
+        run.task.as_deref().unwrap_or("task"),
+        args.object,
+        run.params.duration
+    ));
+    let o = run_simulated(&run);
+    ui::clear(spinner);
+    let o = o?;
+    if args.json {
+        let statuses: serde_json::Map<String, serde_json::Value> = o
+            .statuses
+            .iter()
+            .map(|(k, v)| (k.to_string(), json!(v)))
+            .collect();
+        let bins: Vec<_> = o
+            .solve_time_histogram
+            .iter()
+            .enumerate()
+            .map(|(i, n)| {
+                json!({
+                    "upper_s": hx::control::SOLVE_TIME_BINS_S.get(i),
+                    "count": n,
+                })
+            })
+            .collect();
+        ui::print_json(&json!({
+            "command": "manipulate",
+            "version": 1,
+            "output": output.display().to_string(),
+            "ticks": o.ticks,
+            "end_time_s": o.end_time,
+            "force_statuses": statuses,
+            "solve_time_mean_s": o.solve_time_mean_s,
+            "solve_time_p50_s": o.solve_time_p50_s,
+            "solve_time_p99_s": o.solve_time_p99_s,
+            "solve_time_max_s": o.solve_time_max_s,
+            "solve_time_histogram": bins,
+            "outcome": if o.failed { "failure" } else { "success" },
+            "reason": o.reason,
+        }))?;
+        if o.failed {
+            return Err(hx::Error::failed(format!(
+                "run logged as a failure: {}",
+                o.reason.unwrap_or_default()
+            ))
+            .into());
+        }
+        return Ok(());
+    }
     let statuses: Vec<String> = o.statuses.iter().map(|(k, v)| format!("{k} {v}")).collect();
     println!(
         "{}: {} ticks, {:.2} s simulated; forces: {}; solver mean {:.1} us, p50 {:.1} us, p99 {:.1} us, max {:.1} us",

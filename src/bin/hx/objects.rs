@@ -19,8 +19,8 @@ enum Command {
 
 #[derive(clap::Args)]
 struct GenerateArgs {
-    /// prism, frustum, cylinder, wedge, grooved, tilted-box, compound, or all (the families in turn).
-    #[arg(long)]
+    /// The family, or all (the families in turn).
+    #[arg(long, value_parser = family_values())]
     family: String,
     /// How many objects.
     #[arg(long, default_value_t = 7)]
@@ -29,11 +29,21 @@ struct GenerateArgs {
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Folder to write the files into (created if missing).
-    #[arg(short = 'o', long = "out")]
+    #[arg(short = 'o', long = "output", alias = "out", value_name = "DIR")]
     out: PathBuf,
     /// Print a JSON summary on stdout instead of one line per file.
     #[arg(long)]
     json: bool,
+}
+
+/// `--family`'s values: the generated families and `all`.
+pub fn family_values() -> clap::builder::PossibleValuesParser {
+    clap::builder::PossibleValuesParser::new(
+        hx::sim::family::FAMILIES
+            .iter()
+            .map(|f| f.as_str())
+            .chain(["all"]),
+    )
 }
 
 /// Most objects one call writes.

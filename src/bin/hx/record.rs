@@ -1,7 +1,9 @@
 //! `hx record`: a simulated kinesthetic demonstration.
 
+use crate::ui::{self, Ui};
 use hx::sim::Fidelity;
 use hx::sim::{record, RecordOptions};
+use serde_json::json;
 use std::path::PathBuf;
 
 /// Record a demonstration on the simulated hand: the object is grasped with virtual springs and a teacher moves
@@ -24,18 +26,21 @@ pub struct Args {
     /// default to the fingertips hand: the built-in tasks ask more joint range than the articulated Allegro has
     /// from its pre-grasp (task2 on obj1: the index's joint_0.0 at its limit from ~7 s, its contact 11 mm out of
     /// reach), and its finger links then press on the object; see docs/dmp.md.
-    #[arg(long, default_value = "fingertips")]
-    fidelity: String,
+    #[arg(long, value_enum, default_value_t = Fidelity::Fingertips)]
+    fidelity: Fidelity,
     /// Initial spring force per finger, in object weights.
     #[arg(long, default_value_t = hx::control::DEFAULT_VSF_SQUEEZE_PER_WEIGHT)]
     squeeze: f64,
     /// Stiffness of the teacher's hold of each fingertip on its contact, along the surface (N/m).
     #[arg(long, default_value_t = 2000.0)]
     finger_stiffness: f64,
+    /// Print the summary as a JSON object (SI units, docs/cli.md) instead of text.
+    #[arg(long)]
+    json: bool,
 }
 
-pub fn run(args: Args) -> anyhow::Result<()> {
-    let fidelity: Fidelity = args.fidelity.parse()?;
+pub fn run(args: Args, ui: &Ui) -> anyhow::Result<()> {
+    let fidelity = args.fidelity;
     let output = args.output.clone().unwrap_or_else(|| {
         let name = args
             .task
@@ -52,11 +57,42 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     opts.fidelity = fidelity;
     opts.squeeze_per_weight = args.squeeze;
     opts.finger_stiffness = args.finger_stiffness;
-    opts.command_line = std::iter::once("hx".to_string())
-        .chain(std::env::args().skip(1))
-        .collect::<Vec<_>>()
-        .join(" ");
-    let s = record(&opts)?;
+    opts.command_line = ui::command_line();
+    let spinner = ui.spinner(format!("hx record: {} on {}", args.task, args.object));
+    let s = record(&opts);
+    ui::clear(spinner);
+    let s = s?;
+    let mut warnings = Vec::new();
+    if s.frame_vs_object_position_max > 5e-3 || s.frame_vs_object_rotation_max > 5f64.to_radians() {
+        warnings.push(format!(
+            "the fingertips did not follow the object (virtual frame off its motion by up to {:.1} mm, {:.1} deg): this demonstration does not represent the teacher's motion",
+            s.frame_vs_object_position_max * 1e3,
+            s.frame_vs_object_rotation_max.to_degrees()
+        ));
+    }
+    // why the tips could not follow, or where the demonstration leaves this hand's joint range
+    warnings.extend(s.causes());
+    if args.json {
+        ui::print_json(&json!({
+            "command": "record",
+            "version": 1,
+            "task": s.task,
+            "object": s.object,
+            "duration_s": s.duration,
+            "samples": s.samples,
+            "output": output.display().to_string(),
+            "object_translation_m": s.object_translation,
+            "object_rotation_rad": s.object_rotation,
+            "frame_vs_object_position_max_m": s.frame_vs_object_position_max,
+            "frame_vs_object_rotation_max_rad": s.frame_vs_object_rotation_max,
+            "max_contact_slip_m": s.max_contact_slip,
+            "warnings": warnings,
+        }))?;
+        for w in &warnings {
+            ui.warn(w);
+        }
+        return Ok(());
+    }
     println!(
         "recorded {} on {}: {:.2} s, {} control ticks (1 kHz) -> {}",
         s.task,
@@ -76,16 +112,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         s.frame_vs_object_rotation_max.to_degrees(),
         s.max_contact_slip * 1e3
     );
-    if s.frame_vs_object_position_max > 5e-3 || s.frame_vs_object_rotation_max > 5f64.to_radians() {
-        eprintln!(
-            "hx: warning: the fingertips did not follow the object (virtual frame off its motion by up to {:.1} mm, {:.1} deg): this demonstration does not represent the teacher's motion",
-            s.frame_vs_object_position_max * 1e3,
-            s.frame_vs_object_rotation_max.to_degrees()
-        );
-    }
-    // why the tips could not follow, or where the demonstration leaves this hand's joint range
-    for c in s.causes() {
-        eprintln!("hx: warning: {c}");
+    for w in &warnings {
+        ui.warn(w);
     }
     Ok(())
 }

@@ -1,6 +1,8 @@
 //! `hx sim`: a quick look at a simulated grasp.
 
+use crate::ui::{self, Ui};
 use hx::sim::{run_sim, Fidelity, SimRunOptions};
+use serde_json::json;
 use std::path::PathBuf;
 
 /// Place an object on the table, pre-grasp it, hold it with forces toward the centre, log and summarise.
@@ -12,38 +14,73 @@ pub struct Args {
     /// Simulated time of the hold after the pre-grasp (s).
     #[arg(long, default_value_t = 5.0)]
     seconds: f64,
-    /// Hand fidelity: articulated or fingertips.
-    #[arg(long, default_value = "articulated")]
-    fidelity: String,
+    /// Hand fidelity.
+    #[arg(long, value_enum, default_value_t = Fidelity::Articulated)]
+    fidelity: Fidelity,
     /// Noise seed (same seed, same log).
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Lift the arm by this much during the hold (m).
     #[arg(long, default_value_t = 0.0)]
     lift: f64,
-    /// Write an MCAP log here.
+    /// Write the MCAP log here.
+    #[arg(short = 'o', long = "output", alias = "log", value_name = "FILE")]
+    output: Option<PathBuf>,
+    /// Print the summary as a JSON object (SI units, docs/cli.md) instead of text.
     #[arg(long)]
-    log: Option<PathBuf>,
+    json: bool,
 }
 
-pub fn run(args: Args) -> anyhow::Result<()> {
-    let fidelity: Fidelity = args.fidelity.parse()?;
-    let command_line = std::iter::once("hx".to_string())
-        .chain(std::env::args().skip(1))
-        .collect::<Vec<_>>()
-        .join(" ");
+pub fn run(args: Args, ui: &Ui) -> anyhow::Result<()> {
+    let fidelity = args.fidelity;
+    let command_line = ui::command_line();
     let opts = SimRunOptions {
         object: args.object,
         seconds: args.seconds,
         fidelity,
         seed: args.seed,
         lift: args.lift,
-        log: args.log.clone(),
+        log: args.output.clone(),
         command_line,
     };
     let wall = std::time::Instant::now();
-    let s = run_sim(&opts)?;
+    let spinner = ui.spinner(format!(
+        "hx sim: {} s of hold on {}",
+        opts.seconds, opts.object
+    ));
+    let s = run_sim(&opts);
+    ui::clear(spinner);
+    let s = s?;
     let secs = wall.elapsed().as_secs_f64();
+    if args.json {
+        let fingers: Vec<_> = s
+            .fingers
+            .iter()
+            .enumerate()
+            .map(|(k, f)| {
+                json!({
+                    "name": f,
+                    "centre_force_deviation_rad": s.centre_force_deviation[k],
+                    "mean_contact_force_n": s.mean_force[k],
+                })
+            })
+            .collect();
+        return ui::print_json(&json!({
+            "command": "sim",
+            "version": 1,
+            "object": s.object,
+            "fidelity": s.fidelity.as_str(),
+            "sim_time_s": s.sim_time,
+            "steps": s.steps,
+            "friction_cone_half_angle_rad": s.cone,
+            "fingers": fingers,
+            "object_displacement_world_m": s.object_displacement_world,
+            "object_displacement_hand_m": s.object_displacement_hand,
+            "max_contact_slip_m": s.max_slip,
+            "wall_time_s": secs,
+            "log": args.output.as_ref().map(|p| p.display().to_string()),
+        }));
+    }
     println!(
         "object {} ({} fidelity), {:.3} s simulated in {} steps",
         s.object,
@@ -74,7 +111,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         s.sim_time / secs.max(1e-9),
         secs
     );
-    if let Some(p) = &args.log {
+    if let Some(p) = &args.output {
         println!("log: {}", p.display());
     }
     Ok(())

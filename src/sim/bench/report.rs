@@ -3,7 +3,6 @@
 
 use super::suite::Shard;
 use crate::error::{Error, Result};
-use crate::output::read_json;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -395,7 +394,8 @@ impl BenchmarkFile {
                 "no benchmark.json",
             ));
         }
-        let v: serde_json::Value = read_json(&path)?;
+        let v: serde_json::Value =
+            crate::output::read_json_of(&path, crate::kind::FileKind::BenchmarkResult)?;
         let src = path.display().to_string();
         match v.get("version").and_then(|v| v.as_u64()) {
             Some(v) if v == BENCHMARK_VERSION as u64 => {}
