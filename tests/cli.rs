@@ -199,7 +199,7 @@ fn manipulate_json_reports_the_run_in_si_units() {
     let end = num(&v, "end_time_s");
     // 1 kHz control over the 1 s task (and the lift before it), the time in seconds
     assert!(
-        ticks >= 1000 && end >= 1.0 && end < 60.0,
+        ticks >= 1000 && (1.0..60.0).contains(&end),
         "{ticks} ticks, {end} s"
     );
     let statuses: u64 = v["force_statuses"]
@@ -286,6 +286,8 @@ fn enum_options_list_their_values() {
         let e = text(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {e}");
         assert!(e.contains("possible values"), "{args:?}: {e}");
+        assert!(e.starts_with("hx: error: invalid value"), "{args:?}: {e}");
+        assert_eq!(e.lines().count(), 1, "{args:?}: {e}");
         for v in values {
             assert!(e.contains(v), "{args:?} lists {v}: {e}");
         }

@@ -65,6 +65,11 @@ fn main() -> ExitCode {
     install_signal_cleanup();
     let cli = match Cli::try_parse() {
         Ok(c) => c,
+        Err(e) if e.kind() == clap::error::ErrorKind::InvalidValue => {
+            // one line like hx's other errors, the valid values included
+            eprintln!("hx: error: {}", one_line(&e.render().to_string()));
+            return ExitCode::from(2);
+        }
         Err(e) => {
             let _ = e.print();
             return ExitCode::from(if e.use_stderr() { 2 } else { 0 });
@@ -146,6 +151,16 @@ fn error_line(e: &anyhow::Error) -> String {
         line.push_str(&text);
     }
     hx::error::escape(&line)
+}
+
+/// clap's message on one line: its lines joined, without the leading `error: ` and the `--help` hint.
+fn one_line(text: &str) -> String {
+    let text = text.trim_start().strip_prefix("error: ").unwrap_or(text);
+    text.lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.starts_with("For more information"))
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 /// 2 for bad usage or input, 1 for a job that ran and failed (see `hx::Error::exit_code`).
