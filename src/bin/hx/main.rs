@@ -13,6 +13,7 @@ mod objects;
 mod record;
 mod reproduce;
 mod sim;
+mod ui;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -24,6 +25,9 @@ use std::process::ExitCode;
     about = "Haptic exploration and robust in-hand manipulation of unknown objects"
 )]
 struct Cli {
+    /// No progress and no warnings on stderr (errors are still printed).
+    #[arg(short, long, global = true)]
+    quiet: bool,
     #[command(subcommand)]
     command: Cmd,
 }
@@ -61,6 +65,11 @@ fn main() -> ExitCode {
     install_signal_cleanup();
     let cli = match Cli::try_parse() {
         Ok(c) => c,
+        Err(e) if e.kind() == clap::error::ErrorKind::InvalidValue => {
+            // one line like hx's other errors, the valid values included
+            eprintln!("hx: error: {}", one_line(&e.render().to_string()));
+            return ExitCode::from(2);
+        }
         Err(e) => {
             let _ = e.print();
             return ExitCode::from(if e.use_stderr() { 2 } else { 0 });
@@ -104,19 +113,26 @@ fn install_signal_cleanup() {
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
+    let ui = ui::Ui {
+        verbosity: if cli.quiet {
+            ui::Verbosity::Quiet
+        } else {
+            ui::Verbosity::Normal
+        },
+    };
     match cli.command {
         Cmd::Inspect(a) => inspect::run(a),
         Cmd::Hand(a) => hand::run(a),
         Cmd::Objects(a) => objects::run(a),
-        Cmd::Sim(a) => sim::run(a),
+        Cmd::Sim(a) => sim::run(a, &ui),
         Cmd::Gfo(a) => gfo::run(a),
-        Cmd::Record(a) => record::run(a),
-        Cmd::Learn(a) => learn::run(a),
+        Cmd::Record(a) => record::run(a, &ui),
+        Cmd::Learn(a) => learn::run(a, &ui),
         Cmd::Reproduce(a) => reproduce::run(a),
-        Cmd::Explore(a) => explore::run(a),
-        Cmd::Manipulate(a) => manipulate::run(a),
-        Cmd::Evaluate(a) => evaluate::run(a),
-        Cmd::Benchmark(a) => benchmark::run(a),
+        Cmd::Explore(a) => explore::run(a, &ui),
+        Cmd::Manipulate(a) => manipulate::run(a, &ui),
+        Cmd::Evaluate(a) => evaluate::run(a, &ui),
+        Cmd::Benchmark(a) => benchmark::run(a, &ui),
     }
 }
 
@@ -135,6 +151,16 @@ fn error_line(e: &anyhow::Error) -> String {
         line.push_str(&text);
     }
     hx::error::escape(&line)
+}
+
+/// clap's message on one line: its lines joined, without the leading `error: ` and the `--help` hint.
+fn one_line(text: &str) -> String {
+    let text = text.trim_start().strip_prefix("error: ").unwrap_or(text);
+    text.lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.starts_with("For more information"))
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 /// 2 for bad usage or input, 1 for a job that ran and failed (see `hx::Error::exit_code`).
