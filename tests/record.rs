@@ -49,11 +49,16 @@ fn records_a_demonstration_that_learns_within_1mm_1deg() {
     assert_eq!(s.max_link_force, 0.0, "{s:?}");
     assert_eq!(s.out_of_reach.len(), 4);
 
-    // what the log holds: the demonstration channels at 1 kHz, the metadata
+    // what the log holds: the demonstration channels at 1 kHz, the joint states at the driver's 333 Hz
+    // (every third tick of 4001), the metadata
     let r = LogReader::open(&out).unwrap();
-    for topic in [msg::JOINT_STATES, msg::TIPS, msg::VIRTUAL_FRAME] {
+    for (topic, n) in [
+        (msg::JOINT_STATES, 1334),
+        (msg::TIPS, 4001),
+        (msg::VIRTUAL_FRAME, 4001),
+    ] {
         let c = r.channels.iter().find(|c| c.topic == topic).unwrap();
-        assert_eq!(c.count, 4001, "{topic}");
+        assert_eq!(c.count, n, "{topic}");
     }
     let frames = r.read::<msg::Pose>(msg::VIRTUAL_FRAME).unwrap();
     assert!((frames[1].0 - frames[0].0 - 1e-3).abs() < 1e-9);

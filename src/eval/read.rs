@@ -5,8 +5,8 @@ use super::table::{build_evaluation, Evaluation, RunRecord, Skipped};
 use crate::error::{Error, Result};
 use crate::log::msg::{self, Fingertips, Pose};
 use crate::log::{
-    LogFormat, LogReader, LogWriter, Message, PoseTopic, Resolution, RunChannels, RunInfo, Topics,
-    RUN_METADATA,
+    ChunkCache, LogFormat, LogReader, LogWriter, Message, PoseTopic, Resolution, RunChannels,
+    RunInfo, Topics, RUN_METADATA,
 };
 use nalgebra::Vector3;
 use rayon::prelude::*;
@@ -24,9 +24,9 @@ pub const OUTCOME_METADATA: &str = "hx.outcome";
 /// it (the first marker sample before any arrives). A failed run may lack channels (they read as empty).
 pub fn read_run(path: &Path) -> Result<RunData> {
     let source = path.display().to_string();
-    // The log layer checks the whole file once; the messages are then read in one more pass (see
-    // `read_messages`).
-    let r = LogReader::open(path)?;
+    // The log layer checks the whole file once, keeping the decompressed chunks; the messages are then read
+    // from them in one more pass (see `read_messages`), decompressing nothing again.
+    let r = LogReader::open_with(path, ChunkCache::Keep)?;
     let info = r.info()?.ok_or_else(|| {
         Error::invalid(
             &source,

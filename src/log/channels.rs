@@ -24,6 +24,21 @@ pub enum Resolution {
     Sensor,
 }
 
+/// Rate of `/hand/joint_states` (Hz): the Allegro hand driver's joint state rate, a 3 ms period (`data/setup.json`
+/// `sensor.joint_state_rate`, docs/setup.md). The control loop and the force sensors run at 1 kHz; the joint
+/// angles, velocities and efforts are logged as the hand reports them.
+pub const JOINT_STATE_RATE: f64 = 1000.0 / 3.0;
+
+/// Whether a sample at `t_ns` is due on a channel of rate `rate` (Hz) whose last sample was at `last_ns`:
+/// at least one period later, less a tenth of a period for the rounding of the caller's tick times.
+pub fn rate_due(last_ns: Option<u64>, t_ns: u64, rate: f64) -> bool {
+    let period = 1e9 / rate;
+    match last_ns {
+        None => true,
+        Some(last) => t_ns < last || (t_ns - last) as f64 >= 0.9 * period,
+    }
+}
+
 /// Resolution of logged positions (m): 1 um, 50 times below the fingertips' noise (50 um; marker 0.5 mm).
 pub const POSITION_RESOLUTION: f64 = 1e-6;
 /// Resolution of logged joint angles (rad), joint velocities (rad/s), efforts (N m) and quaternion
@@ -143,6 +158,8 @@ pub struct RunChannels {
     static_sent: bool,
     scene: Option<ChannelId>,
     scene_object: Option<ChannelId>,
+    /// Time of the last joint state logged (ns).
+    last_joints_ns: Option<u64>,
 }
 
 impl RunChannels {
@@ -170,6 +187,7 @@ impl RunChannels {
             static_sent: false,
             scene: None,
             scene_object: None,
+            last_joints_ns: None,
         };
         match format {
             LogFormat::Ros2 => {
@@ -249,9 +267,21 @@ impl RunChannels {
         &self.fingers
     }
 
-    /// Joint states (`sensor_msgs/msg/JointState`, in the palm frame).
+    /// Whether a joint state at `t` would be logged (the log has the channel and a driver period has passed
+    /// since the last one): callers skip building a state that [`RunChannels::joints`] would leave out.
+    pub fn joints_due(&self, t: f64) -> bool {
+        self.joints.is_some() && rate_due(self.last_joints_ns, super::to_nanos(t), JOINT_STATE_RATE)
+    }
+
+    /// Joint states (`sensor_msgs/msg/JointState`, in the palm frame), at most at [`JOINT_STATE_RATE`]: a
+    /// state less than a driver period after the last one logged is left out.
     pub fn joints(&mut self, w: &mut LogWriter, m: &JointState) -> Result<()> {
         let Some(ch) = self.joints else { return Ok(()) };
+        let ns = super::to_nanos(m.t);
+        if !rate_due(self.last_joints_ns, ns, JOINT_STATE_RATE) {
+            return Ok(());
+        }
+        self.last_joints_ns = Some(ns);
         let res = self.res;
         let q = |v: &[f64]| -> Vec<f64> { v.iter().map(|x| res.q(*x, ANGLE_RESOLUTION)).collect() };
         match self.format {
@@ -577,5 +607,28 @@ impl RunChannels {
                 },
             ),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn joint_states_at_the_driver_rate_take_every_third_1ms_tick() {
+        let mut last = None;
+        let mut kept = Vec::new();
+        for k in 0..10u64 {
+            let ns = crate::log::to_nanos(k as f64 * 1e-3);
+            if rate_due(last, ns, JOINT_STATE_RATE) {
+                last = Some(ns);
+                kept.push(k);
+            }
+        }
+        assert_eq!(kept, vec![0, 3, 6, 9]);
+        // a slower caller (5 ms ticks) keeps every tick; time going back starts again
+        assert!(rate_due(Some(0), 5_000_000, JOINT_STATE_RATE));
+        assert!(!rate_due(Some(5_000_000), 6_000_000, JOINT_STATE_RATE));
+        assert!(rate_due(Some(5_000_000), 1_000_000, JOINT_STATE_RATE));
     }
 }

@@ -20,10 +20,10 @@ pub mod scene;
 mod writer;
 
 pub use channels::{
-    quant, wrench_topic, PoseTopic, Resolution, RunChannels, Topics, ANGLE_RESOLUTION,
-    FORCE_RESOLUTION, POSITION_RESOLUTION,
+    quant, rate_due, wrench_topic, PoseTopic, Resolution, RunChannels, Topics, ANGLE_RESOLUTION,
+    FORCE_RESOLUTION, JOINT_STATE_RATE, POSITION_RESOLUTION,
 };
-pub use reader::{ChannelInfo, LogReader};
+pub use reader::{ChannelInfo, ChunkCache, LogReader};
 pub use writer::{ChannelId, LogWriter};
 
 use crate::error::{Error, Result};

@@ -49,6 +49,18 @@ pub struct LogReader {
     pub end_ns: Option<u64>,
     /// The file's top-level records in file order.
     layout: scan::Layout,
+    /// The decompressed records of each chunk item, by item index ([`ChunkCache::Keep`]; empty otherwise).
+    chunks: Vec<Option<Vec<u8>>>,
+}
+
+/// What a [`LogReader`] keeps of a file's chunks once it has checked them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ChunkCache {
+    /// Nothing: each read of messages decompresses the chunks again (memory: the file's size).
+    Drop,
+    /// The decompressed chunks: the checks and every read decompress each chunk once between them (memory:
+    /// the file's size plus its uncompressed size). For readers that go over the messages, e.g. evaluation.
+    Keep,
 }
 
 fn corrupt(path: &Path, e: impl std::fmt::Display) -> Error {
@@ -70,9 +82,14 @@ struct ItemScan {
     stats: Option<(u64, BTreeMap<u16, u64>)>,
 }
 
-fn scan_item(path: &Path, bytes: &[u8], item: &scan::Item) -> Result<ItemScan> {
+fn scan_item(
+    path: &Path,
+    bytes: &[u8],
+    item: &scan::Item,
+    cache: ChunkCache,
+) -> Result<(ItemScan, Option<Vec<u8>>)> {
     let mut s = ItemScan::default();
-    scan::for_each_in_item(path, bytes, item, |rec| {
+    let mut visit = |rec: Rec<'_>| -> Result<()> {
         match rec {
             Rec::Header { profile, library } => s.header = Some((profile, library)),
             Rec::Schema {
@@ -108,28 +125,50 @@ fn scan_item(path: &Path, bytes: &[u8], item: &scan::Item) -> Result<ItemScan> {
             Rec::Other => {}
         }
         Ok(())
-    })?;
-    Ok(s)
+    };
+    let kept = match (item, cache) {
+        (scan::Item::Chunk(c), ChunkCache::Keep) => {
+            let data = scan::open_chunk(path, bytes, c)?.into_owned();
+            scan::for_each_in_records(path, c.offset(), &data, &mut visit)?;
+            Some(data)
+        }
+        _ => {
+            scan::for_each_in_item(path, bytes, item, &mut visit)?;
+            None
+        }
+    };
+    Ok((s, kept))
 }
 
 impl LogReader {
     /// Reads (size-capped, see [`crate::output::read_input`]) and checks `path`.
     pub fn open(path: &Path) -> Result<Self> {
+        Self::open_with(path, ChunkCache::Drop)
+    }
+
+    /// [`LogReader::open`], keeping what `cache` says of the chunks.
+    pub fn open_with(path: &Path, cache: ChunkCache) -> Result<Self> {
         let bytes = crate::output::read_input(path, crate::output::InputKind::Mcap)?;
-        Self::from_bytes(path, bytes)
+        Self::from_bytes_with(path, bytes, cache)
     }
 
     /// Checks an MCAP held in memory; `path` names it in errors. Every chunk is decompressed and checked
     /// once here (in parallel); channels, message counts and times are what the records say, and must agree
     /// with the summary's statistics when the file has them.
     pub fn from_bytes(path: &Path, bytes: Vec<u8>) -> Result<Self> {
+        Self::from_bytes_with(path, bytes, ChunkCache::Drop)
+    }
+
+    /// [`LogReader::from_bytes`], keeping what `cache` says of the chunks.
+    pub fn from_bytes_with(path: &Path, bytes: Vec<u8>, cache: ChunkCache) -> Result<Self> {
         use rayon::prelude::*;
         let layout = scan::layout(path, &bytes)?;
-        let scans: Vec<Result<ItemScan>> = layout
+        let scans: Vec<Result<(ItemScan, Option<Vec<u8>>)>> = layout
             .items
             .par_iter()
-            .map(|item| scan_item(path, &bytes, item))
+            .map(|item| scan_item(path, &bytes, item, cache))
             .collect();
+        let mut chunks = Vec::new();
         let (mut profile, mut library) = (String::new(), String::new());
         let mut schemas: BTreeMap<u16, (String, String, String)> = BTreeMap::new();
         let mut defs: BTreeMap<u16, (u16, String, String)> = BTreeMap::new();
@@ -138,7 +177,10 @@ impl LogReader {
         let mut metadata = Vec::new();
         let mut stats = None;
         for s in scans {
-            let s = s?;
+            let (s, kept) = s?;
+            if cache == ChunkCache::Keep {
+                chunks.push(kept);
+            }
             if let Some((p, l)) = s.header {
                 (profile, library) = (p, l);
             }
@@ -208,7 +250,20 @@ impl LogReader {
             start_ns: times.map(|t| t.0),
             end_ns: times.map(|t| t.1),
             layout,
+            chunks,
         })
+    }
+
+    /// Calls `f` with the records of item `k` of the layout: a kept chunk from memory, any other item from
+    /// the file's bytes.
+    fn for_each_record(&self, k: usize, f: impl FnMut(Rec<'_>) -> Result<()>) -> Result<()> {
+        let item = &self.layout.items[k];
+        match (item, self.chunks.get(k).and_then(|c| c.as_deref())) {
+            (scan::Item::Chunk(c), Some(data)) => {
+                scan::for_each_in_records(&self.path, c.offset(), data, f)
+            }
+            _ => scan::for_each_in_item(&self.path, &self.bytes, item, f),
+        }
     }
 
     /// The whole file's bytes, as read.
@@ -264,8 +319,8 @@ impl LogReader {
         mut f: impl FnMut(u64, &[u8]) -> Result<()>,
     ) -> Result<()> {
         let ids: Vec<u16> = self.require_topic(topic)?.iter().map(|c| c.id).collect();
-        for item in &self.layout.items {
-            scan::for_each_in_item(&self.path, &self.bytes, item, |rec| match rec {
+        for k in 0..self.layout.items.len() {
+            self.for_each_record(k, |rec| match rec {
                 Rec::Message {
                     channel_id,
                     log_time,
@@ -325,10 +380,11 @@ impl LogReader {
             .layout
             .items
             .par_iter()
-            .map(|item| {
+            .enumerate()
+            .map(|(k, _)| {
                 let mut out: Out<T, E> = Vec::new();
                 let mut failed = false;
-                scan::for_each_in_item(&self.path, &self.bytes, item, |rec| {
+                self.for_each_record(k, |rec| {
                     if let Rec::Message {
                         channel_id,
                         log_time,

@@ -7,10 +7,11 @@
 //! contact around the negated inward normal with half-angle `atan(mu)`: a force inside the cone is an arrow
 //! inside the cone.
 
+use super::channels::{quant, ANGLE_RESOLUTION, POSITION_RESOLUTION};
 use super::frames;
 use super::ros2::{ColorRgba, Header, Marker, MarkerArray, Point, RosPose, Vector3 as RosVector3};
 use crate::sim::Part;
-use nalgebra::{Isometry3, Point3, Vector3};
+use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
 
 /// Marker types and actions of `visualization_msgs/msg/Marker`.
 mod kind {
@@ -32,18 +33,28 @@ fn rgba(r: f32, g: f32, b: f32, a: f32) -> ColorRgba {
     ColorRgba { r, g, b, a }
 }
 
+/// A point at the logs' position resolution.
 fn pt(p: &Point3<f64>) -> Point {
     Point {
-        x: p.x,
-        y: p.y,
-        z: p.z,
+        x: quant(p.x, POSITION_RESOLUTION),
+        y: quant(p.y, POSITION_RESOLUTION),
+        z: quant(p.z, POSITION_RESOLUTION),
     }
 }
 
+/// A pose at the logs' position and quaternion resolution.
 fn pose(iso: &Isometry3<f64>) -> RosPose {
     let p = iso.translation.vector;
     let q = iso.rotation.quaternion();
-    RosPose::new(&[p.x, p.y, p.z], &[q.i, q.j, q.k, q.w])
+    let a = |x: f64| quant(x, ANGLE_RESOLUTION);
+    RosPose::new(
+        &[
+            quant(p.x, POSITION_RESOLUTION),
+            quant(p.y, POSITION_RESOLUTION),
+            quant(p.z, POSITION_RESOLUTION),
+        ],
+        &[a(q.i), a(q.j), a(q.k), a(q.w)],
+    )
 }
 
 fn marker(t: f64, frame: &str, ns: &str, id: i32, kind: i32, color: ColorRgba) -> Marker {
@@ -191,7 +202,9 @@ fn arrow(
     m
 }
 
-/// A cone with apex `at` opening along `-inward` with half-angle `atan(mu)`, as a triangle list.
+/// A cone with apex `at` opening along `-inward` with half-angle `atan(mu)`, as a triangle list in the cone's
+/// own frame (the marker's pose: origin at the apex, z along the axis). Its points depend on `mu` only, so
+/// the cones of successive ticks repeat the same bytes and only the pose changes.
 fn cone(
     t: f64,
     ns: &str,
@@ -204,22 +217,20 @@ fn cone(
     let mut m = marker(t, frames::PALM, ns, id, kind::TRIANGLE_LIST, color);
     m.frame_locked = false;
     let axis = -inward.normalize();
-    let helper = if axis.x.abs() < 0.9 {
-        Vector3::x()
-    } else {
-        Vector3::y()
-    };
-    let u = axis.cross(&helper).normalize();
-    let v = axis.cross(&u);
+    let rot = UnitQuaternion::rotation_between(&Vector3::z(), &axis).unwrap_or_else(|| {
+        UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
+    });
+    m.pose = pose(&Isometry3::from_parts(at.coords.into(), rot));
     let r = CONE_LENGTH * mu.max(0.0);
     let rim: Vec<Point3<f64>> = (0..=CONE_SEGMENTS)
         .map(|k| {
             let a = std::f64::consts::TAU * k as f64 / CONE_SEGMENTS as f64;
-            at + axis * CONE_LENGTH + (u * a.cos() + v * a.sin()) * r
+            Point3::new(r * a.cos(), r * a.sin(), CONE_LENGTH)
         })
         .collect();
+    let apex = Point3::origin();
     for k in 0..CONE_SEGMENTS {
-        m.points.extend([pt(at), pt(&rim[k]), pt(&rim[k + 1])]);
+        m.points.extend([pt(&apex), pt(&rim[k]), pt(&rim[k + 1])]);
     }
     m
 }
@@ -361,6 +372,64 @@ mod tests {
         let c = &m.markers[2].points;
         assert_eq!(c.len(), 3 * CONE_SEGMENTS);
         let r = (c[1].x.powi(2) + c[1].y.powi(2)).sqrt();
-        assert!((r - CONE_LENGTH * 0.5).abs() < 1e-12 && (c[1].z - CONE_LENGTH).abs() < 1e-12);
+        assert!((r - CONE_LENGTH * 0.5).abs() < 2e-6 && (c[1].z - CONE_LENGTH).abs() < 1e-12);
+    }
+
+    fn iso_of(p: &RosPose) -> Isometry3<f64> {
+        let q = nalgebra::Quaternion::new(
+            p.orientation.w,
+            p.orientation.x,
+            p.orientation.y,
+            p.orientation.z,
+        );
+        Isometry3::from_parts(
+            Vector3::new(p.position.x, p.position.y, p.position.z).into(),
+            UnitQuaternion::from_quaternion(q),
+        )
+    }
+
+    #[test]
+    fn a_cone_is_its_fixed_points_placed_by_its_pose_at_the_contact() {
+        let at = Point3::new(0.03, -0.01, 0.08);
+        let inward = Vector3::new(0.3, -0.5, 0.8).normalize();
+        let mu = 0.6;
+        let cones = |inward: Vector3<f64>| SceneTick {
+            t: 0.5,
+            contacts: vec![at],
+            touch: vec![true],
+            measured: vec![Vector3::zeros()],
+            commanded: vec![],
+            true_cones: vec![Some((inward, mu))],
+            estimated_cones: vec![None],
+        };
+        let m = tick_markers(&cones(inward));
+        let c = m.markers.iter().find(|m| m.ns.0 == "cone_true").unwrap();
+        let x = iso_of(&c.pose);
+        // in the palm frame: the apex at the contact, each rim point CONE_LENGTH out along -inward and
+        // CONE_LENGTH * mu off the axis (the half-angle atan(mu))
+        for (k, p) in c.points.iter().enumerate() {
+            let w = x * Point3::new(p.x, p.y, p.z);
+            let d = w - at;
+            let along = d.dot(&-inward);
+            let off = (d - (-inward) * along).norm();
+            if k % 3 == 0 {
+                assert!(d.norm() < 2e-6, "{k}: {d:?}");
+            } else {
+                assert!((along - CONE_LENGTH).abs() < 2e-6, "{k}: {along}");
+                assert!((off - CONE_LENGTH * mu).abs() < 2e-6, "{k}: {off}");
+            }
+        }
+        // the points of a cone with another normal are the same bytes: only the pose differs
+        let other = tick_markers(&cones(Vector3::new(0.0, 0.0, 1.0)));
+        let o = other
+            .markers
+            .iter()
+            .find(|m| m.ns.0 == "cone_true")
+            .unwrap();
+        assert!(o.points == c.points);
+        assert!(
+            o.pose.orientation.z != c.pose.orientation.z
+                || o.pose.orientation.x != c.pose.orientation.x
+        );
     }
 }

@@ -89,20 +89,22 @@ impl Logger {
     fn write(&mut self, hand: &SimHand, o: &Observation) -> Result<()> {
         let t = o.t;
         let layout = hand.layout();
-        let effort = hand
-            .joint_efforts()
-            .map(|e| e.iter().copied().collect())
-            .unwrap_or_default();
-        self.ch.joints(
-            &mut self.w,
-            &JointState {
-                t,
-                name: layout.joints.clone(),
-                position: o.q.iter().copied().collect(),
-                velocity: o.qd.iter().copied().collect(),
-                effort,
-            },
-        )?;
+        if self.ch.joints_due(t) {
+            let effort = hand
+                .joint_efforts()
+                .map(|e| e.iter().copied().collect())
+                .unwrap_or_default();
+            self.ch.joints(
+                &mut self.w,
+                &JointState {
+                    t,
+                    name: layout.joints.clone(),
+                    position: o.q.iter().copied().collect(),
+                    velocity: o.qd.iter().copied().collect(),
+                    effort,
+                },
+            )?;
+        }
         self.ch.tips(
             &mut self.w,
             &Fingertips {

@@ -377,16 +377,18 @@ impl DemoLog {
         t: f64,
         o: &Observation,
         joints: &[String],
-        effort: Vec<f64>,
+        effort: impl FnOnce() -> Vec<f64>,
     ) -> Result<()> {
-        let js = JointState {
-            t,
-            name: joints.to_vec(),
-            position: o.q.iter().map(|x| quant(*x, ANGLE_RESOLUTION)).collect(),
-            velocity: o.qd.iter().map(|x| quant(*x, ANGLE_RESOLUTION)).collect(),
-            effort,
-        };
-        self.ch.joints(&mut self.log, &js)?;
+        if self.ch.joints_due(t) {
+            let js = JointState {
+                t,
+                name: joints.to_vec(),
+                position: o.q.iter().map(|x| quant(*x, ANGLE_RESOLUTION)).collect(),
+                velocity: o.qd.iter().map(|x| quant(*x, ANGLE_RESOLUTION)).collect(),
+                effort: effort(),
+            };
+            self.ch.joints(&mut self.log, &js)?;
+        }
         let tips = Fingertips {
             t,
             position: o
@@ -605,10 +607,11 @@ pub fn record(opts: &RecordOptions) -> Result<RecordSummary> {
         let t = quant((o.t - t0).max(0.0), 1e-6);
         let truth = hand.true_object_pose();
         let desired = teacher.path.object_palm(t);
-        let effort = hand
-            .joint_efforts()
-            .map(|e| e.iter().map(|x| quant(*x, ANGLE_RESOLUTION)).collect())
-            .unwrap_or_default();
+        let effort = || {
+            hand.joint_efforts()
+                .map(|e| e.iter().map(|x| quant(*x, ANGLE_RESOLUTION)).collect())
+                .unwrap_or_default()
+        };
         log.readings(t, &o, &joints, effort)?;
         let aux = k % aux_every == 0;
         if aux {

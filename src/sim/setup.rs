@@ -248,6 +248,7 @@ mod tests {
             let p = c.physics;
             put("physics.dt", p.dt);
             put("sensor.force_rate", 1.0 / p.dt);
+            put("sensor.joint_state_rate", crate::log::JOINT_STATE_RATE);
             put("physics.contact_hz", p.contact_hz);
             put("physics.static_contact_hz", p.static_contact_hz);
             put("physics.damping_ratio", p.damping_ratio);

@@ -427,6 +427,13 @@ pub struct ChunkRef {
     body: (usize, usize),
 }
 
+impl ChunkRef {
+    /// The chunk record's offset in the file.
+    pub fn offset(&self) -> usize {
+        self.offset
+    }
+}
+
 /// One top-level record of a file: a chunk, or another record (opcode, body range in the file).
 #[derive(Clone, Copy, Debug)]
 pub enum Item {
@@ -584,23 +591,28 @@ pub fn for_each_in_item(
     path: &Path,
     bytes: &[u8],
     item: &Item,
-    mut f: impl FnMut(Rec<'_>) -> Result<()>,
+    f: impl FnMut(Rec<'_>) -> Result<()>,
 ) -> Result<()> {
     match item {
-        Item::Chunk(c) => for_each_in_chunk(path, bytes, c, f),
-        &Item::Top(opcode, (s, e)) => f(parse(path, s, true, opcode, &bytes[s..e])?),
+        Item::Chunk(c) => {
+            let data = open_chunk(path, bytes, c)?;
+            for_each_in_records(path, c.offset, &data, f)
+        }
+        &Item::Top(opcode, (s, e)) => {
+            let mut f = f;
+            f(parse(path, s, true, opcode, &bytes[s..e])?)
+        }
     }
 }
 
-/// Opens a chunk: checks its header, decompresses exactly its declared size (at most
-/// [`MAX_CHUNK_UNCOMPRESSED`]), verifies its CRC when non-zero, and calls `f` with every record inside
-/// (schemas, channels and messages only).
-fn for_each_in_chunk(
-    path: &Path,
-    bytes: &[u8],
+/// A chunk's records, uncompressed and checked: its header, exactly its declared size (at most
+/// [`MAX_CHUNK_UNCOMPRESSED`]) decompressed, its CRC when non-zero.
+pub fn open_chunk<'a>(
+    path: &'a Path,
+    bytes: &'a [u8],
     chunk: &ChunkRef,
-    mut f: impl FnMut(Rec<'_>) -> Result<()>,
-) -> Result<()> {
+) -> Result<std::borrow::Cow<'a, [u8]>> {
+    use std::borrow::Cow;
     let at = chunk.offset;
     let body = &bytes[chunk.body.0..chunk.body.1];
     let mut b = Body {
@@ -628,14 +640,12 @@ fn for_each_in_chunk(
     }
     // `size` fits usize: it is at most MAX_CHUNK_UNCOMPRESSED.
     let size = size as usize;
-    let owned;
-    let data: &[u8] = match compression.as_str() {
-        "" => records,
-        "zstd" => {
-            owned = zstd::bulk::decompress(records, size)
-                .map_err(|e| corrupt_at(path, at, format!("chunk does not decompress: {e}")))?;
-            &owned
-        }
+    let data: Cow<'a, [u8]> = match compression.as_str() {
+        "" => Cow::Borrowed(records),
+        "zstd" => Cow::Owned(
+            zstd::bulk::decompress(records, size)
+                .map_err(|e| corrupt_at(path, at, format!("chunk does not decompress: {e}")))?,
+        ),
         other => {
             return Err(corrupt_at(
                 path,
@@ -655,7 +665,7 @@ fn for_each_in_chunk(
         ));
     }
     if crc != 0 {
-        let got = crc32fast::hash(data);
+        let got = crc32fast::hash(&data);
         if got != crc {
             return Err(corrupt_at(
                 path,
@@ -664,6 +674,17 @@ fn for_each_in_chunk(
             ));
         }
     }
+    Ok(data)
+}
+
+/// Calls `f` with every record of an opened chunk (the chunk at file offset `at`; schemas, channels and
+/// messages only).
+pub fn for_each_in_records(
+    path: &Path,
+    at: usize,
+    data: &[u8],
+    mut f: impl FnMut(Rec<'_>) -> Result<()>,
+) -> Result<()> {
     split(path, at, false, data, |_, opcode, rec| match opcode {
         op::SCHEMA | op::CHANNEL | op::MESSAGE => f(parse(path, at, false, opcode, rec)?),
         other => Err(corrupt_at(
