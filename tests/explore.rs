@@ -1132,3 +1132,74 @@ fn unreached_cone_edge_gives_a_lower_bound_not_an_estimate() {
         _ => panic!("not the GFO"),
     }
 }
+
+/// The plane hand with one finger's touch flag down for its first `dropped` periods (a light contact whose
+/// force reading sits about the touch threshold).
+struct FlickeringTouch {
+    hand: PlaneHand,
+    finger: usize,
+    dropped: usize,
+    steps: usize,
+}
+
+impl hx::hand::HandSensors for FlickeringTouch {
+    fn layout(&self) -> &hx::hand::HandLayout {
+        self.hand.layout()
+    }
+    fn observe(&self) -> hx::hand::Observation {
+        let mut o = self.hand.observe();
+        if self.steps < self.dropped {
+            o.touch[self.finger] = false;
+        }
+        o
+    }
+    fn advance(&mut self) -> hx::Result<bool> {
+        self.steps += 1;
+        self.hand.advance()
+    }
+    fn true_contact_normals(&self) -> Option<Vec<Option<Vector3<f64>>>> {
+        self.hand.true_contact_normals()
+    }
+    fn true_mu(&self) -> Option<f64> {
+        self.hand.true_mu()
+    }
+}
+
+impl hx::hand::Hand for FlickeringTouch {
+    fn command(&mut self, command: &hx::hand::Command) -> hx::Result<()> {
+        self.hand.command(command)
+    }
+}
+
+/// A touch flag down at the start for less than `safety.touch_grace_s` is waited for (the exploration
+/// starts and finishes); one down for longer stops it before any trial, naming the finger and the wait.
+#[test]
+fn a_touch_flag_down_at_the_start_is_waited_for_within_the_grace() {
+    use hx::hand::HandSensors;
+    let p = ExploreParams::default();
+    let grace_periods = (p.safety.touch_grace_s / 0.002).round() as usize;
+    let mut h = FlickeringTouch {
+        hand: PlaneHand::tilted([0.0, 10.0, 0.0], 0.5),
+        finger: 1,
+        dropped: grace_periods / 2,
+        steps: 0,
+    };
+    let ex = explore(&mut h, &p, "box", &mut |_| {}).unwrap();
+    assert!(ex.model.errors.as_ref().unwrap().normal_deg[0] < 1.0);
+    assert!(h.steps >= grace_periods / 2);
+    let mut h = FlickeringTouch {
+        hand: PlaneHand::tilted([0.0, 10.0, 0.0], 0.5),
+        finger: 1,
+        dropped: grace_periods * 4,
+        steps: 0,
+    };
+    let e = explore(&mut h, &p, "box", &mut |_| {})
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("in touch at the start; middle is not (after 0.05"),
+        "{e}"
+    );
+    assert!(h.steps <= grace_periods + 1, "{}", h.steps);
+    assert!(h.observe().t <= p.safety.touch_grace_s + 0.0021);
+}

@@ -291,6 +291,36 @@ fn a_finger_the_pregrasp_left_out_of_touch_closes_again() {
     );
 }
 
+/// A generated 15-sided frustum (frustum family, seed 103, object 2; sides 16 deg from vertical, mu 0.53) on
+/// the articulated hand, noise seed 0: while the grasp settles the object shifts and the index lifts off; held
+/// at its touch point, it stayed off ("exploration needs every finger in touch at the start; index is
+/// not"). A finger that loses touch while the grasp settles keeps closing along its direction.
+#[test]
+fn a_finger_that_loses_touch_while_the_grasp_settles_keeps_closing() {
+    use hx::hand::HandSensors;
+    let g = hx::sim::family::generate_one(
+        hx::sim::family::Selection::One(hx::sim::family::Family::Frustum),
+        103,
+        2,
+    );
+    assert_eq!(g.file, "frustum-002.json");
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join(&g.file);
+    std::fs::write(&path, g.json.to_string()).unwrap();
+    let scene = hx::sim::Scene::grasped(&hx::sim::SceneOptions::trial(
+        path.to_str().unwrap(),
+        hx::sim::Fidelity::Articulated,
+        0,
+    ))
+    .unwrap();
+    let o = scene.hand.observe();
+    assert!(
+        o.touch.iter().all(|&t| t),
+        "touch after the pre-grasp: {:?}",
+        o.touch
+    );
+}
+
 /// obj3 seed 2 on the articulated hand with hx's defaults (the thumb probed, normals from the sensed
 /// force): after the thumb's probe two fingers lose touch at once in stage 2, and each is re-approached in
 /// turn (a second loss while one finger was pending stopped the run). The thumb's normal is estimated.

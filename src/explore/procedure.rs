@@ -93,11 +93,21 @@ pub fn explore_into<H: Hand + ?Sized>(
             format!("{n} fingers, thumb {thumb}"),
         ));
     }
+    // A light contact's touch flag can drop for a reading or two (the force sensor's noise about the touch
+    // threshold): the exploration waits, holding the hand's grasp, up to `safety.touch_grace_s` (the
+    // grace a touch loss gets during the trials) for every finger to touch.
+    let mut obs = hand.observe();
+    let t_wait = obs.t;
+    while obs.touch.iter().any(|t| !t) && obs.t - t_wait < params.safety.touch_grace_s {
+        if !hand.advance()? {
+            break;
+        }
+        obs = hand.observe();
+    }
     let truth = ground_truth_of(&*hand);
     if let Some(g) = &truth {
         g.validate("ground truth", n)?;
     }
-    let obs = hand.observe();
     if obs.tips.len() != n || obs.touch.len() != n || obs.forces.len() != n {
         return Err(Error::invalid_found(
             "hand observation",
@@ -108,8 +118,9 @@ pub fn explore_into<H: Hand + ?Sized>(
     }
     if let Some(i) = obs.touch.iter().position(|t| !t) {
         return Err(Error::failed(format!(
-            "exploration needs every finger in touch at the start; {} is not",
-            layout.fingers[i]
+            "exploration needs every finger in touch at the start; {} is not (after {:.3} s)",
+            layout.fingers[i],
+            obs.t - t_wait
         )));
     }
     let sample = sample_of(&obs);

@@ -25,6 +25,9 @@ use rapier3d::prelude::*;
 /// force of the settling ramp.
 const PREGRASP_CLOSE_FORCE: f64 = 0.3;
 
+/// The pre-grasp's closing speed of a finger (m/s).
+const PREGRASP_CLOSE_SPEED: f64 = 0.03;
+
 /// How many times the pre-grasp closes again the fingers that its settling left out of touch.
 pub const PREGRASP_RECLOSE_ROUNDS: usize = 2;
 
@@ -410,7 +413,7 @@ impl SimHand {
         let dirs: Vec<Vector3<f64>> = start.iter().map(|p| (centre - p).normalize()).collect();
         let mut touched: Vec<Option<Point3<f64>>> = vec![None; nf];
         self.close_until_touch(&start, &dirs, &mut touched, &mut each_step)?;
-        self.settle_grasp(&touched, &mut each_step)?;
+        self.settle_grasp(&touched, &dirs, &mut each_step)?;
         // a finger the settling left out of touch (the object shifted under the others) closes again
         // from where it is, and the grasp settles again
         for _ in 0..PREGRASP_RECLOSE_ROUNDS {
@@ -426,7 +429,7 @@ impl SimHand {
                 };
             }
             self.close_until_touch(&here, &dirs, &mut touched, &mut each_step)?;
-            self.settle_grasp(&touched, &mut each_step)?;
+            self.settle_grasp(&touched, &dirs, &mut each_step)?;
         }
         Ok(())
     }
@@ -445,7 +448,7 @@ impl SimHand {
         F: FnMut(&SimHand) -> Result<()>,
     {
         let nf = self.model.fingers.len();
-        let speed = 0.03;
+        let speed = PREGRASP_CLOSE_SPEED;
         let t0 = self.obs.t;
         loop {
             let t = self.obs.t - t0;
@@ -492,12 +495,25 @@ impl SimHand {
     }
 
     /// The pre-grasp's settling: 0.1 s ramping every finger's force toward the centre of the tips up to
-    /// [`SimConfig::hold_force`], position targets at the `touched` points.
-    fn settle_grasp<F>(&mut self, touched: &[Option<Point3<f64>>], each_step: &mut F) -> Result<()>
+    /// [`SimConfig::hold_force`], position targets at the `touched` points. A finger that loses touch while
+    /// the grasp settles (the object shifted under the others) keeps closing along its direction in `dirs`
+    /// at the closing speed from its target until it touches again, so the settling does not hold it off the
+    /// object.
+    fn settle_grasp<F>(
+        &mut self,
+        touched: &[Option<Point3<f64>>],
+        dirs: &[Vector3<f64>],
+        each_step: &mut F,
+    ) -> Result<()>
     where
         F: FnMut(&SimHand) -> Result<()>,
     {
         let ramp = 100;
+        let step = PREGRASP_CLOSE_SPEED * self.layout.dt;
+        let mut targets: Vec<Point3<f64>> = touched
+            .iter()
+            .map(|p| p.unwrap_or(Point3::origin()))
+            .collect();
         for i in 0..=ramp {
             let tips = self.true_tip_centres();
             let c = mid_range(&tips);
@@ -506,12 +522,13 @@ impl SimHand {
                 .iter()
                 .map(|p| (c - p).normalize() * f.max(PREGRASP_CLOSE_FORCE))
                 .collect();
-            let targets = touched
-                .iter()
-                .map(|p| p.unwrap_or(Point3::origin()))
-                .collect();
+            for (k, t) in targets.iter_mut().enumerate() {
+                if touched[k].is_some() && !self.obs.touch[k] {
+                    *t += dirs[k] * step;
+                }
+            }
             self.command_centres(&Command {
-                tip_targets: Some(targets),
+                tip_targets: Some(targets.clone()),
                 tip_forces: Some(forces),
                 gravity_compensation: true,
                 ..Default::default()
