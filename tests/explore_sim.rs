@@ -321,6 +321,44 @@ fn a_finger_that_loses_touch_while_the_grasp_settles_keeps_closing() {
     );
 }
 
+/// A generated grooved block (suite seed 101, object 4; mu 0.27) on the articulated hand, noise seed 0: each
+/// stage-2 trial moves it a few mm on the table and the thumb-relative regrasps kept the drift, so it reached
+/// the 10 mm bound and the exploration stopped ("the object moved 11.3 mm"). With recentring
+/// (`regrasp.recentre_beyond`, 5 mm) a regrasp that starts beyond 5 mm goes to the absolute initial contacts
+/// and carries the object back: the exploration finishes and no regrasp starts beyond the bound.
+#[test]
+fn recentring_regrasps_carry_a_drifting_object_back() {
+    let g = hx::sim::family::generate_one(hx::sim::family::Selection::All, 101, 4);
+    assert_eq!(g.file, "grooved-004.json");
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join(&g.file);
+    std::fs::write(&path, g.json.to_string()).unwrap();
+    let o = SimExploreOptions {
+        object: path.to_str().unwrap().into(),
+        fidelity: hx::sim::Fidelity::Articulated,
+        seed: 0,
+        params: ExploreParams::default(),
+        log: None,
+        command_line: "test".into(),
+    };
+    let mut lines = vec![];
+    let out = explore_simulated(&o, &mut |p| lines.push(p.message.clone())).unwrap();
+    let m = out
+        .model
+        .unwrap_or_else(|e| panic!("{e}\n{}", lines.join("\n")));
+    let recentred: Vec<f64> = out
+        .trace
+        .events
+        .iter()
+        .filter(|e| e.kind == EventKind::RegraspStart)
+        .filter_map(|e| e.data.get("recentre_m").and_then(|v| v.as_f64()))
+        .collect();
+    eprintln!("recentring regrasps at {recentred:?} m; mu {:?}", m.mu);
+    assert!(!recentred.is_empty(), "{}", lines.join("\n"));
+    assert!(recentred.iter().all(|&d| d > 5e-3 && d < 10e-3));
+    assert!(m.object_displacement.max_m < 10e-3);
+}
+
 /// obj3 seed 2 on the articulated hand with hx's defaults (the thumb probed, normals from the sensed
 /// force): after the thumb's probe two fingers lose touch at once in stage 2, and each is re-approached in
 /// turn (a second loss while one finger was pending stopped the run). The thumb's normal is estimated.

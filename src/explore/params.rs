@@ -268,6 +268,14 @@ pub struct Regrasp {
     /// Speed of the regrasp set points toward their goals (m/s, > 0); 20 mm/s, so a slipped finger is not
     /// yanked back (which drags the object).
     pub speed: f64,
+    /// Recentring (extension; hx 5 mm, half of `safety.max_object_displacement`; `null` in the paper and
+    /// core presets): a regrasp to the initial contacts that starts with the object farther than this from
+    /// its start pose (marker; the thumb's contact without one) goes to their absolute positions instead of
+    /// relative to the thumb, so the contacts that held carry the object back. Each trial's residual
+    /// wrench moves the object a little and a thumb-relative regrasp keeps that drift: over many trials it
+    /// reaches the displacement bound and stops the exploration. Half the bound leaves a trial's drift
+    /// (a few mm on the generated objects) room before the bound.
+    pub recentre_beyond: Option<f64>,
 }
 
 /// The goal of a regrasp. After a thumb probe or a stage-2 trial that searched the thumb, the regrasp
@@ -407,6 +415,7 @@ impl Default for ExploreParams {
                 tolerance: 0.5e-3,
                 timeout_s: 0.4,
                 speed: 0.02,
+                recentre_beyond: Some(5e-3),
             },
             balance: Balance {
                 force_min: 1.0,
@@ -433,6 +442,7 @@ impl ExploreParams {
         p.probes.fingers = ProbeFingers::Off;
         p.slip.holding_check = false;
         p.regrasp.target = RegraspTarget::InitialRelativeToThumb;
+        p.regrasp.recentre_beyond = None;
         p.slip.refine = false;
         p.safety.recover_timeout_s = None;
         p
@@ -454,6 +464,7 @@ impl ExploreParams {
         p.slip.normal_rule = NormalRule::Commanded;
         p.probes.fingers = ProbeFingers::Fingers;
         p.stage2.min_anchors = 1;
+        p.regrasp.recentre_beyond = None;
         p
     }
 
@@ -507,6 +518,11 @@ impl ExploreParams {
             ("regrasp.tolerance", Some(self.regrasp.tolerance), positive),
             ("regrasp.timeout_s", Some(self.regrasp.timeout_s), positive),
             ("regrasp.speed", Some(self.regrasp.speed), positive),
+            (
+                "regrasp.recentre_beyond",
+                self.regrasp.recentre_beyond,
+                "a positive finite distance",
+            ),
             ("balance.force_min", Some(self.balance.force_min), positive),
             ("balance.force_max", Some(self.balance.force_max), positive),
             (

@@ -373,10 +373,7 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                 }
             }
         }
-        let moved = match (&self.marker0, &self.obs.marker) {
-            (Some(m0), Some(m)) => (m.translation.vector - m0.translation.vector).norm(),
-            _ => (self.obs.tips[self.thumb] - self.thumb0).norm(),
-        };
+        let moved = self.object_drift();
         if moved > self.p.safety.max_object_displacement {
             return Err(Error::failed(format!(
                 "the object moved {:.1} mm (limit {:.1} mm) at t = {t:.3} s",
@@ -385,6 +382,15 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
             )));
         }
         Ok(())
+    }
+
+    /// How far the object is from its start pose (m): the marker's translation, the thumb's contact
+    /// without a marker.
+    pub(super) fn object_drift(&self) -> f64 {
+        match (&self.marker0, &self.obs.marker) {
+            (Some(m0), Some(m)) => (m.translation.vector - m0.translation.vector).norm(),
+            _ => (self.obs.tips[self.thumb] - self.thumb0).norm(),
+        }
     }
 
     /// The outcome of finger `i`'s slip `slip` under the command `commanded`: `(slip vector, normal of

@@ -21,7 +21,18 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
     ) -> Result<()> {
         let base = self.init.clone();
         if self.p.regrasp.target == RegraspTarget::InitialAbsolute {
-            return self.regrasp_goals(stage, dirs, base);
+            return self.regrasp_goals(stage, dirs, base, json!({}));
+        }
+        let drift = self.object_drift();
+        if self.p.regrasp.recentre_beyond.is_some_and(|d| drift > d) {
+            self.say(
+                stage,
+                format!(
+                    "the object is {:.1} mm from its start: regrasp to the absolute initial contacts",
+                    drift * 1e3
+                ),
+            );
+            return self.regrasp_goals(stage, dirs, base, json!({ "recentre_m": drift }));
         }
         self.regrasp_to(stage, dirs, refs, &base)
     }
@@ -62,18 +73,20 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
             .fold(Vector3::zeros(), |a, &j| a + (self.obs.tips[j] - base[j]))
             / refs.len() as f64;
         let goals: Vec<Point3<f64>> = (0..self.n).map(|i| base[i] + shift).collect();
-        self.regrasp_goals(stage, dirs, goals)
+        self.regrasp_goals(stage, dirs, goals, json!({}))
     }
 
     /// Position control of every contact to `goals` (rate-limited set points), pressing along `dirs` with
-    /// balanced forces, until within `regrasp_tolerance` or `regrasp_timeout_s`.
+    /// balanced forces, until within `regrasp_tolerance` or `regrasp_timeout_s`. `data`: the start
+    /// event's data.
     pub(super) fn regrasp_goals(
         &mut self,
         stage: Stage,
         dirs: &[Vector3<f64>],
         goals: Vec<Point3<f64>>,
+        data: serde_json::Value,
     ) -> Result<()> {
-        self.event(stage, EventKind::RegraspStart, None, json!({}));
+        self.event(stage, EventKind::RegraspStart, None, data);
         let t0 = self.obs.t;
         let low: Vec<bool> = (0..self.n)
             .map(|i| self.along_normal(i, &dirs[i]))
