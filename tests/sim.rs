@@ -533,3 +533,102 @@ fn regrasp_along_the_surface_keeps_pressing() {
         }
     }
 }
+
+/// How far (m) a 40 mm box resting on a platform (mu = 1) travels while the platform's kinematic root is
+/// moved 25 mm sideways in 0.5 s (1 ms steps), and where the platform ends up (x, m). `Root::Body`: the
+/// platform is the kinematic body itself. `Root::Multibody`: the platform is a link of a multibody whose root is
+/// the kinematic body, moved with `set_next_kinematic_translation`. `Root::Teleported`: the same multibody,
+/// its root moved with `set_translation` and a forward kinematics that reads the root's pose every step.
+#[derive(Clone, Copy, PartialEq)]
+enum Root {
+    Body,
+    Multibody,
+    Teleported,
+}
+
+fn carried_by_kinematic_root(root_kind: Root) -> (f64, f64) {
+    use rapier3d::prelude::*;
+    let mut pw = PhysicsWorld::new();
+    pw.gravity = Vector::new(0.0, 0.0, -9.81);
+    pw.integration_parameters.dt = 1e-3;
+    let root = pw.insert_body(RigidBodyBuilder::kinematic_position_based());
+    let platform = if root_kind == Root::Body {
+        root
+    } else {
+        let link = pw.insert_body(RigidBodyBuilder::dynamic().can_sleep(false));
+        let joint = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
+            .motor_model(JointAxis::AngX, MotorModel::AccelerationBased)
+            .motor_position(JointAxis::AngX, 0.0, 1e6, 2e3)
+            .build();
+        pw.insert_multibody_joint(root, link, joint).unwrap();
+        link
+    };
+    pw.insert_collider(
+        ColliderBuilder::cuboid(0.2, 0.2, 0.01)
+            .friction(1.0)
+            .density(100.0),
+        Some(platform),
+    );
+    let object = pw.insert_body(
+        RigidBodyBuilder::dynamic()
+            .translation(Vector::new(0.0, 0.0, 0.03))
+            .can_sleep(false),
+    );
+    pw.insert_collider(
+        ColliderBuilder::cuboid(0.02, 0.02, 0.02)
+            .friction(1.0)
+            .density(500.0),
+        Some(object),
+    );
+    for _ in 0..200 {
+        pw.step();
+    }
+    let x0 = pw.bodies[object].translation().x;
+    for i in 1..=500 {
+        let to = Vector::new(0.05 * i as f32 * 1e-3, 0.0, 0.0);
+        if root_kind == Root::Teleported {
+            pw.bodies[root].set_translation(to, true);
+            let mb = pw
+                .multibody_joints
+                .rigid_body_link(platform)
+                .unwrap()
+                .multibody;
+            let mb = pw.multibody_joints.get_multibody_mut(mb).unwrap();
+            mb.forward_kinematics(&pw.bodies, true);
+            mb.update_rigid_bodies(&mut pw.bodies, false);
+        } else {
+            pw.bodies[root].set_next_kinematic_translation(to);
+        }
+        pw.step();
+    }
+    (
+        (pw.bodies[object].translation().x - x0) as f64,
+        pw.bodies[platform].translation().x as f64,
+    )
+}
+
+/// Why the articulated fingers hang from motorised arm joints rather than from kinematic roots (`docs/sim.md`,
+/// "Speed"): in rapier 0.36.1 a kinematic multibody root is not moved by its kinematic target (the multibody
+/// writes its links' poses, root included, back as the bodies' next poses every step), and a root moved by
+/// hand carries its links' poses but not their contact velocities, so friction does not carry an object with
+/// them. A kinematic rigid body carries it. If this test fails, rapier's handling of kinematic roots changed:
+/// the finger roots could then drop their arm degree of freedom.
+#[test]
+fn kinematic_multibody_root_does_not_carry_its_links_contacts() {
+    let (carried, at) = carried_by_kinematic_root(Root::Body);
+    assert!(
+        at > 0.0249 && carried > 0.9 * 0.025,
+        "kinematic body: {carried} m, platform at {at} m"
+    );
+    let (carried, at) = carried_by_kinematic_root(Root::Multibody);
+    assert!(
+        at.abs() < 1e-3 && carried.abs() < 1e-3,
+        "kinematic root: {carried} m, link at {at} m"
+    );
+    let (carried, at) = carried_by_kinematic_root(Root::Teleported);
+    assert!(at > 0.0249, "teleported root: link at {at} m");
+    assert!(
+        carried.abs() < 0.1 * 0.025,
+        "teleported root: object carried {carried} m of 0.025 m"
+    );
+}
