@@ -174,14 +174,22 @@ fn read_messages_ros2(
         .iter()
         .map(|f| crate::log::wrench_topic(f))
         .collect();
-    let mut kinds: HashMap<u16, (usize, bool)> = HashMap::new();
+    // (index, pose or not) by channel id
+    let mut kinds: Vec<Option<(usize, bool)>> = Vec::new();
+    let mut put = |id: u16, kind: (usize, bool)| {
+        let i = usize::from(id);
+        if kinds.len() <= i {
+            kinds.resize(i + 1, None);
+        }
+        kinds[i] = Some(kind);
+    };
     for (k, topic) in [msg::OBJECT_DESIRED, msg::OBJECT_MARKER].iter().enumerate() {
         if failed && !r.has_topic(topic) {
             continue;
         }
         r.check_channels(topic, PoseStamped::DEF.name, "cdr")?;
         for c in r.require_topic(topic)? {
-            kinds.insert(c.id, (k, true));
+            put(c.id, (k, true));
         }
     }
     for (k, topic) in wrench_topics.iter().enumerate() {
@@ -190,28 +198,49 @@ fn read_messages_ros2(
         }
         r.check_channels(topic, WrenchStamped::DEF.name, "cdr")?;
         for c in r.require_topic(topic)? {
-            kinds.insert(c.id, (k, false));
+            put(c.id, (k, false));
         }
     }
-    let ids: Vec<u16> = kinds.keys().copied().collect();
+    let ids: Vec<u16> = (0..kinds.len())
+        .filter(|&i| kinds[i].is_some())
+        .filter_map(|i| u16::try_from(i).ok())
+        .collect();
     let msgs = r.map_messages(
         &ids,
-        |id, _, data| match kinds.get(&id) {
-            Some((k, true)) => ros2::decode_raw::<PoseStamped>(data).map(|m| {
-                let t = m.header.stamp.seconds();
-                RosMsg::Pose(
-                    *k,
+        // The numbers straight from the CDR bytes; what that fast path does not take, serde decodes (the
+        // same values, or the error naming what is wrong).
+        |id, _, data| match kinds.get(usize::from(id)).copied().flatten() {
+            Some((k, true)) => match ros2::decode_stamped_f64s::<7>(data) {
+                Some((stamp, v)) => Ok(RosMsg::Pose(
+                    k,
                     Pose {
-                        t,
-                        position: m.pose.position.array(),
-                        orientation: m.pose.quaternion(),
+                        t: stamp.seconds(),
+                        position: [v[0], v[1], v[2]],
+                        orientation: [v[3], v[4], v[5], v[6]],
                     },
-                )
-            }),
-            Some((k, false)) => ros2::decode_raw::<WrenchStamped>(data).map(|m| {
-                let ns = u64::try_from(m.header.stamp.nanos()).unwrap_or(0);
-                RosMsg::Force(*k, ns, m.wrench.force.array())
-            }),
+                )),
+                None => ros2::decode_raw::<PoseStamped>(data).map(|m| {
+                    RosMsg::Pose(
+                        k,
+                        Pose {
+                            t: m.header.stamp.seconds(),
+                            position: m.pose.position.array(),
+                            orientation: m.pose.quaternion(),
+                        },
+                    )
+                }),
+            },
+            Some((k, false)) => match ros2::decode_stamped_f64s::<6>(data) {
+                Some((stamp, v)) => Ok(RosMsg::Force(
+                    k,
+                    u64::try_from(stamp.nanos()).unwrap_or(0),
+                    [v[0], v[1], v[2]],
+                )),
+                None => ros2::decode_raw::<WrenchStamped>(data).map(|m| {
+                    let ns = u64::try_from(m.header.stamp.nanos()).unwrap_or(0);
+                    RosMsg::Force(k, ns, m.wrench.force.array())
+                }),
+            },
             None => Err("a message of another channel".to_string()),
         },
         |c, k, e| {

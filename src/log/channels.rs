@@ -160,6 +160,10 @@ pub struct RunChannels {
     scene_object: Option<ChannelId>,
     /// Time of the last joint state logged (ns).
     last_joints_ns: Option<u64>,
+    /// Reused buffers of the rounded joint angles, velocities and efforts.
+    scratch: [Vec<f64>; 3],
+    /// Reused buffer of the rounded contact points.
+    scratch_points: Vec<Point>,
 }
 
 impl RunChannels {
@@ -188,6 +192,8 @@ impl RunChannels {
             scene: None,
             scene_object: None,
             last_joints_ns: None,
+            scratch: Default::default(),
+            scratch_points: Vec::new(),
         };
         match format {
             LogFormat::Ros2 => {
@@ -285,17 +291,28 @@ impl RunChannels {
         let res = self.res;
         let q = |v: &[f64]| -> Vec<f64> { v.iter().map(|x| res.q(*x, ANGLE_RESOLUTION)).collect() };
         match self.format {
-            LogFormat::Ros2 => w.write_ros(
-                ch,
-                m.t,
-                &r2::JointState {
-                    header: Header::new(m.t, frames::PALM),
-                    name: m.name.iter().map(|n| n.as_str().into()).collect(),
-                    position: q(&m.position),
-                    velocity: q(&m.velocity),
-                    effort: q(&m.effort),
-                },
-            ),
+            LogFormat::Ros2 => {
+                let [p, v, e] = &mut self.scratch;
+                for (out, x) in [
+                    (&mut *p, &m.position),
+                    (&mut *v, &m.velocity),
+                    (&mut *e, &m.effort),
+                ] {
+                    out.clear();
+                    out.extend(x.iter().map(|x| res.q(*x, ANGLE_RESOLUTION)));
+                }
+                w.write_wire(
+                    ch,
+                    m.t,
+                    &r2::wire::JointState {
+                        header: r2::wire::Header::new(m.t, frames::PALM),
+                        name: &m.name,
+                        position: p,
+                        velocity: v,
+                        effort: e,
+                    },
+                )
+            }
             LogFormat::Json => w.write(
                 ch,
                 m.t,
@@ -315,52 +332,60 @@ impl RunChannels {
     pub fn tips(&mut self, w: &mut LogWriter, m: &Fingertips) -> Result<()> {
         let Some(ch) = self.tips else { return Ok(()) };
         let res = self.res;
-        let position: Vec<[f64; 3]> = m
-            .position
-            .iter()
-            .map(|p| res.v(p, POSITION_RESOLUTION))
-            .collect();
-        let force: Vec<[f64; 3]> = m.force.iter().map(|f| res.v(f, FORCE_RESOLUTION)).collect();
         match self.format {
             LogFormat::Ros2 => {
-                let header = Header::new(m.t, frames::PALM);
-                w.write_ros(
+                let header = r2::wire::Header::new(m.t, frames::PALM);
+                let points = &mut self.scratch_points;
+                points.clear();
+                points.extend(
+                    m.position
+                        .iter()
+                        .map(|p| Point::from_array(&res.v(p, POSITION_RESOLUTION))),
+                );
+                w.write_wire(
                     ch,
                     m.t,
-                    &r2::RosFingertips {
-                        header: header.clone(),
+                    &r2::wire::Fingertips {
+                        header,
                         t: m.t,
-                        position: position.iter().map(Point::from_array).collect(),
-                        touch: m.touch.clone(),
+                        position: points,
+                        touch: &m.touch,
                     },
                 )?;
-                for (k, f) in force.iter().enumerate() {
-                    if let Some(wch) = self.wrenches.get(k) {
-                        w.write_ros(
-                            *wch,
-                            m.t,
-                            &r2::WrenchStamped {
-                                header: header.clone(),
-                                wrench: r2::Wrench {
-                                    force: Point::from_array(f),
-                                    torque: Point::default(),
-                                },
+                for (f, wch) in m.force.iter().zip(&self.wrenches) {
+                    w.write_wire(
+                        *wch,
+                        m.t,
+                        &r2::wire::WrenchStamped {
+                            header,
+                            wrench: r2::Wrench {
+                                force: Point::from_array(&res.v(f, FORCE_RESOLUTION)),
+                                torque: Point::default(),
                             },
-                        )?;
-                    }
+                        },
+                    )?;
                 }
                 Ok(())
             }
-            LogFormat::Json => w.write(
-                ch,
-                m.t,
-                &Fingertips {
-                    t: m.t,
-                    position,
-                    force,
-                    touch: m.touch.clone(),
-                },
-            ),
+            LogFormat::Json => {
+                let position: Vec<[f64; 3]> = m
+                    .position
+                    .iter()
+                    .map(|p| res.v(p, POSITION_RESOLUTION))
+                    .collect();
+                let force: Vec<[f64; 3]> =
+                    m.force.iter().map(|f| res.v(f, FORCE_RESOLUTION)).collect();
+                w.write(
+                    ch,
+                    m.t,
+                    &Fingertips {
+                        t: m.t,
+                        position,
+                        force,
+                        touch: m.touch.clone(),
+                    },
+                )
+            }
         }
     }
 
@@ -403,11 +428,11 @@ impl RunChannels {
         };
         let (position, orientation) = self.res.pose(m);
         match self.format {
-            LogFormat::Ros2 => w.write_ros(
+            LogFormat::Ros2 => w.write_wire(
                 ch,
                 m.t,
-                &r2::PoseStamped {
-                    header: Header::new(m.t, frames::PALM),
+                &r2::wire::PoseStamped {
+                    header: r2::wire::Header::new(m.t, frames::PALM),
                     pose: r2::RosPose::new(&position, &orientation),
                 },
             ),

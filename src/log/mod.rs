@@ -24,7 +24,7 @@ pub use channels::{
     FORCE_RESOLUTION, JOINT_STATE_RATE, POSITION_RESOLUTION,
 };
 pub use reader::{ChannelInfo, ChunkCache, LogReader};
-pub use writer::{ChannelId, LogWriter};
+pub use writer::{ChannelId, LogWriter, RUN_LOG_ZSTD_LEVEL};
 
 use crate::error::{Error, Result};
 use std::collections::BTreeMap;

@@ -622,6 +622,79 @@ pub struct RosEvent {
     pub data: RosString,
 }
 
+/// Borrowed wire forms of the messages written every control tick: the same CDR bytes as the owned types
+/// (a `&str` is written as [`RosString`] writes its text, a slice as the `Vec` it stands for), without a
+/// copy of the frame id, the joint names or the numbers per message.
+pub mod wire {
+    use super::{Point, RosPose, Time, Wrench};
+    use serde::Serialize;
+
+    /// `std_msgs/msg/Header`.
+    #[derive(Clone, Copy, Debug, Serialize)]
+    pub struct Header<'a> {
+        /// Stamp.
+        pub stamp: Time,
+        /// Frame id.
+        pub frame_id: &'a str,
+    }
+
+    impl<'a> Header<'a> {
+        /// A header at `t` seconds in `frame`.
+        pub fn new(t: f64, frame: &'a str) -> Self {
+            Header {
+                stamp: Time::from_secs(t),
+                frame_id: frame,
+            }
+        }
+    }
+
+    /// `sensor_msgs/msg/JointState`.
+    #[derive(Debug, Serialize)]
+    pub struct JointState<'a> {
+        /// Header.
+        pub header: Header<'a>,
+        /// Joint names.
+        pub name: &'a [String],
+        /// Angles, rad.
+        pub position: &'a [f64],
+        /// Velocities, rad/s.
+        pub velocity: &'a [f64],
+        /// Efforts, N m.
+        pub effort: &'a [f64],
+    }
+
+    /// `geometry_msgs/msg/PoseStamped`.
+    #[derive(Debug, Serialize)]
+    pub struct PoseStamped<'a> {
+        /// Header.
+        pub header: Header<'a>,
+        /// Pose.
+        pub pose: RosPose,
+    }
+
+    /// `geometry_msgs/msg/WrenchStamped`.
+    #[derive(Debug, Serialize)]
+    pub struct WrenchStamped<'a> {
+        /// Header.
+        pub header: Header<'a>,
+        /// Wrench.
+        pub wrench: Wrench,
+    }
+
+    /// `hx_msgs/msg/Fingertips`.
+    #[derive(Debug, Serialize)]
+    pub struct Fingertips<'a> {
+        /// Header.
+        pub header: Header<'a>,
+        /// Exact time since the start of the run (s).
+        pub t: f64,
+        /// Contact points (m).
+        pub position: &'a [Point],
+        /// Touch flags.
+        pub touch: &'a [bool],
+    }
+}
+
 macro_rules! ros_message {
     ($t:ty, $def:ident) => {
         impl RosMessage for $t {
@@ -679,9 +752,144 @@ pub fn decode_raw<T: DeserializeOwned>(bytes: &[u8]) -> std::result::Result<T, S
     cdr::deserialize::<T>(bytes).map_err(|e| e.to_string())
 }
 
+/// A stamped message whose body is a `std_msgs/msg/Header` and then `N` `float64`s (a
+/// `geometry_msgs/msg/PoseStamped`: position, orientation; a `geometry_msgs/msg/WrenchStamped`: force,
+/// torque), read straight from little-endian CDR: the stamp and the numbers, the frame id checked as
+/// [`RosString`] checks it and skipped. `None` for anything else (big endian, other encapsulation options,
+/// a short buffer, a frame id that is not UTF-8): the caller decodes it through serde ([`decode_raw`]),
+/// which reads the same values from every buffer accepted here and names what is wrong otherwise.
+pub fn decode_stamped_f64s<const N: usize>(bytes: &[u8]) -> Option<(Time, [f64; N])> {
+    // encapsulation header 00 01 00 00 (CDR LE); offsets below are from its end, as CDR aligns them
+    let body = bytes.strip_prefix(&[0u8, 1, 0, 0])?;
+    let u32_at = |at: usize| -> Option<u32> {
+        let b: [u8; 4] = body.get(at..at.checked_add(4)?)?.try_into().ok()?;
+        Some(u32::from_le_bytes(b))
+    };
+    let sec = u32_at(0)? as i32;
+    let nanosec = u32_at(4)?;
+    let len = usize::try_from(u32_at(8)?).ok()?;
+    let end = 12usize.checked_add(len)?;
+    let s = body.get(12..end)?;
+    let s = s.strip_suffix(&[0u8]).unwrap_or(s);
+    std::str::from_utf8(s).ok()?;
+    let mut at = end.checked_add(7)? & !7;
+    let mut v = [0.0; N];
+    for x in &mut v {
+        let b: [u8; 8] = body.get(at..at + 8)?.try_into().ok()?;
+        *x = f64::from_le_bytes(b);
+        at += 8;
+    }
+    Some((Time { sec, nanosec }, v))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn wire_forms_encode_as_the_owned_messages() {
+        let h = Header::new(3.25, "palm_link");
+        let wh = wire::Header::new(3.25, "palm_link");
+        let names = vec!["joint_0.0".to_string(), "joint_1.0".to_string()];
+        let (p, v, e) = (vec![0.5, -1.25], vec![1e-6, 0.0], vec![]);
+        let owned = JointState {
+            header: h.clone(),
+            name: names.iter().map(|n| n.as_str().into()).collect(),
+            position: p.clone(),
+            velocity: v.clone(),
+            effort: e.clone(),
+        };
+        let borrowed = wire::JointState {
+            header: wh,
+            name: &names,
+            position: &p,
+            velocity: &v,
+            effort: &e,
+        };
+        assert_eq!(encode(&owned).unwrap(), encode(&borrowed).unwrap());
+        let pose = RosPose::new(&[0.1, 0.2, 0.3], &[0.0, 0.0, 0.6, 0.8]);
+        assert_eq!(
+            encode(&PoseStamped {
+                header: h.clone(),
+                pose
+            })
+            .unwrap(),
+            encode(&wire::PoseStamped { header: wh, pose }).unwrap()
+        );
+        let wrench = Wrench {
+            force: Point::from_array(&[1.0, -2.0, 0.5]),
+            torque: Point::default(),
+        };
+        assert_eq!(
+            encode(&WrenchStamped {
+                header: h.clone(),
+                wrench
+            })
+            .unwrap(),
+            encode(&wire::WrenchStamped { header: wh, wrench }).unwrap()
+        );
+        let pts = vec![Point::from_array(&[0.01, 0.02, 0.03]); 3];
+        let touch = vec![true, false, true];
+        assert_eq!(
+            encode(&RosFingertips {
+                header: h,
+                t: 3.25,
+                position: pts.clone(),
+                touch: touch.clone()
+            })
+            .unwrap(),
+            encode(&wire::Fingertips {
+                header: wh,
+                t: 3.25,
+                position: &pts,
+                touch: &touch
+            })
+            .unwrap()
+        );
+    }
+
+    #[test]
+    fn stamped_f64s_read_what_serde_reads() {
+        let pose = PoseStamped {
+            header: Header::new(12.345_678_9, "palm_link"),
+            pose: RosPose::new(&[0.1, -0.2, 3e-7], &[0.5, -0.5, 0.25, 0.625]),
+        };
+        for frame in ["palm_link", "", "a", "abcdefg", "\u{e9}t\u{e9}"] {
+            let mut p = pose.clone();
+            p.header.frame_id = frame.into();
+            let bytes = encode(&p).unwrap();
+            let (stamp, v) = decode_stamped_f64s::<7>(&bytes).unwrap();
+            let d: PoseStamped = decode_raw(&bytes).unwrap();
+            assert_eq!(stamp, d.header.stamp);
+            let q = d.pose.quaternion();
+            let x = d.pose.position.array();
+            assert_eq!(v, [x[0], x[1], x[2], q[0], q[1], q[2], q[3]]);
+        }
+        let w = WrenchStamped {
+            header: Header::new(0.001, "palm_link"),
+            wrench: Wrench {
+                force: Point::from_array(&[1.5, -0.25, 1e-4]),
+                torque: Point::default(),
+            },
+        };
+        let bytes = encode(&w).unwrap();
+        let (stamp, v) = decode_stamped_f64s::<6>(&bytes).unwrap();
+        assert_eq!(stamp, w.header.stamp);
+        assert_eq!(v, [1.5, -0.25, 1e-4, 0.0, 0.0, 0.0]);
+        // what the fast path leaves to serde: truncated, big endian, a frame id that is not UTF-8
+        assert!(decode_stamped_f64s::<6>(&bytes[..bytes.len() - 1]).is_none());
+        let mut be = bytes.clone();
+        be[1] = 0;
+        assert!(decode_stamped_f64s::<6>(&be).is_none());
+        let mut bad = bytes.clone();
+        bad[16] = 0xff;
+        assert!(decode_stamped_f64s::<6>(&bad).is_none());
+        assert!(decode_raw::<WrenchStamped>(&bad).is_err());
+        // a declared length past the end
+        let mut long = bytes;
+        long[12..16].copy_from_slice(&u32::MAX.to_le_bytes());
+        assert!(decode_stamped_f64s::<6>(&long).is_none());
+    }
 
     #[test]
     fn schema_text_lists_each_dependency_once_after_a_separator() {

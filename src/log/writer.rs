@@ -7,6 +7,11 @@ use std::collections::{BTreeMap, HashMap};
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
+/// The zstd level of run logs (level 0 of [`LogWriter::create_with`]): 2, where zstd's default is 3. The
+/// compression is about half of what logging costs a run; level 2 takes about a quarter less CPU time than
+/// level 3 for files 3-5 % larger (docs/formats.md, "Size and cost").
+pub const RUN_LOG_ZSTD_LEVEL: u32 = 2;
+
 /// A channel of an open [`LogWriter`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ChannelId {
@@ -49,8 +54,9 @@ impl LogWriter {
         self.format
     }
 
-    /// Like [`LogWriter::create`], with zstd at `level` (0: zstd's default, fast; 19: compact, slow) and, for a
-    /// non-zero level, 8 MiB chunks (larger chunks compress better). For files that are kept, e.g. shipped demos.
+    /// Like [`LogWriter::create`], with zstd at `level` (0: [`RUN_LOG_ZSTD_LEVEL`], fast; 19: compact, slow)
+    /// and, for a non-zero level, 8 MiB chunks (larger chunks compress better). For files that are kept, e.g.
+    /// shipped demos.
     pub fn create_with(path: &Path, info: &RunInfo, level: u32) -> Result<Self> {
         Self::open(path, info, level, LogFormat::Ros2)
     }
@@ -65,7 +71,11 @@ impl LogWriter {
         let mut writer = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
             .compression_threads(0)
-            .compression_level(level)
+            .compression_level(if level == 0 {
+                RUN_LOG_ZSTD_LEVEL
+            } else {
+                level
+            })
             .chunk_size(if level > 0 {
                 Some(8 << 20)
             } else {
@@ -200,6 +210,25 @@ impl LogWriter {
         self.put(channel, t, buf)
     }
 
+    /// Writes one CDR message at time `t` in a borrowed wire form of the channel's type (the same bytes as
+    /// [`LogWriter::write_ros`] with the owned message, see [`ros2::wire`]).
+    pub fn write_wire<S: serde::Serialize>(
+        &mut self,
+        channel: ChannelId,
+        t: f64,
+        msg: &S,
+    ) -> Result<()> {
+        let mut buf = std::mem::take(&mut self.buf);
+        if let Err(e) = ros2::encode_into(msg, &mut buf) {
+            self.buf = buf;
+            return Err(Error::mcap(
+                &self.path,
+                format!("cannot encode a message: {e}"),
+            ));
+        }
+        self.put(channel, t, buf)
+    }
+
     /// Writes one JSON message at time `t` (s since the start of the run).
     pub fn write<M: Message>(&mut self, channel: ChannelId, t: f64, msg: &M) -> Result<()> {
         let mut buf = std::mem::take(&mut self.buf);
@@ -224,11 +253,12 @@ impl LogWriter {
             publish_time: nanos,
         };
         self.sequence = self.sequence.wrapping_add(1);
-        let path = self.path.clone();
-        let r = self
-            .inner()?
-            .write_to_known_channel(&header, &buf)
-            .map_err(|e| Error::mcap(&path, format!("cannot write a message: {e}")));
+        let r = match self.writer.as_mut() {
+            Some(w) => w
+                .write_to_known_channel(&header, &buf)
+                .map_err(|e| Error::mcap(&self.path, format!("cannot write a message: {e}"))),
+            None => Err(Error::mcap(&self.path, "the log is already finished")),
+        };
         self.buf = buf;
         r
     }

@@ -677,6 +677,9 @@ pub fn open_chunk<'a>(
     Ok(data)
 }
 
+/// Bytes of a message record before its data: channel id, sequence, log time, publish time.
+const MESSAGE_FIXED: usize = 2 + 4 + 8 + 8;
+
 /// Calls `f` with every record of an opened chunk (the chunk at file offset `at`; schemas, channels and
 /// messages only).
 pub fn for_each_in_records(
@@ -686,6 +689,16 @@ pub fn for_each_in_records(
     mut f: impl FnMut(Rec<'_>) -> Result<()>,
 ) -> Result<()> {
     split(path, at, false, data, |_, opcode, rec| match opcode {
+        // a message record's fixed fields read in place (what `parse` reads from a record this long)
+        op::MESSAGE if rec.len() >= MESSAGE_FIXED => {
+            let mut t = [0u8; 8];
+            t.copy_from_slice(&rec[6..14]);
+            f(Rec::Message {
+                channel_id: u16::from_le_bytes([rec[0], rec[1]]),
+                log_time: u64::from_le_bytes(t),
+                data: &rec[MESSAGE_FIXED..],
+            })
+        }
         op::SCHEMA | op::CHANNEL | op::MESSAGE => f(parse(path, at, false, opcode, rec)?),
         other => Err(corrupt_at(
             path,
