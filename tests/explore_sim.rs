@@ -265,20 +265,27 @@ fn params_file_of_a_preset_explores_as_the_preset() {
     );
 }
 
-/// A generated 9-facet prism (family suite seed 101, object 0; facets inclined up to 30 deg) on the
-/// articulated hand: the pre-grasp's settling toward the centre of the tips leaves the ring out of touch
-/// (the object shifts under the others), and the exploration could not start ("exploration needs every
-/// finger in touch at the start; ring is not"). The pre-grasp closes such a finger again from where it is.
-#[test]
-fn a_finger_the_pregrasp_left_out_of_touch_closes_again() {
-    use hx::hand::HandSensors;
-    let g = hx::sim::family::generate_one(hx::sim::family::Selection::All, 101, 0);
-    assert_eq!(g.file, "prism-000.json");
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join(&g.file);
+/// Writes the generated object `index` of `selection` and generator seed `seed` to `dir` (its file name
+/// checked against `file`) and returns its path.
+fn generated(
+    dir: &std::path::Path,
+    selection: hx::sim::family::Selection,
+    seed: u64,
+    index: usize,
+    file: &str,
+) -> String {
+    let g = hx::sim::family::generate_one(selection, seed, index);
+    assert_eq!(g.file, file);
+    let path = dir.join(&g.file);
     std::fs::write(&path, g.json.to_string()).unwrap();
+    path.to_str().unwrap().into()
+}
+
+/// Asserts that every finger touches right after the pre-grasp of `object` (articulated hand, noise seed 0).
+fn assert_pregrasp_touches(object: &str) {
+    use hx::hand::HandSensors;
     let scene = hx::sim::Scene::grasped(&hx::sim::SceneOptions::trial(
-        path.to_str().unwrap(),
+        object,
         hx::sim::Fidelity::Articulated,
         0,
     ))
@@ -291,34 +298,26 @@ fn a_finger_the_pregrasp_left_out_of_touch_closes_again() {
     );
 }
 
+/// A generated 9-facet prism (family suite seed 101, object 0; facets inclined up to 30 deg) on the
+/// articulated hand: the pre-grasp's settling toward the centre of the tips leaves the ring out of touch
+/// (the object shifts under the others), and the exploration could not start ("exploration needs every
+/// finger in touch at the start; ring is not"). The pre-grasp closes such a finger again from where it is.
+#[test]
+fn a_finger_the_pregrasp_left_out_of_touch_closes_again() {
+    let dir = tempfile::tempdir().unwrap();
+    let selection = hx::sim::family::Selection::All;
+    assert_pregrasp_touches(&generated(dir.path(), selection, 101, 0, "prism-000.json"));
+}
+
 /// A generated 15-sided frustum (frustum family, seed 103, object 2; sides 16 deg from vertical, mu 0.53) on
 /// the articulated hand, noise seed 0: while the grasp settles the object shifts and the index lifts off; held
 /// at its touch point, it stayed off ("exploration needs every finger in touch at the start; index is
 /// not"). A finger that loses touch while the grasp settles keeps closing along its direction.
 #[test]
 fn a_finger_that_loses_touch_while_the_grasp_settles_keeps_closing() {
-    use hx::hand::HandSensors;
-    let g = hx::sim::family::generate_one(
-        hx::sim::family::Selection::One(hx::sim::family::Family::Frustum),
-        103,
-        2,
-    );
-    assert_eq!(g.file, "frustum-002.json");
     let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join(&g.file);
-    std::fs::write(&path, g.json.to_string()).unwrap();
-    let scene = hx::sim::Scene::grasped(&hx::sim::SceneOptions::trial(
-        path.to_str().unwrap(),
-        hx::sim::Fidelity::Articulated,
-        0,
-    ))
-    .unwrap();
-    let o = scene.hand.observe();
-    assert!(
-        o.touch.iter().all(|&t| t),
-        "touch after the pre-grasp: {:?}",
-        o.touch
-    );
+    let frustum = hx::sim::family::Selection::One(hx::sim::family::Family::Frustum);
+    assert_pregrasp_touches(&generated(dir.path(), frustum, 103, 2, "frustum-002.json"));
 }
 
 /// A generated grooved block (suite seed 101, object 4; mu 0.27) on the articulated hand, noise seed 0: each
@@ -328,13 +327,10 @@ fn a_finger_that_loses_touch_while_the_grasp_settles_keeps_closing() {
 /// and carries the object back: the exploration finishes and no regrasp starts beyond the bound.
 #[test]
 fn recentring_regrasps_carry_a_drifting_object_back() {
-    let g = hx::sim::family::generate_one(hx::sim::family::Selection::All, 101, 4);
-    assert_eq!(g.file, "grooved-004.json");
     let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join(&g.file);
-    std::fs::write(&path, g.json.to_string()).unwrap();
+    let selection = hx::sim::family::Selection::All;
     let o = SimExploreOptions {
-        object: path.to_str().unwrap().into(),
+        object: generated(dir.path(), selection, 101, 4, "grooved-004.json"),
         fidelity: hx::sim::Fidelity::Articulated,
         seed: 0,
         params: ExploreParams::default(),

@@ -199,15 +199,7 @@ impl LogWriter {
     /// Writes one CDR message at time `t` (s since the start of the run; the log time is `t` in ns, the
     /// message's stamp).
     pub fn write_ros<M: RosMessage>(&mut self, channel: ChannelId, t: f64, msg: &M) -> Result<()> {
-        let mut buf = std::mem::take(&mut self.buf);
-        if let Err(e) = ros2::encode_into(msg, &mut buf) {
-            self.buf = buf;
-            return Err(Error::mcap(
-                &self.path,
-                format!("cannot encode a message: {e}"),
-            ));
-        }
-        self.put(channel, t, buf)
+        self.write_wire(channel, t, msg)
     }
 
     /// Writes one CDR message at time `t` in a borrowed wire form of the channel's type (the same bytes as
