@@ -281,6 +281,25 @@ fn generated(
     path.to_str().unwrap().into()
 }
 
+/// Explores `object` on the articulated hand with hx's defaults and noise seed `seed`: the model (the run
+/// must finish), the trace and the progress lines.
+fn explore_by_default(object: &str, seed: u64) -> (ContactModel, Trace, Vec<String>) {
+    let o = SimExploreOptions {
+        object: object.into(),
+        fidelity: hx::sim::Fidelity::Articulated,
+        seed,
+        params: ExploreParams::default(),
+        log: None,
+        command_line: "test".into(),
+    };
+    let mut lines = vec![];
+    let out = explore_simulated(&o, &mut |p| lines.push(p.message.clone())).unwrap();
+    let m = out
+        .model
+        .unwrap_or_else(|e| panic!("{e}\n{}", lines.join("\n")));
+    (m, out.trace, lines)
+}
+
 /// Asserts that every finger touches right after the pre-grasp of `object` (articulated hand, noise seed 0).
 fn assert_pregrasp_touches(object: &str) {
     use hx::hand::HandSensors;
@@ -329,21 +348,9 @@ fn a_finger_that_loses_touch_while_the_grasp_settles_keeps_closing() {
 fn recentring_regrasps_carry_a_drifting_object_back() {
     let dir = tempfile::tempdir().unwrap();
     let selection = hx::sim::family::Selection::All;
-    let o = SimExploreOptions {
-        object: generated(dir.path(), selection, 101, 4, "grooved-004.json"),
-        fidelity: hx::sim::Fidelity::Articulated,
-        seed: 0,
-        params: ExploreParams::default(),
-        log: None,
-        command_line: "test".into(),
-    };
-    let mut lines = vec![];
-    let out = explore_simulated(&o, &mut |p| lines.push(p.message.clone())).unwrap();
-    let m = out
-        .model
-        .unwrap_or_else(|e| panic!("{e}\n{}", lines.join("\n")));
-    let recentred: Vec<f64> = out
-        .trace
+    let object = generated(dir.path(), selection, 101, 4, "grooved-004.json");
+    let (m, trace, lines) = explore_by_default(&object, 0);
+    let recentred: Vec<f64> = trace
         .events
         .iter()
         .filter(|e| e.kind == EventKind::RegraspStart)
@@ -360,19 +367,7 @@ fn recentring_regrasps_carry_a_drifting_object_back() {
 /// turn (a second loss while one finger was pending stopped the run). The thumb's normal is estimated.
 #[test]
 fn obj3_explores_with_the_thumb_probed_and_two_fingers_recovered() {
-    let o = SimExploreOptions {
-        object: "obj3".into(),
-        fidelity: hx::sim::Fidelity::Articulated,
-        seed: 2,
-        params: ExploreParams::default(),
-        log: None,
-        command_line: "test".into(),
-    };
-    let mut lines = vec![];
-    let out = explore_simulated(&o, &mut |p| lines.push(p.message.clone())).unwrap();
-    let m = out
-        .model
-        .unwrap_or_else(|e| panic!("{e}\n{}", lines.join("\n")));
+    let (m, trace, lines) = explore_by_default("obj3", 2);
     let e = m.errors.as_ref().unwrap();
     eprintln!("{}", m.summary());
     assert!(m.fingers[3].probe.is_some(), "the thumb is probed");
@@ -384,6 +379,6 @@ fn obj3_explores_with_the_thumb_probed_and_two_fingers_recovered() {
     assert!(median(e.normal_deg.clone()) < 3.0, "{:?}", e.normal_deg);
     assert_eq!(m.params.normal_rule, "sensed");
     assert!(lines.iter().any(|l| l.contains("re-approached")));
-    let back = estimate(&out.trace, &ExploreParams::default().judge(), "t").unwrap();
+    let back = estimate(&trace, &ExploreParams::default().judge(), "t").unwrap();
     assert_eq!(back, m);
 }
