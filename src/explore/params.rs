@@ -577,21 +577,19 @@ impl ExploreParams {
                 self.balance.force_max,
             ));
         }
-        if self.stage2.search_steps == 0 || self.stage2.search_steps > 30 {
-            return Err(Error::invalid_found(
-                src,
-                "stage2.search_steps",
-                "1..=30",
-                self.stage2.search_steps,
-            ));
-        }
-        if self.stage2.min_anchors == 0 || self.stage2.min_anchors > 3 {
-            return Err(Error::invalid_found(
-                src,
-                "stage2.min_anchors",
-                "1..=3",
-                self.stage2.min_anchors,
-            ));
+        let counts = [
+            ("stage2.search_steps", self.stage2.search_steps, 30),
+            ("stage2.min_anchors", self.stage2.min_anchors, 3),
+            (
+                "probes.azimuths",
+                self.probes.azimuths,
+                PROBE_AZIMUTHS.len(),
+            ),
+        ];
+        for (field, v, max) in counts {
+            if v == 0 || v > max {
+                return Err(Error::invalid_found(src, field, format!("1..={max}"), v));
+            }
         }
         let tilt_max = self.probes.tilt_max;
         if !(tilt_max.is_finite() && tilt_max > 0.0 && tilt_max < std::f64::consts::FRAC_PI_2) {
@@ -600,14 +598,6 @@ impl ExploreParams {
                 "probes.tilt_max",
                 "an angle in (0, pi/2) rad",
                 tilt_max,
-            ));
-        }
-        if self.probes.azimuths == 0 || self.probes.azimuths > PROBE_AZIMUTHS.len() {
-            return Err(Error::invalid_found(
-                src,
-                "probes.azimuths",
-                "1..=8",
-                self.probes.azimuths,
             ));
         }
         if self.slip.settle_s >= self.stage2.trial_hold_s {
