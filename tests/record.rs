@@ -47,7 +47,12 @@ fn records_a_demonstration_that_learns_within_1mm_1deg() {
     assert!(s.max_contact_slip < 3e-3, "{s:?}");
     // the fingertips fidelity's tips are the only hand colliders
     assert_eq!(s.max_link_force, 0.0, "{s:?}");
+    assert_eq!(s.max_link_force_link, None, "{s:?}");
     assert_eq!(s.out_of_reach.len(), 4);
+    // a short task inside the joint ranges: some joint came nearest its limit, and not to it
+    let (margin, joint) = &s.min_joint_margin;
+    assert!(*margin > 0.01 && *margin < 1.0, "{s:?}");
+    assert!(joint.starts_with("joint_"), "{s:?}");
 
     // what the log holds: the demonstration channels at 1 kHz, the joint states at the driver's 333 Hz
     // (every third tick of 4001), the metadata
@@ -138,9 +143,22 @@ fn articulated_task2_names_why_the_tips_cannot_follow() {
     );
     assert!(s.joints_at_limit.iter().any(|j| j == "joint_0.0"), "{s:?}");
     assert!(s.max_link_force > 10.0, "{s:?}");
+    // the link that pressed is a finger link of the URDF, not a tip
+    let link = s.max_link_force_link.clone().unwrap_or_default();
+    assert!(
+        link.starts_with("link_") && !link.ends_with("_tip"),
+        "{s:?}"
+    );
+    // joint_0.0 reached its limit: the smallest margin is within the 0.01 rad of "at the limit"
+    assert!(s.min_joint_margin.0 < 0.01, "{s:?}");
     let causes = s.causes();
     assert!(causes.iter().any(|c| c.contains("index")), "{causes:?}");
-    assert!(causes.iter().any(|c| c.contains("links")), "{causes:?}");
+    assert!(
+        causes
+            .iter()
+            .any(|c| c.contains("links") && c.contains(&format!("({link})"))),
+        "{causes:?}"
+    );
 }
 
 #[test]

@@ -120,6 +120,20 @@ impl Fingers {
         }
     }
 
+    /// The hand link (index into the model's tree) whose body carries `collider`, if it is the hand's: the
+    /// first link on that body (links on fixed joints share their parent's). `None` for the free tips.
+    pub(super) fn link_of_collider(
+        &self,
+        world: &World,
+        collider: ColliderHandle,
+    ) -> Option<usize> {
+        let Fingers::Articulated(a) = self else {
+            return None;
+        };
+        let body = world.pw.colliders.get(collider)?.parent()?;
+        a.rig.link_bodies.iter().position(|b| *b == body)
+    }
+
     /// Where each finger's base is relative to the palm (world, m); empty for the free tips, which have none.
     pub(super) fn base_offsets(&self, world: &World) -> Vec<Vector3<f64>> {
         match self {

@@ -117,6 +117,11 @@ pub struct RecordSummary {
     /// the palm: contact points not on a tip sphere's surface, within 0.5 mm; at 100 Hz). The fingertips
     /// fidelity has no such colliders (0).
     pub max_link_force: f64,
+    /// The hand link (URDF name) that pressed with [`RecordSummary::max_link_force`]; `None` if none did.
+    pub max_link_force_link: Option<String>,
+    /// The smallest distance (rad) of any joint from its nearer limit over the demonstration (the joint
+    /// encoders at 100 Hz; fingertips fidelity: the encoders' IK of the free tips), and that joint's name.
+    pub min_joint_margin: (f64, String),
 }
 
 impl RecordSummary {
@@ -128,6 +133,7 @@ impl RecordSummary {
             &self.out_of_reach,
             &self.joints_at_limit,
             self.max_link_force,
+            self.max_link_force_link.as_deref(),
         )
     }
 }
@@ -138,6 +144,7 @@ fn describe_causes(
     out_of_reach: &[f64],
     joints_at_limit: &[String],
     link_force: f64,
+    link: Option<&str>,
 ) -> Vec<String> {
     let mut out = Vec::new();
     for (k, d) in out_of_reach.iter().enumerate() {
@@ -156,8 +163,9 @@ fn describe_causes(
         ));
     }
     if link_force > 0.5 {
+        let at = link.map(|l| format!(" ({l})")).unwrap_or_default();
         out.push(format!(
-            "finger links other than the tips pressed on the object with up to {link_force:.1} N"
+            "finger links other than the tips pressed on the object with up to {link_force:.1} N{at}"
         ));
     }
     out
@@ -172,6 +180,10 @@ struct Feasibility {
     out_of_reach: Vec<f64>,
     at_limit: Vec<bool>,
     link_force: f64,
+    /// The link of `link_force` (URDF name).
+    link_name: Option<String>,
+    /// Smallest distance of each joint from its nearer limit (rad).
+    margin: Vec<f64>,
 }
 
 impl Feasibility {
@@ -190,7 +202,22 @@ impl Feasibility {
             &self.out_of_reach,
             &self.limit_names(joints),
             self.link_force,
+            self.link_name.as_deref(),
         )
+    }
+
+    /// The smallest joint margin (rad) and its joint.
+    fn smallest_margin(&self, joints: &[String]) -> (f64, String) {
+        self.margin
+            .iter()
+            .zip(joints)
+            .fold((f64::INFINITY, String::new()), |a, (m, n)| {
+                if *m < a.0 {
+                    (*m, n.clone())
+                } else {
+                    a
+                }
+            })
     }
 
     fn new(fingers: usize, joints: usize) -> Self {
@@ -198,6 +225,8 @@ impl Feasibility {
             out_of_reach: vec![0.0; fingers],
             at_limit: vec![false; joints],
             link_force: 0.0,
+            link_name: None,
+            margin: vec![f64::INFINITY; joints],
         }
     }
 
@@ -214,6 +243,7 @@ impl Feasibility {
             if q[i] < lo + 0.01 || q[i] > hi - 0.01 {
                 self.at_limit[i] = true;
             }
+            self.margin[i] = self.margin[i].min((q[i] - lo).min(hi - q[i]));
         }
         let w = hand.world();
         let palm = hand.palm_pose();
@@ -248,7 +278,13 @@ impl Feasibility {
                     }
                 }
             }
-            self.link_force = self.link_force.max(force);
+            if force > self.link_force {
+                self.link_force = force;
+                self.link_name = hand
+                    .fingers
+                    .link_of_collider(w, other)
+                    .map(|l| model.tree.links[l].name.clone());
+            }
         }
     }
 }
@@ -691,5 +727,7 @@ pub fn record(opts: &RecordOptions) -> Result<RecordSummary> {
         out_of_reach: feas.out_of_reach.clone(),
         joints_at_limit: feas.limit_names(&joints),
         max_link_force: feas.link_force,
+        max_link_force_link: feas.link_name.clone(),
+        min_joint_margin: feas.smallest_margin(&joints),
     })
 }

@@ -86,6 +86,8 @@ pub fn run(args: Args, ui: &Ui) -> anyhow::Result<()> {
             "frame_vs_object_position_max_m": s.frame_vs_object_position_max,
             "frame_vs_object_rotation_max_rad": s.frame_vs_object_rotation_max,
             "max_contact_slip_m": s.max_contact_slip,
+            "min_joint_margin_rad": s.min_joint_margin.0,
+            "min_joint_margin_joint": s.min_joint_margin.1,
             "warnings": warnings,
         }))?;
         for w in &warnings {
@@ -111,6 +113,12 @@ pub fn run(args: Args, ui: &Ui) -> anyhow::Result<()> {
         s.frame_vs_object_position_max * 1e3,
         s.frame_vs_object_rotation_max.to_degrees(),
         s.max_contact_slip * 1e3
+    );
+    println!(
+        "smallest joint margin {:.1} deg ({}), the nearest any joint came to a limit",
+        // rounded to the printed 0.1 deg before the sign is kept (no "-0.0"); negative: past the limit
+        (s.min_joint_margin.0.to_degrees() * 10.0).round() / 10.0 + 0.0,
+        s.min_joint_margin.1
     );
     for w in &warnings {
         ui.warn(w);
