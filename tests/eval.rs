@@ -396,7 +396,8 @@ fn outputs_are_written_and_deterministic() {
     let d2 = tempfile::tempdir().unwrap();
     let w = hx::eval::write_outputs(&ev, d1.path(), &Default::default()).unwrap();
     hx::eval::write_outputs(&ev, d2.path(), &Default::default()).unwrap();
-    assert_eq!(w.written.len(), 5);
+    // the five outputs, and the paper's Table I beside this one (the small experiment is obj1 task 2)
+    assert_eq!(w.written.len(), 6);
     assert!(w.not_drawn.is_empty(), "{:?}", w.not_drawn);
     for name in [
         "table1.md",
@@ -404,6 +405,7 @@ fn outputs_are_written_and_deterministic() {
         "table1.json",
         "fig7.svg",
         "fig8.svg",
+        "table1-paper.md",
     ] {
         let a = std::fs::read(d1.path().join(name)).unwrap();
         assert_eq!(a, std::fs::read(d2.path().join(name)).unwrap(), "{name}");
@@ -413,6 +415,15 @@ fn outputs_are_written_and_deterministic() {
     assert!(
         svg.contains("\n*\n</text>"),
         "asterisk for the significant e_rot"
+    );
+    let paper = std::fs::read_to_string(d1.path().join("table1-paper.md")).unwrap();
+    assert!(
+        paper.contains("| obj1 | task2 | e_rot (deg) | 16.108 ± 2.249 | **10.873 ± 0.792** |"),
+        "{paper}"
+    );
+    assert!(
+        !paper.contains("| obj2 |"),
+        "only the cases the runs have: {paper}"
     );
 }
 

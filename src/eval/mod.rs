@@ -1,11 +1,13 @@
 //! Evaluation: contact loss (eq. 10), tracking errors (eq. 11), Welch's t-test, tables and figures.
 //!
 //! Pure parts: [`metrics`] (one run's time series to its metrics), [`stats`] (summaries, Welch's t-test),
-//! [`table`] (grouping and Table I as markdown/CSV/JSON), [`figures`] (Fig. 7 and Fig. 8 as SVG).
+//! [`table`] (grouping and Table I as markdown/CSV/JSON), [`figures`] (Fig. 7 and Fig. 8 as SVG), [`paper`]
+//! (the paper's Table I beside hx's).
 //! The edges: [`read_run`]/[`evaluate_logs`] read run logs, [`write_outputs`] writes everything atomically. The run-log contract is in `docs/eval.md`.
 
 pub mod figures;
 pub mod metrics;
+pub mod paper;
 pub mod read;
 pub mod stats;
 pub mod table;
@@ -37,8 +39,9 @@ pub struct Outputs {
     pub not_drawn: Vec<String>,
 }
 
-/// Writes `table1.md`, `table1.csv`, `table1.json`, `fig7.svg` and `fig8.svg` into `dir`, each atomically;
-/// a figure that would be empty is not written and is named in [`Outputs::not_drawn`].
+/// Writes `table1.md`, `table1.csv`, `table1.json`, `fig7.svg` and `fig8.svg` into `dir`, each atomically,
+/// and `table1-paper.md` ([`paper::compare`]) when the runs include a case of the paper's Table I; a figure
+/// that would be empty is not written and is named in [`Outputs::not_drawn`].
 pub fn write_outputs(ev: &Evaluation, dir: &Path, fig8: &Fig8Case) -> Result<Outputs> {
     let mut written = Vec::new();
     let mut not_drawn = Vec::new();
@@ -63,6 +66,9 @@ pub fn write_outputs(ev: &Evaluation, dir: &Path, fig8: &Fig8Case) -> Result<Out
             "fig8.svg not drawn: no such object / task case (--fig8-object, --fig8-task)"
                 .to_string(),
         ),
+    }
+    if let Some(c) = paper::compare(ev, &paper::PaperTable::embedded()?) {
+        put("table1-paper.md", c.to_markdown().as_bytes())?;
     }
     let p = dir.join("table1.json");
     write_json_atomic(&p, &ev.to_json())?;

@@ -612,7 +612,7 @@ fn human_key(m: Metric) -> &'static str {
     }
 }
 
-fn fmt_summary(s: &Summary, m: Metric) -> String {
+pub(super) fn fmt_summary(s: &Summary, m: Metric) -> String {
     let k = m.human_scale();
     match (s.mean, s.std) {
         (Some(mean), Some(std)) => format!("{:.3} ± {:.3}", mean * k, std * k),
@@ -621,7 +621,7 @@ fn fmt_summary(s: &Summary, m: Metric) -> String {
     }
 }
 
-fn fmt_p(p: f64) -> String {
+pub(super) fn fmt_p(p: f64) -> String {
     if p < 1e-3 {
         format!("{p:.2e}")
     } else {
