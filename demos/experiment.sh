@@ -9,7 +9,8 @@
 #   `hx evaluate OUT/runs/*.mcap -o OUT/results` (run without SHARD, the script does it itself).
 #   REPS (default 10) and JOBS (default: nproc) override the repetitions and parallel jobs; FIDELITY
 #   (articulated or fingertips; default: hx's, the articulated hand) the simulated hand of the explorations
-#   and runs (the demonstrations are recorded with `hx record`'s default).
+#   and runs (the demonstrations are recorded with `hx record`'s default); OBJECTS (default "obj1 obj2 obj3")
+#   the objects, built-in names or object files (a file's runs are named by its file name without .json).
 set -eu
 HX=${1:-target/release/hx}
 OUT=${2:-results/experiment}
@@ -17,22 +18,24 @@ SHARD=${3:-0/1}
 REPS=${REPS:-10}
 JOBS=${JOBS:-$(nproc 2>/dev/null || echo 2)}
 FID=${FIDELITY:+--fidelity $FIDELITY}
+OBJECTS=${OBJECTS:-obj1 obj2 obj3}
 i=${SHARD%/*}
 n=${SHARD#*/}
 mkdir -p "$OUT/runs" "$OUT/contact" "$OUT/logs"
 job() { # object seed
   obj=$1; seed=$2
-  log="$OUT/logs/$obj-$seed.txt"
+  name=$(basename "$obj" .json)
+  log="$OUT/logs/$name-$seed.txt"
   {
-    if $HX explore --object "$obj" --seed "$seed" $FID -o "$OUT/contact/$obj-$seed.json"; then :; else
+    if $HX explore --object "$obj" --seed "$seed" $FID -o "$OUT/contact/$name-$seed.json"; then :; else
       echo "exploration of $obj seed $seed failed: the exploration runs of this job are skipped"; fi
     for task in task1 task2; do
-      if [ -f "$OUT/contact/$obj-$seed.json" ]; then
+      if [ -f "$OUT/contact/$name-$seed.json" ]; then
         $HX manipulate --dmp "$OUT/$task.dmp.json" --task "$task" --object "$obj" --seed "$seed" $FID \
-          --contact "$OUT/contact/$obj-$seed.json" -o "$OUT/runs/$obj-$task-exploration-$seed.mcap" || true
+          --contact "$OUT/contact/$name-$seed.json" -o "$OUT/runs/$name-$task-exploration-$seed.mcap" || true
       fi
       $HX manipulate --dmp "$OUT/$task.dmp.json" --task "$task" --object "$obj" --seed "$seed" $FID \
-        --baseline vsf -o "$OUT/runs/$obj-$task-baseline-$seed.mcap" || true
+        --baseline vsf -o "$OUT/runs/$name-$task-baseline-$seed.mcap" || true
     done
   } > "$log" 2>&1
   echo "done: $obj seed $seed"
@@ -51,7 +54,7 @@ for task in task1 task2; do
   fi
 done
 k=0
-for obj in obj1 obj2 obj3; do
+for obj in $OBJECTS; do
   seed=1
   while [ "$seed" -le "$REPS" ]; do
     if [ $((k % n)) -eq "$i" ]; then echo "$obj $seed"; fi
