@@ -158,6 +158,32 @@ pub fn escape(s: &str) -> String {
         .collect()
 }
 
+/// Checks a data file's `kind` and `version` against the expected ones; otherwise an error naming the field,
+/// the expected value and what was found.
+pub fn check_kind_version(
+    source_name: &str,
+    (kind, expected_kind): (&str, &str),
+    (version, expected_version): (u32, u32),
+) -> Result<()> {
+    if kind != expected_kind {
+        return Err(Error::invalid_found(
+            source_name,
+            "kind",
+            expected_kind,
+            kind,
+        ));
+    }
+    if version != expected_version {
+        return Err(Error::invalid_found(
+            source_name,
+            "version",
+            expected_version.to_string(),
+            version,
+        ));
+    }
+    Ok(())
+}
+
 /// Checks that a value is finite and positive; otherwise an error naming the field and what was `expected`.
 pub fn check_positive(source_name: &str, field: &str, expected: &str, v: f64) -> Result<()> {
     if v.is_finite() && v > 0.0 {

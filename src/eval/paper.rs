@@ -100,22 +100,11 @@ impl PaperTable {
             path: source.into(),
             message: e.to_string(),
         })?;
-        if f.kind != PAPER_TABLE_KIND {
-            return Err(Error::invalid_found(
-                source,
-                "kind",
-                PAPER_TABLE_KIND,
-                &f.kind,
-            ));
-        }
-        if f.version != PAPER_TABLE_VERSION {
-            return Err(Error::invalid_found(
-                source,
-                "version",
-                PAPER_TABLE_VERSION.to_string(),
-                f.version,
-            ));
-        }
+        crate::error::check_kind_version(
+            source,
+            (&f.kind, PAPER_TABLE_KIND),
+            (f.version, PAPER_TABLE_VERSION),
+        )?;
         if f.source.trim().is_empty() {
             return Err(Error::invalid(source, "source", "a non-empty source"));
         }

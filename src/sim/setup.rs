@@ -114,17 +114,11 @@ impl SetupTable {
             path: source.into(),
             message: e.to_string(),
         })?;
-        if f.kind != SETUP_KIND {
-            return Err(Error::invalid_found(source, "kind", SETUP_KIND, &f.kind));
-        }
-        if f.version != SETUP_VERSION {
-            return Err(Error::invalid_found(
-                source,
-                "version",
-                format!("{SETUP_VERSION}"),
-                f.version,
-            ));
-        }
+        crate::error::check_kind_version(
+            source,
+            (&f.kind, SETUP_KIND),
+            (f.version, SETUP_VERSION),
+        )?;
         if f.parameters.is_empty() {
             return Err(Error::invalid(
                 source,
