@@ -47,6 +47,15 @@
 //! forces, and the retry was a third of the solver time on infeasible ticks.) The least-violation problem
 //! below is solved the same way: fast first, refined only if the fast solve is not checked.
 //!
+//! **Infeasible streaks.** A grasp at the feasibility boundary stays infeasible for many consecutive ticks
+//! (obj2, task 2: 9 324 of 18 302). After a call that found eq. 7 infeasible and whose least-violation forces
+//! leave a wrench residual above [`CLEARLY_INFEASIBLE`] (1e-3, a thousand times [`GFO_TOLERANCE`]), the next
+//! call solves the least-violation problem first: if its residual is again above that bound, no forces inside
+//! the cones and bounds balance the wrench, eq. 7 is infeasible without its own solve, and the call returns
+//! [`GfoStatus::Infeasible`] with those least-violation forces (`solver_status` `LeastViolationResidual`).
+//! Otherwise the call goes on as usual. The forces and statuses are a fresh solver's (tested); the exact
+//! solve of each infeasible tick in a streak is saved.
+//!
 //! **Fallback.** When not solved the result carries flagged fallback forces (`fallback: true`, never the
 //! optimum), normally the *least-violation* forces ([`GfoFallback::LeastViolation`]): the same cones and
 //! bounds, with eq. 7b moved into the objective,
@@ -221,7 +230,15 @@ pub struct GfoSolver {
     budget: GfoBudget,
     /// Forces of the last call that returned the optimum or the least-violation forces.
     last_good: Option<Vec<Vector3<f64>>>,
+    /// The last call found eq. 7 infeasible and the least-violation forces leave a wrench residual above
+    /// [`CLEARLY_INFEASIBLE`]: the next call tries the relaxation first.
+    last_infeasible: bool,
 }
+
+/// Wrench residual (N, N m) of the least-violation optimum above which eq. 7 is infeasible beyond doubt:
+/// no forces inside the cones and bounds balance the wrench to within it, while a solution of eq. 7 must
+/// balance it to [`GFO_TOLERANCE`].
+pub const CLEARLY_INFEASIBLE: f64 = 1e-3;
 
 /// One clarabel problem of fixed structure: the exact GFO or its least-violation relaxation.
 struct Core {
@@ -262,6 +279,7 @@ impl GfoSolver {
             relaxed: Core::new(n, true),
             budget: GfoBudget::default(),
             last_good: None,
+            last_infeasible: false,
         })
     }
 
@@ -331,6 +349,35 @@ impl GfoSolver {
             exhausted: false,
         };
 
+        // After an infeasible call (a grasp at the feasibility boundary stays infeasible for many ticks):
+        // the least-violation problem first; a residual above CLEARLY_INFEASIBLE proves eq. 7 infeasible,
+        // and its forces are the answer without the exact solve (module doc, "Infeasible streaks").
+        let mut tried_relaxed = 0;
+        if self.last_infeasible {
+            self.relaxed.fill(contacts, &bases, ls, w_ext, bounds, fs);
+            let (r, it) = self
+                .relaxed
+                .fast_then_refined(contacts, bounds, w_ext, &bases, fs, &mut left);
+            if r.status == GfoStatus::Solved && r.residuals.wrench > CLEARLY_INFEASIBLE {
+                self.last_good = Some(r.forces.clone());
+                let objective = r.forces.iter().map(|f| f.norm()).sum();
+                return Ok(GfoResult {
+                    status: GfoStatus::Infeasible,
+                    fallback: true,
+                    fallback_kind: Some(GfoFallback::LeastViolation),
+                    forces: r.forces,
+                    objective,
+                    residuals: r.residuals,
+                    solve_time: start.elapsed(),
+                    iterations: it,
+                    solver_status: "LeastViolationResidual".to_string(),
+                    over_budget: false,
+                });
+            }
+            self.last_infeasible = false;
+            tried_relaxed = it;
+        }
+
         // Fast attempt without iterative refinement; anything but a checked solution is retried once
         // with refinement on, so that "infeasible" and "failed" come from the careful solve.
         let (
@@ -345,6 +392,7 @@ impl GfoSolver {
         ) = self
             .exact
             .fast_then_refined(contacts, bounds, w_ext, &bases, fs, &mut left);
+        iterations += tried_relaxed;
         let mut fallback_kind = None;
         let mut over_budget = false;
         if status != GfoStatus::Solved {
@@ -356,6 +404,8 @@ impl GfoSolver {
                 .fast_then_refined(contacts, bounds, w_ext, &bases, fs, &mut left);
             iterations += it;
             if r.status == GfoStatus::Solved {
+                self.last_infeasible =
+                    status == GfoStatus::Infeasible && r.residuals.wrench > CLEARLY_INFEASIBLE;
                 forces = r.forces;
                 residuals = r.residuals;
                 fallback_kind = Some(GfoFallback::LeastViolation);

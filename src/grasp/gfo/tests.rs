@@ -264,3 +264,63 @@ fn a_spent_time_limit_skips_every_attempt() {
     assert_eq!(r.iterations, 0);
     assert_eq!(r.solver_status, "OverBudget");
 }
+
+/// An infeasible streak: after an infeasible call the least-violation problem is solved first, and where it
+/// proves eq. 7 infeasible (wrench residual above CLEARLY_INFEASIBLE) the exact solve is skipped. Every
+/// answer is the one a fresh solver gives; only the work differs.
+#[test]
+fn an_infeasible_streak_skips_the_exact_solve_with_the_same_answers() {
+    let t = 25f64.to_radians();
+    let b = GfoBounds {
+        f_min: 1.0,
+        f_max: 10.0,
+    };
+    let pair = |mu: f64| {
+        vec![
+            Contact::new(
+                Vector3::new(0.04, 0.0, 0.01),
+                Vector3::new(-t.cos(), 0.0, t.sin()),
+                mu,
+            ),
+            Contact::new(
+                Vector3::new(-0.04, 0.0, 0.0),
+                Vector3::new(t.cos(), 0.0, t.sin()),
+                mu,
+            ),
+        ]
+    };
+    let mut reused = GfoSolver::new(2).unwrap();
+    // infeasible, infeasible (the streak), feasible (the relaxation first finds no proof), infeasible
+    for (k, mu) in [0.05, 0.06, 0.9, 0.05].into_iter().enumerate() {
+        let cs = pair(mu);
+        let a = reused.solve(&cs, &b, &Vector6::zeros()).unwrap();
+        let f = GfoSolver::new(2)
+            .unwrap()
+            .solve(&cs, &b, &Vector6::zeros())
+            .unwrap();
+        assert_eq!(
+            (a.status, a.fallback_kind),
+            (f.status, f.fallback_kind),
+            "call {k}"
+        );
+        assert_eq!(a.forces, f.forces, "call {k}");
+        if k == 1 {
+            assert_eq!(a.solver_status, "LeastViolationResidual");
+            assert!(a.residuals.wrench > CLEARLY_INFEASIBLE, "{a:?}");
+            assert!(
+                a.iterations < f.iterations,
+                "{} vs {}",
+                a.iterations,
+                f.iterations
+            );
+        } else {
+            assert_eq!(a.solver_status, f.solver_status, "call {k}");
+        }
+        let expected = if k == 2 {
+            GfoStatus::Solved
+        } else {
+            GfoStatus::Infeasible
+        };
+        assert_eq!(a.status, expected, "call {k}");
+    }
+}
