@@ -53,8 +53,9 @@
 //! call solves the least-violation problem first: if its residual is again above that bound, no forces inside
 //! the cones and bounds balance the wrench, eq. 7 is infeasible without its own solve, and the call returns
 //! [`GfoStatus::Infeasible`] with those least-violation forces (`solver_status` `LeastViolationResidual`).
-//! Otherwise the call goes on as usual. The forces and statuses are a fresh solver's (tested); the exact
-//! solve of each infeasible tick in a streak is saved.
+//! Otherwise the call goes on as usual, and the least-violation solve it made is the fallback's if eq. 7 is
+//! not solved (never solved twice). The forces and statuses are a fresh solver's (tested); the exact solve of
+//! each infeasible tick in a streak is saved.
 //!
 //! **Fallback.** When not solved the result carries flagged fallback forces (`fallback: true`, never the
 //! optimum), normally the *least-violation* forces ([`GfoFallback::LeastViolation`]): the same cones and
@@ -352,7 +353,8 @@ impl GfoSolver {
         // After an infeasible call (a grasp at the feasibility boundary stays infeasible for many ticks):
         // the least-violation problem first; a residual above CLEARLY_INFEASIBLE proves eq. 7 infeasible,
         // and its forces are the answer without the exact solve (module doc, "Infeasible streaks").
-        let mut tried_relaxed = 0;
+        // the least-violation solve of this call's data, when it was tried first and proved nothing
+        let mut relaxed_first = None;
         if self.last_infeasible {
             self.relaxed.fill(contacts, &bases, ls, w_ext, bounds, fs);
             let (r, it) = self
@@ -375,7 +377,7 @@ impl GfoSolver {
                 });
             }
             self.last_infeasible = false;
-            tried_relaxed = it;
+            relaxed_first = Some((r, it));
         }
 
         // Fast attempt without iterative refinement; anything but a checked solution is retried once
@@ -392,17 +394,24 @@ impl GfoSolver {
         ) = self
             .exact
             .fast_then_refined(contacts, bounds, w_ext, &bases, fs, &mut left);
-        iterations += tried_relaxed;
+        iterations += relaxed_first.as_ref().map_or(0, |(_, it)| *it);
         let mut fallback_kind = None;
         let mut over_budget = false;
         if status != GfoStatus::Solved {
             // The least-violation forces: inside every cone and bound, the wrench balanced as well as
             // they allow (module doc); the centre-bound forces only if that solve fails too.
-            self.relaxed.fill(contacts, &bases, ls, w_ext, bounds, fs);
-            let (r, it) = self
-                .relaxed
-                .fast_then_refined(contacts, bounds, w_ext, &bases, fs, &mut left);
-            iterations += it;
+            // (the one solved first in a streak is this call's, and is not solved again)
+            let r = match relaxed_first {
+                Some((r, _)) => r,
+                None => {
+                    self.relaxed.fill(contacts, &bases, ls, w_ext, bounds, fs);
+                    let (r, it) = self
+                        .relaxed
+                        .fast_then_refined(contacts, bounds, w_ext, &bases, fs, &mut left);
+                    iterations += it;
+                    r
+                }
+            };
             if r.status == GfoStatus::Solved {
                 self.last_infeasible =
                     status == GfoStatus::Infeasible && r.residuals.wrench > CLEARLY_INFEASIBLE;

@@ -145,27 +145,32 @@ fn least_violation_of_a_feasible_problem_is_the_optimum() {
     }
 }
 
+/// Two contacts 8 cm apart, 1 cm offset in height, normals inclined 25 deg upward, friction `mu`.
+fn inclined_pair(mu: f64) -> Vec<Contact> {
+    let t = 25f64.to_radians();
+    vec![
+        Contact::new(
+            Vector3::new(0.04, 0.0, 0.01),
+            Vector3::new(-t.cos(), 0.0, t.sin()),
+            mu,
+        ),
+        Contact::new(
+            Vector3::new(-0.04, 0.0, 0.0),
+            Vector3::new(t.cos(), 0.0, t.sin()),
+            mu,
+        ),
+    ]
+}
+
 #[test]
 fn reused_solver_matches_a_fresh_one() {
-    let t = 25f64.to_radians();
     let mut reused = GfoSolver::new(2).unwrap();
     let b = GfoBounds {
         f_min: 1.0,
         f_max: 10.0,
     };
     for mu in [0.05, 0.6, 0.3, 0.9] {
-        let cs = vec![
-            Contact::new(
-                Vector3::new(0.04, 0.0, 0.01),
-                Vector3::new(-t.cos(), 0.0, t.sin()),
-                mu,
-            ),
-            Contact::new(
-                Vector3::new(-0.04, 0.0, 0.0),
-                Vector3::new(t.cos(), 0.0, t.sin()),
-                mu,
-            ),
-        ];
+        let cs = inclined_pair(mu);
         let a = reused.solve(&cs, &b, &Vector6::zeros()).unwrap();
         let f = GfoSolver::new(2)
             .unwrap()
@@ -270,29 +275,14 @@ fn a_spent_time_limit_skips_every_attempt() {
 /// answer is the one a fresh solver gives; only the work differs.
 #[test]
 fn an_infeasible_streak_skips_the_exact_solve_with_the_same_answers() {
-    let t = 25f64.to_radians();
     let b = GfoBounds {
         f_min: 1.0,
         f_max: 10.0,
     };
-    let pair = |mu: f64| {
-        vec![
-            Contact::new(
-                Vector3::new(0.04, 0.0, 0.01),
-                Vector3::new(-t.cos(), 0.0, t.sin()),
-                mu,
-            ),
-            Contact::new(
-                Vector3::new(-0.04, 0.0, 0.0),
-                Vector3::new(t.cos(), 0.0, t.sin()),
-                mu,
-            ),
-        ]
-    };
     let mut reused = GfoSolver::new(2).unwrap();
     // infeasible, infeasible (the streak), feasible (the relaxation first finds no proof), infeasible
     for (k, mu) in [0.05, 0.06, 0.9, 0.05].into_iter().enumerate() {
-        let cs = pair(mu);
+        let cs = inclined_pair(mu);
         let a = reused.solve(&cs, &b, &Vector6::zeros()).unwrap();
         let f = GfoSolver::new(2)
             .unwrap()
