@@ -162,6 +162,20 @@ fn inclined_pair(mu: f64) -> Vec<Contact> {
     ]
 }
 
+/// The same problem solved by `reused` and by a fresh solver (no load).
+fn reused_and_fresh(
+    reused: &mut GfoSolver,
+    cs: &[Contact],
+    b: &GfoBounds,
+) -> (GfoResult, GfoResult) {
+    let a = reused.solve(cs, b, &Vector6::zeros()).unwrap();
+    let f = GfoSolver::new(cs.len())
+        .unwrap()
+        .solve(cs, b, &Vector6::zeros())
+        .unwrap();
+    (a, f)
+}
+
 #[test]
 fn reused_solver_matches_a_fresh_one() {
     let mut reused = GfoSolver::new(2).unwrap();
@@ -171,11 +185,7 @@ fn reused_solver_matches_a_fresh_one() {
     };
     for mu in [0.05, 0.6, 0.3, 0.9] {
         let cs = inclined_pair(mu);
-        let a = reused.solve(&cs, &b, &Vector6::zeros()).unwrap();
-        let f = GfoSolver::new(2)
-            .unwrap()
-            .solve(&cs, &b, &Vector6::zeros())
-            .unwrap();
+        let (a, f) = reused_and_fresh(&mut reused, &cs, &b);
         assert_eq!(a.status, f.status);
         assert_eq!(a.forces, f.forces);
     }
@@ -283,11 +293,7 @@ fn an_infeasible_streak_skips_the_exact_solve_with_the_same_answers() {
     // infeasible, infeasible (the streak), feasible (the relaxation first finds no proof), infeasible
     for (k, mu) in [0.05, 0.06, 0.9, 0.05].into_iter().enumerate() {
         let cs = inclined_pair(mu);
-        let a = reused.solve(&cs, &b, &Vector6::zeros()).unwrap();
-        let f = GfoSolver::new(2)
-            .unwrap()
-            .solve(&cs, &b, &Vector6::zeros())
-            .unwrap();
+        let (a, f) = reused_and_fresh(&mut reused, &cs, &b);
         assert_eq!(
             (a.status, a.fallback_kind),
             (f.status, f.fallback_kind),
