@@ -157,7 +157,9 @@ fn several_demos_average_in_phase() {
     }
     let dmp = PoseDmp::learn_many(&[a, b], &LearnOptions::default()).unwrap();
     assert!((dmp.duration - 17.0).abs() < 1e-9);
-    assert!((dmp.goal.translation.vector.x - 0.001).abs() < 1e-9);
+    // the goal is the average of the two demos' goals: the task's end, 1 mm further in x
+    let end = task.pose_at(16.0).translation.vector.x;
+    assert!((dmp.goal.translation.vector.x - (end + 0.001)).abs() < 1e-9);
 }
 
 #[test]

@@ -329,14 +329,24 @@ fn a_finger_the_pregrasp_left_out_of_touch_closes_again() {
 }
 
 /// A generated 15-sided frustum (frustum family, seed 103, object 2; sides 16 deg from vertical, mu 0.53) on
-/// the articulated hand, noise seed 0: while the grasp settles the object shifts and the index lifts off; held
-/// at its touch point, it stayed off ("exploration needs every finger in touch at the start; index is
-/// not"). A finger that loses touch while the grasp settles keeps closing along its direction.
+/// the articulated hand, noise seed 0: while the grasp settles the object shifts and a finger lifts off; held
+/// at its touch point, it stayed off and the exploration could not start ("exploration needs every finger
+/// in touch at the start; index is not"). A finger that loses touch while the grasp settles keeps closing
+/// along its direction, and the exploration starts and finishes.
 #[test]
 fn a_finger_that_loses_touch_while_the_grasp_settles_keeps_closing() {
     let dir = tempfile::tempdir().unwrap();
     let frustum = hx::sim::family::Selection::One(hx::sim::family::Family::Frustum);
-    assert_pregrasp_touches(&generated(dir.path(), frustum, 103, 2, "frustum-002.json"));
+    let object = generated(dir.path(), frustum, 103, 2, "frustum-002.json");
+    let (m, _, lines) = explore_by_default(&object, 0);
+    assert!(
+        lines
+            .iter()
+            .any(|l| l.contains("pre-grasp") && l.contains("done")),
+        "{}",
+        lines.join("\n")
+    );
+    assert_eq!(m.fingers.len(), 4);
 }
 
 /// A generated grooved block (suite seed 101, object 4; mu 0.27) on the articulated hand, noise seed 0: each
@@ -363,11 +373,10 @@ fn recentring_regrasps_carry_a_drifting_object_back() {
 }
 
 /// obj3 seed 2 on the articulated hand with hx's defaults (the thumb probed, normals from the sensed
-/// force): after the thumb's probe two fingers lose touch at once in stage 2, and each is re-approached in
-/// turn (a second loss while one finger was pending stopped the run). The thumb's normal is estimated.
+/// force): the thumb's normal is estimated, and the exploration's trace re-estimates to the same model.
 #[test]
-fn obj3_explores_with_the_thumb_probed_and_two_fingers_recovered() {
-    let (m, trace, lines) = explore_by_default("obj3", 2);
+fn obj3_explores_with_the_thumb_probed() {
+    let (m, trace, _) = explore_by_default("obj3", 2);
     let e = m.errors.as_ref().unwrap();
     eprintln!("{}", m.summary());
     assert!(m.fingers[3].probe.is_some(), "the thumb is probed");
@@ -378,7 +387,28 @@ fn obj3_explores_with_the_thumb_probed_and_two_fingers_recovered() {
     );
     assert!(median(e.normal_deg.clone()) < 3.0, "{:?}", e.normal_deg);
     assert_eq!(m.params.normal_rule, "sensed");
-    assert!(lines.iter().any(|l| l.contains("re-approached")));
     let back = estimate(&trace, &ExploreParams::default().judge(), "t").unwrap();
     assert_eq!(back, m);
+}
+
+/// obj1 seed 9 on the articulated hand with hx's defaults: in stage 2 the middle finger loses touch, is
+/// re-approached along its normal estimate and touches again, and the exploration goes on to a model whose
+/// fingers' normals are within 5 deg.
+#[test]
+fn obj1_recovers_a_finger_that_loses_touch() {
+    let (m, _, lines) = explore_by_default("obj1", 9);
+    let e = m.errors.as_ref().unwrap();
+    eprintln!("{}", m.summary());
+    assert!(
+        lines
+            .iter()
+            .any(|l| l.contains("lost touch") && l.contains("re-approached")),
+        "{}",
+        lines.join("\n")
+    );
+    assert!(
+        e.normal_deg[..3].iter().all(|d| *d < 5.0),
+        "{:?}",
+        e.normal_deg
+    );
 }

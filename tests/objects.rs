@@ -80,7 +80,7 @@ fn prism_without_grasp_points_is_pregrasped() {
 fn file_grasp_points_are_still_used() {
     let o = ObjectSpec::load("obj2").unwrap();
     assert_eq!(o.grasp_source, GraspSource::File);
-    assert_eq!(o.grasp_points[0], nalgebra::Point3::new(0.036, 0.022, 0.0));
+    assert_eq!(o.grasp_points[0], nalgebra::Point3::new(0.036, 0.025, 0.0));
     let pose = o.world_pose();
     let want: Vec<_> = o.grasp_points.iter().map(|p| pose * p).collect();
     let mut h = SimHand::new(o, Fidelity::Fingertips, 1).unwrap();

@@ -32,6 +32,9 @@ def obj(name, desc, material, mass, mu, parts, grasp, placement):
             "grasp_points": {k: [round(c, 6) for c in v] for k, v in grasp.items()}}
 
 H = 0.07
+# Adjacent fingers' grasp points are at least one tip diameter plus 1 mm apart (the Allegro tip sphere's
+# radius is 12 mm), so that the tips do not overlap: PITCH.
+PITCH = 0.025
 # obj1: convex polygon prism; each finger on its own facet, facets flatter or steeper than a round object's
 g1 = {"index": (0.035, 0.028), "middle": (0.036, 0.0), "ring": (0.027, -0.028), "thumb": (-0.035, 0.0)}
 poly1 = halfplane_polygon([
@@ -49,7 +52,7 @@ poly2 = [(xf + H / 2 * math.tan(t_f), -H / 2), (xf - H / 2 * math.tan(t_f), H / 
          (xt + H / 2 * math.tan(t_t), H / 2), (xt - H / 2 * math.tan(t_t), -H / 2)]
 o2 = obj("obj2", "trapezoid prism (wedge faces inclined 15 and 10 deg), 7 cm high, 8 cm long", "paper", 0.10, 0.38,
          [{"type": "hull", "points": prism_xz(poly2, 0.04)}],
-         {"index": (xf, 0.022, 0.0), "middle": (xf, 0.0, 0.0), "ring": (xf, -0.022, 0.0), "thumb": (xt, 0.0, 0.0)},
+         {"index": (xf, PITCH, 0.0), "middle": (xf, 0.0, 0.0), "ring": (xf, -PITCH, 0.0), "thumb": (xt, 0.0, 0.0)},
          {"x": 0.0, "y": 0.0, "yaw": 0.0})
 
 # obj3: block with a horizontal V-groove along each grasped face (compound of a box and four wedges)
@@ -63,8 +66,8 @@ def on_wall(s, z):  # x of the wall at height z (|z| from the groove apex)
     return s * (a - d + d * abs(z) / (H / 2))
 o3 = obj("obj3", "block with a V-groove along the finger face and the thumb face, compound of a box and four wedges",
          "tape", 0.14, 0.6, [core, wedge(1, True), wedge(1, False), wedge(-1, True), wedge(-1, False)],
-         {"index": (on_wall(1, -0.008), 0.016, -0.008), "middle": (on_wall(1, -0.008), 0.0, -0.008),
-          "ring": (on_wall(1, -0.008), -0.016, -0.008), "thumb": (on_wall(-1, -0.006), 0.0, -0.006)},
+         {"index": (on_wall(1, -0.008), PITCH, -0.008), "middle": (on_wall(1, -0.008), 0.0, -0.008),
+          "ring": (on_wall(1, -0.008), -PITCH, -0.008), "thumb": (on_wall(-1, -0.006), 0.0, -0.006)},
          {"x": 0.0, "y": 0.0, "yaw": 0.0})
 for o in (o1, o2, o3):
     with open(o["name"] + ".json", "w") as f:

@@ -379,9 +379,19 @@ pub fn manipulate<H: Hand + ?Sized>(
             ch.event(log, t, next.stage(), EventKind::Start, Value::Null)?;
             phase_start = t;
             if let Phase::Task = next {
-                // The task starts from the virtual frame and marker pose the hand holds now.
+                // The task starts from the marker pose the hand holds now, and the virtual frame and
+                // fingertips: the measured ones for the GFO (its targets follow the contacts rigidly), the
+                // held position targets for the virtual springs, whose targets are the springs' set points
+                // (re-based on the measured tips, the sag that carries the object's weight since the lift
+                // would be dropped at once).
                 let m = obs.marker.or(marker0).unwrap_or(frame);
-                task_start = Some(TaskStart(frame, obs.tips.clone(), m));
+                task_start = Some(match &*forces {
+                    GraspForces::Vsf(_) => {
+                        let held = virtual_frame(&tips0, Centre::MidRange).unwrap_or(frame);
+                        TaskStart(held, tips0.clone(), m)
+                    }
+                    GraspForces::Gfo { .. } => TaskStart(frame, obs.tips.clone(), m),
+                });
             }
         }
         phase = next;

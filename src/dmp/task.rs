@@ -303,13 +303,13 @@ mod tests {
 
     #[test]
     fn task_character() {
-        // task 1: mostly translation (>= 3 cm, < 10 deg); task 2: mostly rotation (>= 25 deg, <= 2 cm).
+        // task 1: mostly translation (>= 1.5 cm, < 10 deg); task 2: mostly rotation (>= 20 deg, <= 2 cm).
         let t1 = Task::embedded("task1").unwrap().pose_at(16.0);
         let t2 = Task::embedded("task2").unwrap().pose_at(16.0);
-        assert!(t1.translation.vector.norm() >= 0.03);
+        assert!(t1.translation.vector.norm() >= 0.015);
         assert!(t1.rotation.angle() < 10f64.to_radians());
         assert!(t2.translation.vector.norm() <= 0.02);
-        assert!(t2.rotation.angle() >= 25f64.to_radians());
+        assert!(t2.rotation.angle() >= 20f64.to_radians());
     }
 
     #[test]

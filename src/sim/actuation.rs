@@ -200,6 +200,9 @@ impl SimHand {
             );
             tau += j.fixed_rows::<3>(0).transpose() * f;
         }
+        if self.cfg.null_space_stiffness > 0.0 {
+            self.add_joint_limit_avoidance(&poses, &mut j, &mut tau);
+        }
         if let Some(ext) = &self.tip_external {
             // an external force at a tip-sphere centre acts on the joints through J^T
             let centres = rig.tip_centres(&self.world, &self.model);
@@ -217,6 +220,45 @@ impl SimHand {
         rig.apply_torques(&mut self.world, &tau);
         if let Fingers::Articulated(a) = &mut self.fingers {
             a.applied_tau = tau;
+        }
+    }
+}
+
+impl SimHand {
+    /// Adds to `tau` each finger's joint-limit avoidance: `N (k (q_mid - q))`, with `N = I - J^T (J J^T)^-1 J`
+    /// the null-space projector of the finger's 3 x n tip Jacobian `J` at its contact point (the tip centre
+    /// out of contact) and `k` [`super::SimConfig::null_space_stiffness`]. `J N = 0`, so the term changes
+    /// neither the tip force nor, at rest, the tip position: it only keeps a finger's redundant joint
+    /// motion (4 joints for a 3-D tip position) away from the joint limits, which the tip forces alone leave
+    /// to drift (Liegeois 1977, the gradient of a joint-range cost projected into the null space).
+    fn add_joint_limit_avoidance(
+        &self,
+        poses: &[nalgebra::Isometry3<f64>],
+        j: &mut nalgebra::Matrix6xX<f64>,
+        tau: &mut DVector<f64>,
+    ) {
+        let k = self.cfg.null_space_stiffness;
+        let limits = self.model.joint_limits();
+        for (f, finger) in self.model.fingers.iter().enumerate() {
+            let m = finger.joints.len();
+            self.model
+                .jacobian_at_palm_point_into(poses, finger.tip_link, &self.obs.tips[f], j);
+            let mut jf = nalgebra::DMatrix::<f64>::zeros(3, m);
+            let mut t0 = DVector::<f64>::zeros(m);
+            for (c, &i) in finger.joints.iter().enumerate() {
+                for r in 0..3 {
+                    jf[(r, c)] = j[(r, i)];
+                }
+                t0[c] = k * (0.5 * (limits[i].0 + limits[i].1) - self.q[i]);
+            }
+            let jjt = &jf * jf.transpose() + nalgebra::DMatrix::<f64>::identity(3, 3) * 1e-9;
+            let Some(inv) = jjt.try_inverse() else {
+                continue;
+            };
+            let tn = &t0 - jf.transpose() * (inv * (&jf * &t0));
+            for (c, &i) in finger.joints.iter().enumerate() {
+                tau[i] += tn[c];
+            }
         }
     }
 }

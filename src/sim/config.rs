@@ -79,6 +79,10 @@ pub struct SimConfig {
     pub joint_damping: f64,
     /// Joint damping without joint targets (force control, or tip targets), articulated fidelity (N m s/rad).
     pub joint_free_damping: f64,
+    /// Joint-limit avoidance of the articulated fidelity's fingers (N m/rad): a torque pulling each joint toward
+    /// the middle of its range, projected into the null space of its finger's tip Jacobian, so that it moves
+    /// a finger along the postures that keep its tip where it is and adds nothing to the tip force.
+    pub null_space_stiffness: f64,
 }
 
 impl Default for SimConfig {
@@ -101,6 +105,7 @@ impl Default for SimConfig {
             joint_stiffness: 10.0,
             joint_damping: 0.1,
             joint_free_damping: 0.005,
+            null_space_stiffness: 0.1,
         }
     }
 }

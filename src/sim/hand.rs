@@ -173,10 +173,105 @@ fn link_clearance(
     clear
 }
 
+/// How much less clearance (m) than the clearest placement's a pre-grasp placement may leave between the
+/// object and the finger links other than the tips, at the planned grasp.
+const PREGRASP_CLEARANCE_SLACK: f64 = 0.0005;
+/// Clearance (m) beyond which more does not make a placement better.
+const PREGRASP_CLEARANCE_ENOUGH: f64 = 0.002;
+/// Room (m) a pre-grasp placement leaves between the object's top and the palm's face, along the palm's
+/// normal, for a task to move the object toward the palm (the built-in tasks move it up to 1.8 cm) without
+/// the finger bases below the face (1 cm) meeting it.
+const PREGRASP_HEADROOM: f64 = 0.03;
+
+/// How far the palm's collision shapes reach along its normal (m, palm frame +x: toward the object).
+fn palm_face(model: &HandModel) -> f64 {
+    use crate::hand::Shape;
+    let Some(root) = model.tree.links.first() else {
+        return 0.0;
+    };
+    let mut face = 0.0f64;
+    for g in &root.collisions {
+        let o = g.origin;
+        let reach = match &g.shape {
+            Shape::Box { size } => (0..8)
+                .map(|i| {
+                    let c = Point3::new(
+                        if i & 1 == 0 { -0.5 } else { 0.5 } * size.x,
+                        if i & 2 == 0 { -0.5 } else { 0.5 } * size.y,
+                        if i & 4 == 0 { -0.5 } else { 0.5 } * size.z,
+                    );
+                    (o * c).x
+                })
+                .fold(f64::NEG_INFINITY, f64::max),
+            Shape::Cylinder { radius, length } | Shape::Capsule { radius, length } => {
+                let a = o * Point3::new(0.0, 0.0, length / 2.0);
+                let b = o * Point3::new(0.0, 0.0, -length / 2.0);
+                a.x.max(b.x) + radius
+            }
+            Shape::Sphere { radius } => o.translation.vector.x + radius,
+            Shape::Mesh { .. } => 0.0,
+        };
+        face = face.max(reach);
+    }
+    face
+}
+
+/// The smallest distance of any joint from its nearer limit (rad, negative outside the range).
+pub(crate) fn min_joint_margin(q: &DVector<f64>, limits: &[(f64, f64)]) -> f64 {
+    q.iter()
+        .zip(limits)
+        .map(|(q, (lo, hi))| (q - lo).min(hi - q))
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// A palm placement tried by [`plan_pregrasp`]: IK error (m) of the pre-grasp points, palm pose (object
+/// frame), pre-grasp joints, the room between the object's top and the palm's face (m), and at the planned
+/// grasp (tips on the grasp points) the links' clearance (m) and the joints' [`min_joint_margin`] (rad).
+struct Placement {
+    err: f64,
+    headroom: f64,
+    palm: Isometry3<f64>,
+    q: DVector<f64>,
+    clearance: f64,
+    margin: f64,
+}
+
+/// The articulated hand's choice among reachable placements (IK error within 4 mm) that leave
+/// [`PREGRASP_HEADROOM`] (all reachable ones if none does): those whose finger links other than the tips come
+/// nearly as clear of the object as the clearest one does ([`PREGRASP_CLEARANCE_SLACK`], clearance counted up
+/// to [`PREGRASP_CLEARANCE_ENOUGH`]), and among them the one whose joints are farthest inside their limits, so
+/// that a task has room to move the object both ways.
+fn choose_placement(mut placements: Vec<Placement>) -> Option<Placement> {
+    if placements
+        .iter()
+        .any(|p| p.err <= 0.004 && p.headroom >= PREGRASP_HEADROOM)
+    {
+        placements.retain(|p| p.headroom >= PREGRASP_HEADROOM);
+    }
+    let reachable = placements.iter().filter(|p| p.err <= 0.004);
+    let clearest = reachable
+        .map(|p| p.clearance.min(PREGRASP_CLEARANCE_ENOUGH))
+        .fold(f64::NEG_INFINITY, f64::max);
+    if clearest == f64::NEG_INFINITY {
+        // nothing reachable: the smallest IK error, for the error message
+        return placements
+            .into_iter()
+            .min_by(|a, b| a.err.total_cmp(&b.err));
+    }
+    placements
+        .into_iter()
+        .filter(|p| {
+            p.err <= 0.004
+                && p.clearance.min(PREGRASP_CLEARANCE_ENOUGH) >= clearest - PREGRASP_CLEARANCE_SLACK
+        })
+        .max_by(|a, b| a.margin.total_cmp(&b.margin).then(b.err.total_cmp(&a.err)))
+}
+
 /// Finds where the palm must be (object frame) so that IK reaches every pre-grasp point, and the joint values.
-/// With `clear_links` (the articulated hand, whose finger links collide), a placement whose links other than
-/// the tips stay clear of the object with the tips at the grasp points (up to 5 mm of clearance counts) is
-/// preferred to a smaller IK error.
+/// The placements tried put the grasp centre 3 cm or more below the palm along its normal and some cm along the
+/// fingers: for the fingertips hand 3-12 cm and 2-13 cm in 1 cm steps, and it takes the smallest IK error; for
+/// the articulated hand 3-12.5 cm and -2 to 7.5 cm in 5 mm steps. The articulated hand (`clear_links`:
+/// its finger links collide, its joints stop at their limits) takes [`choose_placement`]'s.
 fn plan_pregrasp(
     model: &HandModel,
     object: &ObjectSpec,
@@ -194,15 +289,26 @@ fn plan_pregrasp(
     let rot = palm_rotation_in_object();
     let c = object.grasp_centre();
     let r = model.tip_radius;
-    let mut best: Option<(f64, Isometry3<f64>, DVector<f64>, f64)> = None;
+    let limits = model.joint_limits();
     let opts = crate::hand::IkOptions {
         restarts: false,
         max_iterations: 60,
         ..Default::default()
     };
-    for ix in 0..10 {
-        for iz in 0..12 {
-            let p = Vector3::new(0.03 + 0.01 * ix as f64, 0.0, 0.02 + 0.01 * iz as f64);
+    // (steps along the palm normal, steps along the fingers, step, first offset along the fingers)
+    let (nx, nz, step, z0) = if clear_links {
+        (20, 20, 0.005, -0.02)
+    } else {
+        (10, 12, 0.01, 0.02)
+    };
+    // the object's top above the grasp centre, along the palm's normal (toward the palm)
+    let up = rot * -Vector3::x();
+    let top = super::object::support(&object.parts, &up) - c.coords.dot(&up);
+    let face = palm_face(model);
+    let mut placements = Vec::new();
+    for ix in 0..nx {
+        for iz in 0..nz {
+            let p = Vector3::new(0.03 + step * ix as f64, 0.0, z0 + step * iz as f64);
             let palm = Isometry3::from_parts(Translation3::from(c.coords - rot * p), rot);
             let mut q = model.mid_range_q();
             let mut err = 0.0;
@@ -214,30 +320,41 @@ fn plan_pregrasp(
                 err += res.error;
                 q = res.q;
             }
-            let clearance = if clear_links && err <= 0.004 {
-                // the links with the tips on the grasp points (where the closing ends)
+            let (clearance, margin) = if clear_links && err <= 0.004 {
+                // the links and joints with the tips on the grasp points (where the closing ends)
                 let mut qc = q.clone();
                 for k in 0..4 {
                     let u = (object.grasp_points[k] - c).normalize();
                     let target = palm.inverse_transform_point(&(object.grasp_points[k] + u * r));
                     qc = model.ik_finger_with(k, &target, &qc, &opts)?.q;
                 }
-                link_clearance(model, object, &palm, &qc).min(0.005)
+                (
+                    link_clearance(model, object, &palm, &qc),
+                    min_joint_margin(&qc, &limits),
+                )
             } else {
-                0.0
+                (0.0, 0.0)
             };
-            let better = match &best {
-                None => true,
-                Some(b) if clear_links => (err > 0.004, -clearance, err) < (b.0 > 0.004, -b.3, b.0),
-                Some(b) => err < b.0,
-            };
-            if better {
-                best = Some((err, palm, q, clearance));
-            }
+            placements.push(Placement {
+                err,
+                headroom: p.x - top - face,
+                palm,
+                q,
+                clearance,
+                margin,
+            });
         }
     }
-    let (err, palm, mut q, _) =
-        best.ok_or_else(|| Error::failed("pre-grasp: no palm placement tried"))?;
+    let best = if clear_links {
+        choose_placement(placements)
+    } else {
+        placements
+            .into_iter()
+            .min_by(|a, b| a.err.total_cmp(&b.err))
+    };
+    let Placement {
+        err, palm, mut q, ..
+    } = best.ok_or_else(|| Error::failed("pre-grasp: no palm placement tried"))?;
     // polish with restarts
     let mut total = 0.0;
     for k in 0..4 {

@@ -70,7 +70,7 @@ impl RecordOptions {
             task: task.to_string(),
             object: object.to_string(),
             seed: 0,
-            fidelity: Fidelity::Fingertips,
+            fidelity: Fidelity::Articulated,
             settle_s: 0.5,
             squeeze_per_weight: DEFAULT_VSF_SQUEEZE_PER_WEIGHT,
             finger_stiffness: 2000.0,
@@ -730,4 +730,35 @@ pub fn record(opts: &RecordOptions) -> Result<RecordSummary> {
         max_link_force_link: feas.link_name.clone(),
         min_joint_margin: feas.smallest_margin(&joints),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::describe_causes;
+
+    #[test]
+    fn causes_name_the_finger_the_joints_and_the_link() {
+        let fingers: Vec<String> = ["index", "middle", "ring", "thumb"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        let c = describe_causes(
+            &fingers,
+            &[0.0081, 0.0005, 0.0, 0.0],
+            &["joint_0.0".to_string()],
+            12.34,
+            Some("link_6.0"),
+        );
+        assert_eq!(
+            c,
+            vec![
+                "the index finger's contact left its reach by up to 8.1 mm".to_string(),
+                "joints at their limits: joint_0.0".to_string(),
+                "finger links other than the tips pressed on the object with up to 12.3 N (link_6.0)"
+                    .to_string(),
+            ]
+        );
+        // within 1 mm of reach and 0.5 N of link force: nothing to say
+        assert!(describe_causes(&fingers, &[0.001, 0.0, 0.0, 0.0], &[], 0.5, None).is_empty());
+    }
 }

@@ -239,6 +239,7 @@ mod tests {
             put("sim.joint_stiffness", c.joint_stiffness);
             put("sim.joint_damping", c.joint_damping);
             put("sim.joint_free_damping", c.joint_free_damping);
+            put("sim.null_space_stiffness", c.null_space_stiffness);
             let p = c.physics;
             put("physics.dt", p.dt);
             put("sensor.force_rate", 1.0 / p.dt);

@@ -22,11 +22,8 @@ pub struct Args {
     /// Seed of the object's variation (placement, friction; 0 = nominal) and of the sensor noise.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Hand fidelity: fingertips (the default here) or articulated. Unlike the other commands, demonstrations
-    /// default to the fingertips hand: the built-in tasks ask more joint range than the articulated Allegro has
-    /// from its pre-grasp (task2 on obj1: the index's joint_0.0 at its limit from ~7 s, its contact 11 mm out of
-    /// reach), and its finger links then press on the object; see docs/dmp.md.
-    #[arg(long, value_enum, default_value_t = Fidelity::Fingertips)]
+    /// Hand fidelity: articulated (the default, as for the other commands) or fingertips.
+    #[arg(long, value_enum, default_value_t = Fidelity::Articulated)]
     fidelity: Fidelity,
     /// Initial spring force per finger, in object weights.
     #[arg(long, default_value_t = hx::control::DEFAULT_VSF_SQUEEZE_PER_WEIGHT)]

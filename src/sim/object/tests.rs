@@ -20,13 +20,14 @@ fn builtins_load_with_normals_and_deviations() {
         let o = ObjectSpec::load(name).unwrap();
         let dev = o.centre_force_deviation();
         let cone = o.mu.atan();
-        // something to explore: at least one finger outside the cone, every deviation within reach
+        // something to explore: at least one finger outside the cone, every deviation within reach of the
+        // exploration's probes (tilted up to `probes.tilt_max`, 60 deg)
         assert!(
             dev.iter().any(|d| *d > cone + 2f64.to_radians()),
             "{name}: {dev:?} vs cone {cone}"
         );
         assert!(
-            dev.iter().all(|d| *d < 45f64.to_radians()),
+            dev.iter().all(|d| *d < 60f64.to_radians()),
             "{name}: {dev:?}"
         );
         for n in o.normals {
