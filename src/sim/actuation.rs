@@ -238,26 +238,34 @@ impl SimHand {
         tau: &mut DVector<f64>,
     ) {
         let k = self.cfg.null_space_stiffness;
-        let limits = self.model.joint_limits();
+        let tree = &self.model.tree;
+        // the middle of joint i's range (a continuous joint: where it is, nothing to avoid)
+        let mid = |i: usize| {
+            let jt = &tree.joints[tree.actuated[i]];
+            if jt.lower.is_finite() && jt.upper.is_finite() {
+                0.5 * (jt.lower + jt.upper)
+            } else {
+                self.q[i]
+            }
+        };
         for (f, finger) in self.model.fingers.iter().enumerate() {
-            let m = finger.joints.len();
             self.model
                 .jacobian_at_palm_point_into(poses, finger.tip_link, &self.obs.tips[f], j);
-            let mut jf = nalgebra::DMatrix::<f64>::zeros(3, m);
-            let mut t0 = DVector::<f64>::zeros(m);
-            for (c, &i) in finger.joints.iter().enumerate() {
-                for r in 0..3 {
-                    jf[(r, c)] = j[(r, i)];
-                }
-                t0[c] = k * (0.5 * (limits[i].0 + limits[i].1) - self.q[i]);
+            // t0 = k (q_mid - q) on the finger's joints; N t0 = t0 - J^T (J J^T)^-1 J t0
+            let t0 = |i: usize| k * (mid(i) - self.q[i]);
+            let mut jt0 = Vector3::zeros();
+            let mut jjt = Matrix3::identity() * 1e-9;
+            for &i in &finger.joints {
+                let c = j.fixed_view::<3, 1>(0, i).into_owned();
+                jt0 += c * t0(i);
+                jjt += c * c.transpose();
             }
-            let jjt = &jf * jf.transpose() + nalgebra::DMatrix::<f64>::identity(3, 3) * 1e-9;
             let Some(inv) = jjt.try_inverse() else {
                 continue;
             };
-            let tn = &t0 - jf.transpose() * (inv * (&jf * &t0));
-            for (c, &i) in finger.joints.iter().enumerate() {
-                tau[i] += tn[c];
+            let y = inv * jt0;
+            for &i in &finger.joints {
+                tau[i] += t0(i) - j.fixed_view::<3, 1>(0, i).dot(&y);
             }
         }
     }
