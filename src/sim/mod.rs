@@ -24,6 +24,7 @@ mod manipulate;
 pub mod mesh;
 pub mod noise;
 pub mod object;
+mod placement;
 pub mod record;
 pub mod scene;
 mod sense;

@@ -1,0 +1,313 @@
+//! Where the simulated hand goes before it closes on the object: the palm placement of the pre-grasp
+//! ([`plan_pregrasp`], the articulated hand's [`choose_placement`]), the articulated hand's approach preshape and
+//! the hand's lowest point while it preshapes (`docs/sim.md`).
+
+use super::object::ObjectSpec;
+use crate::error::{Error, Result};
+use crate::hand::HandModel;
+use nalgebra::{
+    DVector, Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3,
+};
+
+/// Gap between tip and grasp point of the articulated hand's approach (m): it descends with its tips this far
+/// out (the links above a tip curl inward, over the object), then closes.
+const APPROACH_GAP: f64 = 0.02;
+
+/// Lowest point (world z) of any hand collider for joints `q` with the palm at `palm`, by bounding spheres.
+pub(super) fn lowest_hand_point(model: &HandModel, palm: &Isometry3<f64>, q: &DVector<f64>) -> f64 {
+    use crate::hand::Shape;
+    let poses = model.fk(q);
+    let mut low = f64::INFINITY;
+    for (l, link) in model.tree.links.iter().enumerate() {
+        for g in &link.collisions {
+            let r = match &g.shape {
+                Shape::Box { size } => size.norm() / 2.0,
+                Shape::Cylinder { radius, length } => radius.hypot(length / 2.0),
+                Shape::Capsule { radius, length } => radius + length / 2.0,
+                Shape::Sphere { radius } => *radius,
+                Shape::Mesh { .. } => 0.0,
+            };
+            low = low.min((palm * poses[l] * g.origin).translation.vector.z - r);
+        }
+    }
+    low
+}
+
+/// The articulated hand's approach preshape: every finger's tip [`APPROACH_GAP`] outside its grasp point (IK from
+/// the pre-grasp joints; a finger that cannot reach it keeps its pre-grasp joints).
+pub(super) fn approach_q(
+    model: &HandModel,
+    object: &ObjectSpec,
+    palm_obj: &Isometry3<f64>,
+    q_pre: &DVector<f64>,
+) -> Result<DVector<f64>> {
+    let c = object.grasp_centre();
+    let r = model.tip_radius;
+    let mut q = q_pre.clone();
+    for k in 0..model.fingers.len().min(object.grasp_points.len()) {
+        let u = (object.grasp_points[k] - c).normalize();
+        let target =
+            palm_obj.inverse_transform_point(&(object.grasp_points[k] + u * (r + APPROACH_GAP)));
+        let res = model.ik_finger(k, &target, &q)?;
+        if res.error < 1e-3 {
+            q = res.q;
+        }
+    }
+    Ok(q)
+}
+
+/// Palm axes in the object frame for the pre-grasp: palm z (fingers) along object x (toward the finger side),
+/// palm y along object y, palm x (the palm's normal) down.
+fn palm_rotation_in_object() -> UnitQuaternion<f64> {
+    let m = Matrix3::new(0.0, 0.0, 1.0, 0.0, 1.0, 0.0, -1.0, 0.0, 0.0);
+    UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(m))
+}
+
+/// Smallest clearance (m, negative when penetrating) between the object and the hand's collision shapes other
+/// than the fingertip links' for joints `q`, the palm at `palm` (object frame); shapes sampled at points with
+/// their radius (cylinders and capsules along their axes, boxes at their corners and centre).
+fn link_clearance(
+    model: &HandModel,
+    object: &ObjectSpec,
+    palm: &Isometry3<f64>,
+    q: &DVector<f64>,
+) -> f64 {
+    use crate::hand::Shape;
+    let poses = model.fk(q);
+    let mut clear = f64::INFINITY;
+    for (l, link) in model.tree.links.iter().enumerate() {
+        if model.fingers.iter().any(|f| f.tip_link == l) {
+            continue;
+        }
+        for g in &link.collisions {
+            let pose = palm * poses[l] * g.origin;
+            let mut pts: Vec<(Point3<f64>, f64)> = Vec::new();
+            match &g.shape {
+                Shape::Cylinder { radius, length } | Shape::Capsule { radius, length } => {
+                    for i in 0..=4 {
+                        let z = length * (i as f64 / 4.0 - 0.5);
+                        pts.push((pose * Point3::new(0.0, 0.0, z), *radius));
+                    }
+                }
+                Shape::Box { size } => {
+                    pts.push((pose * Point3::origin(), 0.0));
+                    for i in 0..8 {
+                        let c = Point3::new(
+                            if i & 1 == 0 { -0.5 } else { 0.5 } * size.x,
+                            if i & 2 == 0 { -0.5 } else { 0.5 } * size.y,
+                            if i & 4 == 0 { -0.5 } else { 0.5 } * size.z,
+                        );
+                        pts.push((pose * c, 0.0));
+                    }
+                }
+                Shape::Sphere { radius } => pts.push((pose * Point3::origin(), *radius)),
+                Shape::Mesh { .. } => {}
+            }
+            for (p, r) in pts {
+                clear = clear.min(object.signed_distance(&p).0 - r);
+            }
+        }
+    }
+    clear
+}
+
+/// How much less clearance (m) than the clearest placement's a pre-grasp placement may leave between the
+/// object and the finger links other than the tips, at the planned grasp.
+const PREGRASP_CLEARANCE_SLACK: f64 = 0.0005;
+/// Clearance (m) beyond which more does not make a placement better.
+const PREGRASP_CLEARANCE_ENOUGH: f64 = 0.002;
+/// Room (m) a pre-grasp placement leaves between the object's top and the palm's face, along the palm's
+/// normal, for a task to move the object toward the palm (the built-in tasks move it up to 1.8 cm) without
+/// the finger bases below the face (1 cm) meeting it.
+const PREGRASP_HEADROOM: f64 = 0.03;
+
+/// How far the palm's collision shapes reach along its normal (m, palm frame +x: toward the object).
+fn palm_face(model: &HandModel) -> f64 {
+    use crate::hand::Shape;
+    let Some(root) = model.tree.links.first() else {
+        return 0.0;
+    };
+    let mut face = 0.0f64;
+    for g in &root.collisions {
+        let o = g.origin;
+        let reach = match &g.shape {
+            Shape::Box { size } => (0..8)
+                .map(|i| {
+                    let c = Point3::new(
+                        if i & 1 == 0 { -0.5 } else { 0.5 } * size.x,
+                        if i & 2 == 0 { -0.5 } else { 0.5 } * size.y,
+                        if i & 4 == 0 { -0.5 } else { 0.5 } * size.z,
+                    );
+                    (o * c).x
+                })
+                .fold(f64::NEG_INFINITY, f64::max),
+            Shape::Cylinder { radius, length } | Shape::Capsule { radius, length } => {
+                let a = o * Point3::new(0.0, 0.0, length / 2.0);
+                let b = o * Point3::new(0.0, 0.0, -length / 2.0);
+                a.x.max(b.x) + radius
+            }
+            Shape::Sphere { radius } => o.translation.vector.x + radius,
+            Shape::Mesh { .. } => 0.0,
+        };
+        face = face.max(reach);
+    }
+    face
+}
+
+/// The smallest distance of any joint from its nearer limit (rad, negative outside the range).
+fn min_joint_margin(q: &DVector<f64>, limits: &[(f64, f64)]) -> f64 {
+    q.iter()
+        .zip(limits)
+        .map(|(q, (lo, hi))| (q - lo).min(hi - q))
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// A palm placement tried by [`plan_pregrasp`]: IK error (m) of the pre-grasp points, palm pose (object
+/// frame), pre-grasp joints, the room between the object's top and the palm's face (m), and at the planned
+/// grasp (tips on the grasp points) the links' clearance (m) and the joints' [`min_joint_margin`] (rad).
+struct Placement {
+    err: f64,
+    headroom: f64,
+    palm: Isometry3<f64>,
+    q: DVector<f64>,
+    clearance: f64,
+    margin: f64,
+}
+
+/// The articulated hand's choice among reachable placements (IK error within 4 mm) that leave
+/// [`PREGRASP_HEADROOM`] (all reachable ones if none does): those whose finger links other than the tips come
+/// nearly as clear of the object as the clearest one does ([`PREGRASP_CLEARANCE_SLACK`], clearance counted up
+/// to [`PREGRASP_CLEARANCE_ENOUGH`]), and among them the one whose joints are farthest inside their limits, so
+/// that a task has room to move the object both ways.
+fn choose_placement(mut placements: Vec<Placement>) -> Option<Placement> {
+    if placements
+        .iter()
+        .any(|p| p.err <= 0.004 && p.headroom >= PREGRASP_HEADROOM)
+    {
+        placements.retain(|p| p.headroom >= PREGRASP_HEADROOM);
+    }
+    let reachable = placements.iter().filter(|p| p.err <= 0.004);
+    let clearest = reachable
+        .map(|p| p.clearance.min(PREGRASP_CLEARANCE_ENOUGH))
+        .fold(f64::NEG_INFINITY, f64::max);
+    if clearest == f64::NEG_INFINITY {
+        // nothing reachable: the smallest IK error, for the error message
+        return placements
+            .into_iter()
+            .min_by(|a, b| a.err.total_cmp(&b.err));
+    }
+    placements
+        .into_iter()
+        .filter(|p| {
+            p.err <= 0.004
+                && p.clearance.min(PREGRASP_CLEARANCE_ENOUGH) >= clearest - PREGRASP_CLEARANCE_SLACK
+        })
+        .max_by(|a, b| a.margin.total_cmp(&b.margin).then(b.err.total_cmp(&a.err)))
+}
+
+/// Finds where the palm must be (object frame) so that IK reaches every pre-grasp point, and the joint values.
+/// The placements tried put the grasp centre 3 cm or more below the palm along its normal and some cm along the
+/// fingers: for the fingertips hand 3-12 cm and 2-13 cm in 1 cm steps, and it takes the smallest IK error; for
+/// the articulated hand 3-12.5 cm and -2 to 7.5 cm in 5 mm steps. The articulated hand (`clear_links`:
+/// its finger links collide, its joints stop at their limits) takes [`choose_placement`]'s.
+pub(super) fn plan_pregrasp(
+    model: &HandModel,
+    object: &ObjectSpec,
+    gap: f64,
+    clear_links: bool,
+) -> Result<(Isometry3<f64>, DVector<f64>)> {
+    if model.fingers.len() != 4 {
+        return Err(Error::invalid_found(
+            &model.tree.source,
+            "fingers",
+            "a hand with 4 fingers (index, middle, ring, thumb) to grasp an object's 4 grasp points",
+            model.fingers.len(),
+        ));
+    }
+    let rot = palm_rotation_in_object();
+    let c = object.grasp_centre();
+    let r = model.tip_radius;
+    let limits = model.joint_limits();
+    let opts = crate::hand::IkOptions {
+        restarts: false,
+        max_iterations: 60,
+        ..Default::default()
+    };
+    // (steps along the palm normal, steps along the fingers, step, first offset along the fingers)
+    let (nx, nz, step, z0) = if clear_links {
+        (20, 20, 0.005, -0.02)
+    } else {
+        (10, 12, 0.01, 0.02)
+    };
+    // the object's top above the grasp centre, along the palm's normal (toward the palm)
+    let up = rot * -Vector3::x();
+    let top = super::object::support(&object.parts, &up) - c.coords.dot(&up);
+    let face = palm_face(model);
+    let mut placements = Vec::new();
+    for ix in 0..nx {
+        for iz in 0..nz {
+            let p = Vector3::new(0.03 + step * ix as f64, 0.0, z0 + step * iz as f64);
+            let palm = Isometry3::from_parts(Translation3::from(c.coords - rot * p), rot);
+            let mut q = model.mid_range_q();
+            let mut err = 0.0;
+            for k in 0..4 {
+                let u = (object.grasp_points[k] - c).normalize();
+                let target =
+                    palm.inverse_transform_point(&(object.grasp_points[k] + u * (r + gap)));
+                let res = model.ik_finger_with(k, &target, &q, &opts)?;
+                err += res.error;
+                q = res.q;
+            }
+            let (clearance, margin) = if clear_links && err <= 0.004 {
+                // the links and joints with the tips on the grasp points (where the closing ends)
+                let mut qc = q.clone();
+                for k in 0..4 {
+                    let u = (object.grasp_points[k] - c).normalize();
+                    let target = palm.inverse_transform_point(&(object.grasp_points[k] + u * r));
+                    qc = model.ik_finger_with(k, &target, &qc, &opts)?.q;
+                }
+                (
+                    link_clearance(model, object, &palm, &qc),
+                    min_joint_margin(&qc, &limits),
+                )
+            } else {
+                (0.0, 0.0)
+            };
+            placements.push(Placement {
+                err,
+                headroom: p.x - top - face,
+                palm,
+                q,
+                clearance,
+                margin,
+            });
+        }
+    }
+    let best = if clear_links {
+        choose_placement(placements)
+    } else {
+        placements
+            .into_iter()
+            .min_by(|a, b| a.err.total_cmp(&b.err))
+    };
+    let Placement {
+        err, palm, mut q, ..
+    } = best.ok_or_else(|| Error::failed("pre-grasp: no palm placement tried"))?;
+    // polish with restarts
+    let mut total = 0.0;
+    for k in 0..4 {
+        let u = (object.grasp_points[k] - c).normalize();
+        let target = palm.inverse_transform_point(&(object.grasp_points[k] + u * (r + gap)));
+        let res = model.ik_finger(k, &target, &q)?;
+        total += res.error;
+        q = res.q;
+    }
+    if total.min(err) > 0.004 {
+        return Err(Error::failed(format!(
+            "pre-grasp: the hand cannot reach the grasp points of {} (IK error {:.1} mm)",
+            object.name,
+            total * 1e3
+        )));
+    }
+    Ok((palm, q))
+}
