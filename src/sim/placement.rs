@@ -63,16 +63,44 @@ fn palm_rotation_in_object() -> UnitQuaternion<f64> {
     UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(m))
 }
 
+/// Points sampling a collision shape at `pose`, each with the radius around it the shape fills: cylinders and
+/// capsules at 5 points along their axes, boxes at their centre and corners, spheres at their centre (meshes:
+/// none).
+fn shape_samples(shape: &crate::hand::Shape, pose: &Isometry3<f64>) -> Vec<(Point3<f64>, f64)> {
+    use crate::hand::Shape;
+    let mut pts = Vec::new();
+    match shape {
+        Shape::Cylinder { radius, length } | Shape::Capsule { radius, length } => {
+            for i in 0..=4 {
+                let z = length * (i as f64 / 4.0 - 0.5);
+                pts.push((pose * Point3::new(0.0, 0.0, z), *radius));
+            }
+        }
+        Shape::Box { size } => {
+            pts.push((pose * Point3::origin(), 0.0));
+            for i in 0..8 {
+                let c = Point3::new(
+                    if i & 1 == 0 { -0.5 } else { 0.5 } * size.x,
+                    if i & 2 == 0 { -0.5 } else { 0.5 } * size.y,
+                    if i & 4 == 0 { -0.5 } else { 0.5 } * size.z,
+                );
+                pts.push((pose * c, 0.0));
+            }
+        }
+        Shape::Sphere { radius } => pts.push((pose * Point3::origin(), *radius)),
+        Shape::Mesh { .. } => {}
+    }
+    pts
+}
+
 /// Smallest clearance (m, negative when penetrating) between the object and the hand's collision shapes other
-/// than the fingertip links' for joints `q`, the palm at `palm` (object frame); shapes sampled at points with
-/// their radius (cylinders and capsules along their axes, boxes at their corners and centre).
+/// than the fingertip links' for joints `q`, the palm at `palm` (object frame), at their [`shape_samples`].
 fn link_clearance(
     model: &HandModel,
     object: &ObjectSpec,
     palm: &Isometry3<f64>,
     q: &DVector<f64>,
 ) -> f64 {
-    use crate::hand::Shape;
     let poses = model.fk(q);
     let mut clear = f64::INFINITY;
     for (l, link) in model.tree.links.iter().enumerate() {
@@ -80,30 +108,7 @@ fn link_clearance(
             continue;
         }
         for g in &link.collisions {
-            let pose = palm * poses[l] * g.origin;
-            let mut pts: Vec<(Point3<f64>, f64)> = Vec::new();
-            match &g.shape {
-                Shape::Cylinder { radius, length } | Shape::Capsule { radius, length } => {
-                    for i in 0..=4 {
-                        let z = length * (i as f64 / 4.0 - 0.5);
-                        pts.push((pose * Point3::new(0.0, 0.0, z), *radius));
-                    }
-                }
-                Shape::Box { size } => {
-                    pts.push((pose * Point3::origin(), 0.0));
-                    for i in 0..8 {
-                        let c = Point3::new(
-                            if i & 1 == 0 { -0.5 } else { 0.5 } * size.x,
-                            if i & 2 == 0 { -0.5 } else { 0.5 } * size.y,
-                            if i & 4 == 0 { -0.5 } else { 0.5 } * size.z,
-                        );
-                        pts.push((pose * c, 0.0));
-                    }
-                }
-                Shape::Sphere { radius } => pts.push((pose * Point3::origin(), *radius)),
-                Shape::Mesh { .. } => {}
-            }
-            for (p, r) in pts {
+            for (p, r) in shape_samples(&g.shape, &(palm * poses[l] * g.origin)) {
                 clear = clear.min(object.signed_distance(&p).0 - r);
             }
         }
@@ -123,35 +128,14 @@ const PREGRASP_HEADROOM: f64 = 0.03;
 
 /// How far the palm's collision shapes reach along its normal (m, palm frame +x: toward the object).
 fn palm_face(model: &HandModel) -> f64 {
-    use crate::hand::Shape;
     let Some(root) = model.tree.links.first() else {
         return 0.0;
     };
-    let mut face = 0.0f64;
-    for g in &root.collisions {
-        let o = g.origin;
-        let reach = match &g.shape {
-            Shape::Box { size } => (0..8)
-                .map(|i| {
-                    let c = Point3::new(
-                        if i & 1 == 0 { -0.5 } else { 0.5 } * size.x,
-                        if i & 2 == 0 { -0.5 } else { 0.5 } * size.y,
-                        if i & 4 == 0 { -0.5 } else { 0.5 } * size.z,
-                    );
-                    (o * c).x
-                })
-                .fold(f64::NEG_INFINITY, f64::max),
-            Shape::Cylinder { radius, length } | Shape::Capsule { radius, length } => {
-                let a = o * Point3::new(0.0, 0.0, length / 2.0);
-                let b = o * Point3::new(0.0, 0.0, -length / 2.0);
-                a.x.max(b.x) + radius
-            }
-            Shape::Sphere { radius } => o.translation.vector.x + radius,
-            Shape::Mesh { .. } => 0.0,
-        };
-        face = face.max(reach);
-    }
-    face
+    root.collisions
+        .iter()
+        .flat_map(|g| shape_samples(&g.shape, &g.origin))
+        .map(|(p, r)| p.x + r)
+        .fold(0.0, f64::max)
 }
 
 /// The smallest distance of any joint from its nearer limit (rad, negative outside the range).
