@@ -326,9 +326,12 @@ fn every_message_decodes_with_frames_and_stamps() {
                             }
                         }
                         assert!(!frames.contains(&("link_3.0".into(), "link_3.0_tip".into())));
-                        // /tf at the display rate, not every tick
+                        // /tf at the display rate, not every tick (the hand's message and, where
+                        // there are cones, the cones' frames in a second one at the same stamp)
                         let span = (r.end_ns.unwrap() - r.start_ns.unwrap()) as f64 * 1e-9;
-                        assert!((m.len() as f64) <= span * hx::log::frames::TF_RATE + 2.0);
+                        let stamps: BTreeSet<u64> = m.iter().map(|(ns, _)| *ns).collect();
+                        assert!((stamps.len() as f64) <= span * hx::log::frames::TF_RATE + 2.0);
+                        assert!(m.len() <= 2 * stamps.len());
                     }
                     if c.topic == "/tf_static" && name != "explore.mcap" {
                         assert_eq!(m.len(), 1, "{name}: the fixed joints once");
@@ -363,8 +366,9 @@ fn every_message_decodes_with_frames_and_stamps() {
 }
 
 /// A run log of `hx manipulate` carries the scene: the object's hull once on `/scene/object` (a triangle list
-/// in the `object` frame), and on `/scene` at the display rate the 4 contact points, measured and commanded
-/// force arrows and true and estimated friction cones in the palm frame.
+/// in the `object` frame), on `/scene` at the display rate the 4 contact points and the measured and
+/// commanded force arrows in the palm frame, and the true and estimated friction cones on `/scene/cones`, each
+/// in its own frame that `/tf` places at the contact at every display tick.
 #[test]
 fn a_run_log_has_the_scene_with_hull_contacts_forces_and_cones() {
     use hx::log::ros2::MarkerArray;
@@ -384,8 +388,15 @@ fn a_run_log_has_the_scene_with_hull_contacts_forces_and_cones() {
     let scene = r.read_ros::<MarkerArray>("/scene").unwrap();
     let tf = r.read_ros::<hx::log::ros2::TfMessage>("/tf").unwrap();
     assert!(scene.len() > 5);
-    assert_eq!(scene.len(), tf.len(), "the scene at the rate of /tf");
-    let mut ns_seen = BTreeSet::new();
+    let hand_tf: Vec<_> = tf
+        .iter()
+        .filter(|(_, m)| {
+            !m.transforms
+                .iter()
+                .all(|x| x.child_frame_id.0.starts_with("cone_"))
+        })
+        .collect();
+    assert_eq!(scene.len(), hand_tf.len(), "the scene at the rate of /tf");
     for (ns, m) in &scene {
         let contacts = m.markers.iter().find(|x| x.ns.0 == "contacts").unwrap();
         assert_eq!(contacts.points.len(), 4);
@@ -393,7 +404,7 @@ fn a_run_log_has_the_scene_with_hull_contacts_forces_and_cones() {
         for x in &m.markers {
             assert_eq!(x.header.frame_id.0, "palm_link");
             assert_eq!(x.header.stamp.nanos() as u64, *ns);
-            ns_seen.insert(x.ns.0.clone());
+            assert!(!x.ns.0.starts_with("cone_"), "cones are on /scene/cones");
         }
         for kind in ["force_measured", "force_commanded"] {
             let arrows: Vec<_> = m.markers.iter().filter(|x| x.ns.0 == kind).collect();
@@ -407,6 +418,32 @@ fn a_run_log_has_the_scene_with_hull_contacts_forces_and_cones() {
                     (p.x, p.y, p.z)
                 );
             }
+        }
+    }
+    // the cones' geometry when it changes, far fewer messages than display ticks; each cone in its own
+    // frame, which /tf places in the palm frame at the cone's stamp and at every display tick after it
+    let cones = r.read_ros::<MarkerArray>("/scene/cones").unwrap();
+    assert!(
+        !cones.is_empty() && cones.len() < scene.len() / 4,
+        "{}",
+        cones.len()
+    );
+    let mut ns_seen = BTreeSet::new();
+    for (ns, m) in &cones {
+        for x in m.markers.iter().filter(|x| x.action == 0) {
+            ns_seen.insert(x.ns.0.clone());
+            assert_eq!(x.kind, 11);
+            assert!(x.frame_locked);
+            assert_eq!(x.points.len() % 3, 0);
+            let frame = &x.header.frame_id.0;
+            assert!(frame.starts_with(&format!("{}_", x.ns.0)), "{frame}");
+            let placed = tf.iter().any(|(t, m)| {
+                t == ns
+                    && m.transforms
+                        .iter()
+                        .any(|x| &x.child_frame_id.0 == frame && x.header.frame_id.0 == "palm_link")
+            });
+            assert!(placed, "{frame} at {ns}");
         }
     }
     for ns in ["cone_true", "cone_estimated"] {

@@ -158,6 +158,9 @@ pub struct RunChannels {
     static_sent: bool,
     scene: Option<ChannelId>,
     scene_object: Option<ChannelId>,
+    scene_cones: Option<ChannelId>,
+    /// The cones (set, finger, mu's bits) last drawn on `/scene/cones`.
+    cones_sent: Vec<(usize, usize, u64)>,
     /// Time of the last joint state logged (ns).
     last_joints_ns: Option<u64>,
     /// Reused buffers of the rounded joint angles, velocities and efforts.
@@ -191,6 +194,8 @@ impl RunChannels {
             static_sent: false,
             scene: None,
             scene_object: None,
+            scene_cones: None,
+            cones_sent: Vec::new(),
             last_joints_ns: None,
             scratch: Default::default(),
             scratch_points: Vec::new(),
@@ -235,6 +240,7 @@ impl RunChannels {
                 if topics.scene {
                     c.scene = Some(w.ros_channel::<r2::MarkerArray>(msg::SCENE)?);
                     c.scene_object = Some(w.ros_channel::<r2::MarkerArray>(msg::SCENE_OBJECT)?);
+                    c.scene_cones = Some(w.ros_channel::<r2::MarkerArray>(msg::SCENE_CONES)?);
                 }
             }
             LogFormat::Json => {
@@ -282,46 +288,52 @@ impl RunChannels {
     /// Joint states (`sensor_msgs/msg/JointState`, in the palm frame), at most at [`JOINT_STATE_RATE`]: a
     /// state less than a driver period after the last one logged is left out.
     pub fn joints(&mut self, w: &mut LogWriter, m: &JointState) -> Result<()> {
+        self.joints_at(w, m.t, &m.name, &m.position, &m.velocity, &m.effort)
+    }
+
+    /// [`RunChannels::joints`] from borrowed names and values (no [`JointState`] built per tick).
+    pub fn joints_at(
+        &mut self,
+        w: &mut LogWriter,
+        t: f64,
+        name: &[String],
+        position: &[f64],
+        velocity: &[f64],
+        effort: &[f64],
+    ) -> Result<()> {
         let Some(ch) = self.joints else { return Ok(()) };
-        let ns = super::to_nanos(m.t);
+        let ns = super::to_nanos(t);
         if !rate_due(self.last_joints_ns, ns, JOINT_STATE_RATE) {
             return Ok(());
         }
         self.last_joints_ns = Some(ns);
         let res = self.res;
-        let q = |v: &[f64]| -> Vec<f64> { v.iter().map(|x| res.q(*x, ANGLE_RESOLUTION)).collect() };
+        let [p, v, e] = &mut self.scratch;
+        for (out, x) in [(&mut *p, position), (&mut *v, velocity), (&mut *e, effort)] {
+            out.clear();
+            out.extend(x.iter().map(|x| res.q(*x, ANGLE_RESOLUTION)));
+        }
         match self.format {
-            LogFormat::Ros2 => {
-                let [p, v, e] = &mut self.scratch;
-                for (out, x) in [
-                    (&mut *p, &m.position),
-                    (&mut *v, &m.velocity),
-                    (&mut *e, &m.effort),
-                ] {
-                    out.clear();
-                    out.extend(x.iter().map(|x| res.q(*x, ANGLE_RESOLUTION)));
-                }
-                w.write_wire(
-                    ch,
-                    m.t,
-                    &r2::wire::JointState {
-                        header: r2::wire::Header::new(m.t, frames::PALM),
-                        name: &m.name,
-                        position: p,
-                        velocity: v,
-                        effort: e,
-                    },
-                )
-            }
+            LogFormat::Ros2 => w.write_wire(
+                ch,
+                t,
+                &r2::wire::JointState {
+                    header: r2::wire::Header::new(t, frames::PALM),
+                    name,
+                    position: p,
+                    velocity: v,
+                    effort: e,
+                },
+            ),
             LogFormat::Json => w.write(
                 ch,
-                m.t,
+                t,
                 &JointState {
-                    t: m.t,
-                    name: m.name.clone(),
-                    position: q(&m.position),
-                    velocity: q(&m.velocity),
-                    effort: q(&m.effort),
+                    t,
+                    name: name.to_vec(),
+                    position: p.clone(),
+                    velocity: v.clone(),
+                    effort: e.clone(),
                 },
             ),
         }
@@ -330,36 +342,68 @@ impl RunChannels {
     /// Measured fingertips: `hx_msgs/msg/Fingertips` (contact points, touch flags) and one
     /// `geometry_msgs/msg/WrenchStamped` per finger (the force sensor reading, palm frame, torque 0).
     pub fn tips(&mut self, w: &mut LogWriter, m: &Fingertips) -> Result<()> {
+        self.write_tips(
+            w,
+            m.t,
+            m.position.iter().copied(),
+            m.force.iter().copied(),
+            &m.touch,
+        )
+    }
+
+    /// [`RunChannels::tips`] from borrowed contact points, forces and touch flags (no [`Fingertips`] built
+    /// per tick).
+    pub fn tips_at(
+        &mut self,
+        w: &mut LogWriter,
+        t: f64,
+        position: &[nalgebra::Point3<f64>],
+        force: &[nalgebra::Vector3<f64>],
+        touch: &[bool],
+    ) -> Result<()> {
+        self.write_tips(
+            w,
+            t,
+            position.iter().map(|p| [p.x, p.y, p.z]),
+            force.iter().map(|f| [f.x, f.y, f.z]),
+            touch,
+        )
+    }
+
+    fn write_tips(
+        &mut self,
+        w: &mut LogWriter,
+        t: f64,
+        position: impl Iterator<Item = [f64; 3]>,
+        force: impl Iterator<Item = [f64; 3]>,
+        touch: &[bool],
+    ) -> Result<()> {
         let Some(ch) = self.tips else { return Ok(()) };
         let res = self.res;
         match self.format {
             LogFormat::Ros2 => {
-                let header = r2::wire::Header::new(m.t, frames::PALM);
+                let header = r2::wire::Header::new(t, frames::PALM);
                 let points = &mut self.scratch_points;
                 points.clear();
-                points.extend(
-                    m.position
-                        .iter()
-                        .map(|p| Point::from_array(&res.v(p, POSITION_RESOLUTION))),
-                );
+                points.extend(position.map(|p| Point::from_array(&res.v(&p, POSITION_RESOLUTION))));
                 w.write_wire(
                     ch,
-                    m.t,
+                    t,
                     &r2::wire::Fingertips {
                         header,
-                        t: m.t,
+                        t,
                         position: points,
-                        touch: &m.touch,
+                        touch,
                     },
                 )?;
-                for (f, wch) in m.force.iter().zip(&self.wrenches) {
+                for (f, wch) in force.zip(&self.wrenches) {
                     w.write_wire(
                         *wch,
-                        m.t,
+                        t,
                         &r2::wire::WrenchStamped {
                             header,
                             wrench: r2::Wrench {
-                                force: Point::from_array(&res.v(f, FORCE_RESOLUTION)),
+                                force: Point::from_array(&res.v(&f, FORCE_RESOLUTION)),
                                 torque: Point::default(),
                             },
                         },
@@ -368,21 +412,17 @@ impl RunChannels {
                 Ok(())
             }
             LogFormat::Json => {
-                let position: Vec<[f64; 3]> = m
-                    .position
-                    .iter()
-                    .map(|p| res.v(p, POSITION_RESOLUTION))
-                    .collect();
-                let force: Vec<[f64; 3]> =
-                    m.force.iter().map(|f| res.v(f, FORCE_RESOLUTION)).collect();
+                let position: Vec<[f64; 3]> =
+                    position.map(|p| res.v(&p, POSITION_RESOLUTION)).collect();
+                let force: Vec<[f64; 3]> = force.map(|f| res.v(&f, FORCE_RESOLUTION)).collect();
                 w.write(
                     ch,
-                    m.t,
+                    t,
                     &Fingertips {
-                        t: m.t,
+                        t,
                         position,
                         force,
-                        touch: m.touch.clone(),
+                        touch: touch.to_vec(),
                     },
                 )
             }
@@ -520,7 +560,7 @@ impl RunChannels {
             let fixed: Vec<(&str, &str, Isometry3<f64>)> = links
                 .iter()
                 .filter(|l| l.3)
-                .map(|(p, c, x, _)| (p.as_str(), c.as_str(), *x))
+                .map(|(p, c, x, _)| (*p, *c, *x))
                 .collect();
             self.tf_static(w, t, &fixed)?;
             self.static_sent = true;
@@ -534,7 +574,7 @@ impl RunChannels {
             links
                 .iter()
                 .filter(|l| !(split && l.3))
-                .map(|(p, c, x, _)| (p.as_str(), c.as_str(), *x)),
+                .map(|(p, c, x, _)| (*p, *c, *x)),
         );
         all.extend(objects.iter().map(|(c, x)| (frames::PALM, *c, *x)));
         self.tf(w, t, &all)
@@ -553,12 +593,53 @@ impl RunChannels {
         }
     }
 
-    /// The scene of a display tick (`/scene`): contacts, force arrows, friction cones.
+    /// The scene of a display tick: contacts and force arrows on `/scene`; the friction cones' frames on
+    /// `/tf` (one message, `palm_link -> cone_true_<finger>` ...) and their geometry on `/scene/cones` when a
+    /// cone appears, disappears or changes its mu. A log without `/tf` gets the cones placed by their poses on
+    /// `/scene/cones` every tick.
     pub fn scene(&mut self, w: &mut LogWriter, s: &super::scene::SceneTick) -> Result<()> {
-        match self.scene {
-            Some(ch) => w.write_ros(ch, s.t, &super::scene::tick_markers(s)),
-            None => Ok(()),
+        let Some(ch) = self.scene else { return Ok(()) };
+        w.write_ros(ch, s.t, &super::scene::tick_markers(s))?;
+        let Some(cones_ch) = self.scene_cones else {
+            return Ok(());
+        };
+        let cones = super::scene::cones(s);
+        let Some(tf) = self.tf else {
+            if cones.is_empty() {
+                return Ok(());
+            }
+            return w.write_ros(
+                cones_ch,
+                s.t,
+                &super::scene::placed_cone_markers(s.t, &cones),
+            );
+        };
+        let fingers = &self.fingers;
+        let frame = |set: usize, finger: usize| match fingers.get(finger) {
+            Some(f) => super::scene::cone_frame(set, f),
+            None => super::scene::cone_frame(set, &finger.to_string()),
+        };
+        if !cones.is_empty() {
+            let names: Vec<String> = cones.iter().map(|c| frame(c.set, c.finger)).collect();
+            let placed: Vec<(&str, &str, Isometry3<f64>)> = cones
+                .iter()
+                .zip(&names)
+                .map(|(c, n)| (frames::PALM, n.as_str(), c.pose))
+                .collect();
+            self.write_tf(w, tf, s.t, &placed)?;
         }
+        let now: Vec<(usize, usize, u64)> = cones
+            .iter()
+            .map(|c| (c.set, c.finger, c.mu.to_bits()))
+            .collect();
+        if now != self.cones_sent {
+            let before: Vec<(usize, usize)> =
+                self.cones_sent.iter().map(|(s, f, _)| (*s, *f)).collect();
+            let m = super::scene::cone_markers(s.t, &cones, &before, frame);
+            w.write_ros(cones_ch, s.t, &m)?;
+            self.cones_sent = now;
+        }
+        Ok(())
     }
 
     /// Fixed frame transforms (`/tf_static`; a JSON log has no such channel and puts them on `/tf`).
@@ -589,23 +670,26 @@ impl RunChannels {
             })
             .collect();
         match self.format {
-            LogFormat::Ros2 => w.write_ros(
-                ch,
-                t,
-                &r2::TfMessage {
-                    transforms: rounded
-                        .iter()
-                        .map(|(p, c, x, q)| r2::TransformStamped {
-                            header: Header::new(t, p),
-                            child_frame_id: (*c).into(),
-                            transform: r2::Transform {
-                                translation: Point::from_array(x),
-                                rotation: r2::RosPose::new(x, q).orientation,
-                            },
-                        })
-                        .collect(),
-                },
-            ),
+            LogFormat::Ros2 => {
+                let transforms: Vec<r2::wire::TransformStamped> = rounded
+                    .iter()
+                    .map(|(p, c, x, q)| r2::wire::TransformStamped {
+                        header: r2::wire::Header::new(t, p),
+                        child_frame_id: c,
+                        transform: r2::Transform {
+                            translation: Point::from_array(x),
+                            rotation: r2::RosPose::new(x, q).orientation,
+                        },
+                    })
+                    .collect();
+                w.write_wire(
+                    ch,
+                    t,
+                    &r2::wire::TfMessage {
+                        transforms: &transforms,
+                    },
+                )
+            }
             LogFormat::Json => w.write(
                 ch,
                 t,

@@ -25,16 +25,16 @@ pub fn tf_every(dt: f64) -> u64 {
     ((1.0 / TF_RATE) / dt).round().max(1.0) as u64
 }
 
-/// A URDF joint's transform: parent link, child link, the pose of the child in the parent, and whether the
-/// joint is fixed (its transform never changes: `/tf_static`).
-pub type LinkTransform = (String, String, nalgebra::Isometry3<f64>, bool);
+/// A URDF joint's transform: parent link, child link (names borrowed from the model), the pose of the child
+/// in the parent, and whether the joint is fixed (its transform never changes: `/tf_static`).
+pub type LinkTransform<'a> = (&'a str, &'a str, nalgebra::Isometry3<f64>, bool);
 
 /// The transform of every URDF joint of `model` at joint values `q`, so that `/tf` and `/tf_static` drive
 /// a URDF display of the hand.
-pub fn link_transforms(
-    model: &crate::hand::HandModel,
+pub fn link_transforms<'a>(
+    model: &'a crate::hand::HandModel,
     q: &nalgebra::DVector<f64>,
-) -> Vec<LinkTransform> {
+) -> Vec<LinkTransform<'a>> {
     let tree = &model.tree;
     if q.len() != tree.dof() {
         return Vec::new();
@@ -45,8 +45,8 @@ pub fn link_transforms(
         .filter_map(|j| {
             let (p, c) = (poses.get(j.parent)?, poses.get(j.child)?);
             Some((
-                tree.links.get(j.parent)?.name.clone(),
-                tree.links.get(j.child)?.name.clone(),
+                tree.links.get(j.parent)?.name.as_str(),
+                tree.links.get(j.child)?.name.as_str(),
                 p.inverse() * c,
                 !j.kind.is_actuated(),
             ))

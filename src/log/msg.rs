@@ -31,6 +31,8 @@ pub const TF_STATIC: &str = "/tf_static";
 pub const SCENE: &str = "/scene";
 /// Topic of the object's shape (`visualization_msgs/msg/MarkerArray`, once).
 pub const SCENE_OBJECT: &str = "/scene/object";
+/// Topic of the friction cones' geometry (`visualization_msgs/msg/MarkerArray`, when the cones change).
+pub const SCENE_CONES: &str = "/scene/cones";
 
 fn number_array(n: usize) -> Value {
     json!({"type": "array", "items": {"type": "number"}, "minItems": n, "maxItems": n})

@@ -6,7 +6,6 @@ use super::scene::{ObjectVariation, Scene, SceneOptions};
 use crate::error::Result;
 use crate::frame::{virtual_frame, Centre};
 use crate::hand::{Command, HandSensors, Observation};
-use crate::log::msg::{Fingertips, JointState};
 use crate::log::{frames, LogWriter, PoseTopic, Resolution, RunChannels, RunInfo, Topics};
 use nalgebra::{Isometry3, Point3};
 use std::path::PathBuf;
@@ -90,30 +89,18 @@ impl Logger {
         let t = o.t;
         let layout = hand.layout();
         if self.ch.joints_due(t) {
-            let effort = hand
-                .joint_efforts()
-                .map(|e| e.iter().copied().collect())
-                .unwrap_or_default();
-            self.ch.joints(
+            let effort = hand.joint_efforts();
+            self.ch.joints_at(
                 &mut self.w,
-                &JointState {
-                    t,
-                    name: layout.joints.clone(),
-                    position: o.q.iter().copied().collect(),
-                    velocity: o.qd.iter().copied().collect(),
-                    effort,
-                },
+                t,
+                &layout.joints,
+                o.q.as_slice(),
+                o.qd.as_slice(),
+                effort.as_ref().map_or(&[][..], |e| e.as_slice()),
             )?;
         }
-        self.ch.tips(
-            &mut self.w,
-            &Fingertips {
-                t,
-                position: o.tips.iter().map(|p| [p.x, p.y, p.z]).collect(),
-                force: o.forces.iter().map(|f| [f.x, f.y, f.z]).collect(),
-                touch: o.touch.clone(),
-            },
-        )?;
+        self.ch
+            .tips_at(&mut self.w, t, &o.tips, &o.forces, &o.touch)?;
         let truth = hand.true_object_pose();
         self.ch.pose_at(&mut self.w, PoseTopic::True, t, &truth)?;
         if let Some(m) = o.marker {

@@ -63,6 +63,36 @@ fn wire_forms_encode_as_the_owned_messages() {
 }
 
 #[test]
+fn the_wire_tf_message_encodes_as_the_owned_one() {
+    let a = nalgebra::Isometry3::translation(0.1, -0.2, 0.03);
+    let b = nalgebra::Isometry3::rotation(nalgebra::Vector3::new(0.0, 0.3, 0.0));
+    let owned = TfMessage {
+        transforms: vec![
+            TransformStamped::new(1.5, "palm_link", "link_1.0", &a),
+            TransformStamped::new(1.5, "world", "cone_true_index", &b),
+        ],
+    };
+    let transforms: Vec<wire::TransformStamped> = owned
+        .transforms
+        .iter()
+        .map(|t| wire::TransformStamped {
+            header: wire::Header::new(1.5, &t.header.frame_id.0),
+            child_frame_id: &t.child_frame_id.0,
+            transform: t.transform,
+        })
+        .collect();
+    let borrowed = wire::TfMessage {
+        transforms: &transforms,
+    };
+    assert_eq!(encode(&owned).unwrap(), encode(&borrowed).unwrap());
+    let empty = wire::TfMessage { transforms: &[] };
+    assert_eq!(
+        encode(&TfMessage::default()).unwrap(),
+        encode(&empty).unwrap()
+    );
+}
+
+#[test]
 fn stamped_f64s_read_what_serde_reads() {
     let pose = PoseStamped {
         header: Header::new(12.345_678_9, "palm_link"),

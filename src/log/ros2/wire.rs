@@ -1,4 +1,4 @@
-use super::{Point, RosPose, Time, Wrench};
+use super::{Point, RosPose, Time, Transform, Wrench};
 use serde::Serialize;
 
 /// `std_msgs/msg/Header`.
@@ -64,4 +64,22 @@ pub struct Fingertips<'a> {
     pub position: &'a [Point],
     /// Touch flags.
     pub touch: &'a [bool],
+}
+
+/// `geometry_msgs/msg/TransformStamped`.
+#[derive(Debug, Serialize)]
+pub struct TransformStamped<'a> {
+    /// Header (the parent frame).
+    pub header: Header<'a>,
+    /// The child frame.
+    pub child_frame_id: &'a str,
+    /// The transform.
+    pub transform: Transform,
+}
+
+/// `tf2_msgs/msg/TFMessage`.
+#[derive(Debug, Serialize)]
+pub struct TfMessage<'a> {
+    /// Transforms.
+    pub transforms: &'a [TransformStamped<'a>],
 }
