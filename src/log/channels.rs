@@ -159,6 +159,8 @@ pub struct RunChannels {
     scene: Option<ChannelId>,
     scene_object: Option<ChannelId>,
     scene_cones: Option<ChannelId>,
+    /// The frame of each cone, per set and finger ([`super::scene::cone_frame`]).
+    cone_frames: [Vec<String>; 2],
     /// The cones (set, finger, mu's bits) last drawn on `/scene/cones`.
     cones_sent: Vec<(usize, usize, u64)>,
     /// Time of the last joint state logged (ns).
@@ -195,6 +197,12 @@ impl RunChannels {
             scene: None,
             scene_object: None,
             scene_cones: None,
+            cone_frames: [0, 1].map(|set| {
+                fingers
+                    .iter()
+                    .map(|f| super::scene::cone_frame(set, f))
+                    .collect()
+            }),
             cones_sent: Vec::new(),
             last_joints_ns: None,
             scratch: Default::default(),
@@ -614,9 +622,9 @@ impl RunChannels {
                 &super::scene::placed_cone_markers(s.t, &cones),
             );
         };
-        let fingers = &self.fingers;
-        let frame = |set: usize, finger: usize| match fingers.get(finger) {
-            Some(f) => super::scene::cone_frame(set, f),
+        let cone_frames = &self.cone_frames;
+        let frame = |set: usize, finger: usize| match cone_frames[set.min(1)].get(finger) {
+            Some(f) => f.clone(),
             None => super::scene::cone_frame(set, &finger.to_string()),
         };
         if !cones.is_empty() {
