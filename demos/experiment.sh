@@ -10,7 +10,8 @@
 #   REPS (default 10) and JOBS (default: nproc) override the repetitions and parallel jobs; FIDELITY
 #   (articulated or fingertips; default: hx's, the articulated hand) the simulated hand of the explorations
 #   and runs (the demonstrations are recorded with `hx record`'s default); OBJECTS (default "obj1 obj2 obj3")
-#   the objects, built-in names or object files (a file's runs are named by its file name without .json).
+#   the objects, built-in names or object files (a file's runs are named by its file name without .json);
+#   METHOD_ARGS (default empty) more options of the method's `hx manipulate` runs, e.g. "--f-min 1".
 set -eu
 HX=${1:-target/release/hx}
 OUT=${2:-results/experiment}
@@ -19,6 +20,7 @@ REPS=${REPS:-10}
 JOBS=${JOBS:-$(nproc 2>/dev/null || echo 2)}
 FID=${FIDELITY:+--fidelity $FIDELITY}
 OBJECTS=${OBJECTS:-obj1 obj2 obj3}
+METHOD_ARGS=${METHOD_ARGS:-}
 i=${SHARD%/*}
 n=${SHARD#*/}
 mkdir -p "$OUT/runs" "$OUT/contact" "$OUT/logs"
@@ -32,7 +34,7 @@ job() { # object seed
     for task in task1 task2; do
       if [ -f "$OUT/contact/$name-$seed.json" ]; then
         $HX manipulate --dmp "$OUT/$task.dmp.json" --task "$task" --object "$obj" --seed "$seed" $FID \
-          --contact "$OUT/contact/$name-$seed.json" -o "$OUT/runs/$name-$task-exploration-$seed.mcap" || true
+          $METHOD_ARGS --contact "$OUT/contact/$name-$seed.json" -o "$OUT/runs/$name-$task-exploration-$seed.mcap" || true
       fi
       $HX manipulate --dmp "$OUT/$task.dmp.json" --task "$task" --object "$obj" --seed "$seed" $FID \
         --baseline vsf -o "$OUT/runs/$name-$task-baseline-$seed.mcap" || true

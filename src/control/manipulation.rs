@@ -610,6 +610,20 @@ fn loss_reason(
 /// baseline is a working grasp, as the paper's hand-tuned springs were.
 pub const DEFAULT_VSF_SQUEEZE_PER_WEIGHT: f64 = 3.0;
 
+/// Default force bounds of the method's GFO (eq. 7d): each normal force at least 3 N, each force at most 10 N.
+///
+/// The lower bound is about the baseline's initial squeeze (3 weights of the 0.1 kg the controller assumes,
+/// [`DEFAULT_VSF_SQUEEZE_PER_WEIGHT`]), so both methods grip about as hard, and it is three times the force of a
+/// 1 mm tracking error of the tip impedance (1000 N/m, `sim.tip_stiffness`). The thumb opposes the three
+/// fingers, so a balanced grasp puts about the sum of their normal forces on it: with these bounds the thumb sits
+/// at its upper bound on obj3 and the grasp turns infeasible once the task turns the object (docs/control.md).
+/// The upper bound is an assumption for the hand's safety (the paper's `b_up`, value not given). Both are
+/// `data/setup.json` entries (`method.gfo_f_min`, `method.gfo_f_max`).
+pub const DEFAULT_GFO_BOUNDS: crate::grasp::GfoBounds = crate::grasp::GfoBounds {
+    f_min: 3.0,
+    f_max: 10.0,
+};
+
 /// Which grasp forces a simulated run uses.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Method {

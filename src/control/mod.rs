@@ -15,8 +15,8 @@
 mod manipulation;
 
 pub use manipulation::{
-    manipulate, task_name, ManipulateParams, Method, Outcome, DEFAULT_VSF_SQUEEZE_PER_WEIGHT,
-    OUTCOME_METADATA, SOLVE_TIME_BINS_S,
+    manipulate, task_name, ManipulateParams, Method, Outcome, DEFAULT_GFO_BOUNDS,
+    DEFAULT_VSF_SQUEEZE_PER_WEIGHT, OUTCOME_METADATA, SOLVE_TIME_BINS_S,
 };
 
 use crate::error::{Error, Result};

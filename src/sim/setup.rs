@@ -207,7 +207,9 @@ fn check_parameter(source: &str, i: usize, p: &Parameter) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::{ManipulateParams, DEFAULT_MU, DEFAULT_VSF_SQUEEZE_PER_WEIGHT};
+    use crate::control::{
+        ManipulateParams, DEFAULT_GFO_BOUNDS, DEFAULT_MU, DEFAULT_VSF_SQUEEZE_PER_WEIGHT,
+    };
     use crate::grasp::REST_LENGTH_RATIO;
     use crate::hand::HandModel;
     use crate::hand::Shape;
@@ -305,6 +307,8 @@ mod tests {
             DEFAULT_VSF_SQUEEZE_PER_WEIGHT,
         );
         put("method.default_mu", DEFAULT_MU);
+        put("method.gfo_f_min", DEFAULT_GFO_BOUNDS.f_min);
+        put("method.gfo_f_max", DEFAULT_GFO_BOUNDS.f_max);
         let m = ManipulateParams::default();
         put("method.object_mass", m.mass);
         put("world.gravity", -m.gravity_palm.z);

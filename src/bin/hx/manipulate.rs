@@ -2,7 +2,9 @@
 //! GFO forces (`--contact`) or the virtual-spring baseline (`--baseline vsf`); writes the run log.
 
 use crate::ui::{self, Ui};
-use hx::control::{task_name, ManipulateParams, Method, DEFAULT_VSF_SQUEEZE_PER_WEIGHT};
+use hx::control::{
+    task_name, ManipulateParams, Method, DEFAULT_GFO_BOUNDS, DEFAULT_VSF_SQUEEZE_PER_WEIGHT,
+};
 use hx::sim::{run_simulated, Fidelity, SimulatedRun};
 use serde_json::json;
 use std::path::PathBuf;
@@ -40,10 +42,10 @@ pub struct Args {
     fidelity: Fidelity,
     /// Lower bound of the GFO normal forces (N); the default is about the baseline's initial squeeze (3
     /// object weights for the 0.1-0.14 kg objects), so both methods grip about as hard.
-    #[arg(long, default_value_t = 3.0)]
+    #[arg(long, default_value_t = DEFAULT_GFO_BOUNDS.f_min)]
     f_min: f64,
     /// Upper bound of the GFO force magnitudes (N).
-    #[arg(long, default_value_t = 10.0)]
+    #[arg(long, default_value_t = DEFAULT_GFO_BOUNDS.f_max)]
     f_max: f64,
     /// Baseline: initial spring force per finger, in object weights.
     #[arg(long, default_value_t = DEFAULT_VSF_SQUEEZE_PER_WEIGHT)]

@@ -25,10 +25,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// GFO force bounds of the method's runs (N): `hx manipulate`'s defaults.
-pub const GFO_BOUNDS: GfoBounds = GfoBounds {
-    f_min: 3.0,
-    f_max: 10.0,
-};
+pub const GFO_BOUNDS: GfoBounds = crate::control::DEFAULT_GFO_BOUNDS;
 /// Lift height of the runs (m): `hx manipulate`'s default.
 pub const LIFT_HEIGHT: f64 = 0.05;
 
