@@ -326,12 +326,13 @@ fn every_message_decodes_with_frames_and_stamps() {
                             }
                         }
                         assert!(!frames.contains(&("link_3.0".into(), "link_3.0_tip".into())));
-                        // /tf at the display rate, not every tick (the hand's message and, where
-                        // there are cones, the cones' frames in a second one at the same stamp)
+                        // /tf at the display rate, not every tick, and one message per display tick
+                        // (the hand's frames and the cones' together: a viewer that keeps the last /tf
+                        // message before a seek has them all)
                         let span = (r.end_ns.unwrap() - r.start_ns.unwrap()) as f64 * 1e-9;
                         let stamps: BTreeSet<u64> = m.iter().map(|(ns, _)| *ns).collect();
                         assert!((stamps.len() as f64) <= span * hx::log::frames::TF_RATE + 2.0);
-                        assert!(m.len() <= 2 * stamps.len());
+                        assert_eq!(m.len(), stamps.len(), "{name}: one /tf message per stamp");
                     }
                     if c.topic == "/tf_static" && name != "explore.mcap" {
                         assert_eq!(m.len(), 1, "{name}: the fixed joints once");
@@ -388,15 +389,16 @@ fn a_run_log_has_the_scene_with_hull_contacts_forces_and_cones() {
     let scene = r.read_ros::<MarkerArray>("/scene").unwrap();
     let tf = r.read_ros::<hx::log::ros2::TfMessage>("/tf").unwrap();
     assert!(scene.len() > 5);
-    let hand_tf: Vec<_> = tf
-        .iter()
-        .filter(|(_, m)| {
-            !m.transforms
-                .iter()
-                .all(|x| x.child_frame_id.0.starts_with("cone_"))
-        })
-        .collect();
-    assert_eq!(scene.len(), hand_tf.len(), "the scene at the rate of /tf");
+    assert_eq!(scene.len(), tf.len(), "the scene at the rate of /tf");
+    // each display tick's /tf message holds the hand's frames and the cones' frames
+    for (_, m) in &tf {
+        let children: BTreeSet<&str> = m
+            .transforms
+            .iter()
+            .map(|x| x.child_frame_id.0.as_str())
+            .collect();
+        assert!(children.contains("link_0.0") && children.contains("cone_true_index"));
+    }
     for (ns, m) in &scene {
         let contacts = m.markers.iter().find(|x| x.ns.0 == "contacts").unwrap();
         assert_eq!(contacts.points.len(), 4);
@@ -422,6 +424,7 @@ fn a_run_log_has_the_scene_with_hull_contacts_forces_and_cones() {
     }
     // the cones' geometry when it changes, far fewer messages than display ticks; each cone in its own
     // frame, which /tf places in the palm frame at the cone's stamp and at every display tick after it
+    // (in the same message as the hand's frames)
     let cones = r.read_ros::<MarkerArray>("/scene/cones").unwrap();
     assert!(
         !cones.is_empty() && cones.len() < scene.len() / 4,

@@ -231,10 +231,12 @@ impl Channels {
             if let Some(d) = r.desired_object {
                 objects.push((frames::OBJECT_DESIRED, *d));
             }
-            self.run
-                .hand_tf(log, t, r.palm, r.model, &obs.q, &objects)?;
-            self.run.scene(
+            self.run.display_tick(
                 log,
+                r.palm,
+                r.model,
+                &obs.q,
+                &objects,
                 &SceneTick {
                     t,
                     contacts: obs.tips.clone(),

@@ -556,6 +556,55 @@ impl RunChannels {
         q: &nalgebra::DVector<f64>,
         objects: &[(&str, Isometry3<f64>)],
     ) -> Result<()> {
+        self.hand_tf_with(w, t, palm, model, q, objects, &[])
+    }
+
+    /// A display tick of a hand: one `/tf` message with the hand ([`RunChannels::hand_tf`]), the object
+    /// frames and the frames of the scene's friction cones, then the scene ([`RunChannels::scene`]: `/scene`,
+    /// and `/scene/cones` when the cones change). One message per tick, so a viewer that keeps the last `/tf`
+    /// before a seek has every frame.
+    #[allow(clippy::too_many_arguments)]
+    pub fn display_tick(
+        &mut self,
+        w: &mut LogWriter,
+        palm: Option<Isometry3<f64>>,
+        model: Option<&crate::hand::HandModel>,
+        q: &nalgebra::DVector<f64>,
+        objects: &[(&str, Isometry3<f64>)],
+        s: &super::scene::SceneTick,
+    ) -> Result<()> {
+        if self.tf.is_none() || self.scene.is_none() || self.scene_cones.is_none() {
+            self.hand_tf(w, s.t, palm, model, q, objects)?;
+            return self.scene(w, s);
+        }
+        let cones = super::scene::cones(s);
+        let names: Vec<String> = cones
+            .iter()
+            .map(|c| self.cone_frame_name(c.set, c.finger))
+            .collect();
+        let placed: Vec<(&str, &str, Isometry3<f64>)> = cones
+            .iter()
+            .zip(&names)
+            .map(|(c, n)| (frames::PALM, n.as_str(), c.pose))
+            .collect();
+        self.hand_tf_with(w, s.t, palm, model, q, objects, &placed)?;
+        if let Some(ch) = self.scene {
+            w.write_ros(ch, s.t, &super::scene::tick_markers(s))?;
+        }
+        self.cone_geometry(w, s.t, &cones)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn hand_tf_with(
+        &mut self,
+        w: &mut LogWriter,
+        t: f64,
+        palm: Option<Isometry3<f64>>,
+        model: Option<&crate::hand::HandModel>,
+        q: &nalgebra::DVector<f64>,
+        objects: &[(&str, Isometry3<f64>)],
+        extra: &[(&str, &str, Isometry3<f64>)],
+    ) -> Result<()> {
         if self.tf.is_none() {
             return Ok(());
         }
@@ -574,7 +623,7 @@ impl RunChannels {
             self.static_sent = true;
         }
         let mut all: Vec<(&str, &str, Isometry3<f64>)> =
-            Vec::with_capacity(links.len() + objects.len() + 1);
+            Vec::with_capacity(links.len() + objects.len() + extra.len() + 1);
         if let Some(p) = palm {
             all.push((frames::WORLD, frames::PALM, p));
         }
@@ -585,6 +634,7 @@ impl RunChannels {
                 .map(|(p, c, x, _)| (*p, *c, *x)),
         );
         all.extend(objects.iter().map(|(c, x)| (frames::PALM, *c, *x)));
+        all.extend_from_slice(extra);
         self.tf(w, t, &all)
     }
 
@@ -602,9 +652,10 @@ impl RunChannels {
     }
 
     /// The scene of a display tick: contacts and force arrows on `/scene`; the friction cones' frames on
-    /// `/tf` (one message, `palm_link -> cone_true_<finger>` ...) and their geometry on `/scene/cones` when a
-    /// cone appears, disappears or changes its mu. A log without `/tf` gets the cones placed by their poses on
-    /// `/scene/cones` every tick.
+    /// `/tf` (`palm_link -> cone_true_<finger>` ..., a message of their own: a hand's display tick writes them
+    /// with the hand's frames through [`RunChannels::display_tick`]) and their geometry on `/scene/cones` when
+    /// a cone appears, disappears or changes its mu. A log without `/tf` gets the cones placed by their poses
+    /// on `/scene/cones` every tick.
     pub fn scene(&mut self, w: &mut LogWriter, s: &super::scene::SceneTick) -> Result<()> {
         let Some(ch) = self.scene else { return Ok(()) };
         w.write_ros(ch, s.t, &super::scene::tick_markers(s))?;
@@ -622,13 +673,11 @@ impl RunChannels {
                 &super::scene::placed_cone_markers(s.t, &cones),
             );
         };
-        let cone_frames = &self.cone_frames;
-        let frame = |set: usize, finger: usize| match cone_frames[set.min(1)].get(finger) {
-            Some(f) => f.clone(),
-            None => super::scene::cone_frame(set, &finger.to_string()),
-        };
         if !cones.is_empty() {
-            let names: Vec<String> = cones.iter().map(|c| frame(c.set, c.finger)).collect();
+            let names: Vec<String> = cones
+                .iter()
+                .map(|c| self.cone_frame_name(c.set, c.finger))
+                .collect();
             let placed: Vec<(&str, &str, Isometry3<f64>)> = cones
                 .iter()
                 .zip(&names)
@@ -636,6 +685,27 @@ impl RunChannels {
                 .collect();
             self.write_tf(w, tf, s.t, &placed)?;
         }
+        self.cone_geometry(w, s.t, &cones)
+    }
+
+    /// The frame a cone is drawn in ([`super::scene::cone_frame`]; the names are made once per log).
+    fn cone_frame_name(&self, set: usize, finger: usize) -> String {
+        match self.cone_frames[set.min(1)].get(finger) {
+            Some(f) => f.clone(),
+            None => super::scene::cone_frame(set, &finger.to_string()),
+        }
+    }
+
+    /// `/scene/cones` when the cones differ from the last ones drawn (appeared, gone, or another mu).
+    fn cone_geometry(
+        &mut self,
+        w: &mut LogWriter,
+        t: f64,
+        cones: &[super::scene::ConeAt],
+    ) -> Result<()> {
+        let Some(cones_ch) = self.scene_cones else {
+            return Ok(());
+        };
         let now: Vec<(usize, usize, u64)> = cones
             .iter()
             .map(|c| (c.set, c.finger, c.mu.to_bits()))
@@ -643,8 +713,10 @@ impl RunChannels {
         if now != self.cones_sent {
             let before: Vec<(usize, usize)> =
                 self.cones_sent.iter().map(|(s, f, _)| (*s, *f)).collect();
-            let m = super::scene::cone_markers(s.t, &cones, &before, frame);
-            w.write_ros(cones_ch, s.t, &m)?;
+            let m = super::scene::cone_markers(t, cones, &before, |set, finger| {
+                self.cone_frame_name(set, finger)
+            });
+            w.write_ros(cones_ch, t, &m)?;
             self.cones_sent = now;
         }
         Ok(())

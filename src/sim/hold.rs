@@ -121,16 +121,12 @@ impl Logger {
             if let Some(v) = virt {
                 objects.push((frames::VIRTUAL_FRAME, v));
             }
-            self.ch.hand_tf(
+            self.ch.display_tick(
                 &mut self.w,
-                t,
                 Some(hand.palm_pose()),
                 Some(hand.model()),
                 &o.q,
                 &objects,
-            )?;
-            self.ch.scene(
-                &mut self.w,
                 &crate::log::scene::SceneTick {
                     t,
                     contacts: o.tips.clone(),

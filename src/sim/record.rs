@@ -459,25 +459,26 @@ impl DemoLog {
         Ok(())
     }
 
-    /// `/tf` of a tick: the palm in the world, the hand's links, the object frames.
-    fn tf(
+    /// A display tick: `/tf` (the palm in the world, the hand's links, the object frames, the cones' frames)
+    /// and the scene.
+    fn display_tick(
         &mut self,
-        t: f64,
         hand: &SimHand,
         q: &nalgebra::DVector<f64>,
         objects: &[(&str, Isometry3<f64>)],
+        scene: &crate::log::scene::SceneTick,
     ) -> Result<()> {
         let mut objects = objects.to_vec();
         if let Some(m) = self.last_marker {
             objects.push((frames::OBJECT_MARKER, m));
         }
-        self.ch.hand_tf(
+        self.ch.display_tick(
             &mut self.log,
-            t,
             Some(hand.palm_pose()),
             Some(hand.model()),
             q,
             &objects,
+            scene,
         )
     }
 }
@@ -670,9 +671,10 @@ pub fn record(opts: &RecordOptions) -> Result<RecordSummary> {
             if let Some(f) = &frame {
                 objects.push((frames::VIRTUAL_FRAME, *f));
             }
-            log.tf(t, &hand, &o.q, &objects)?;
-            log.ch.scene(
-                &mut log.log,
+            log.display_tick(
+                &hand,
+                &o.q,
+                &objects,
                 &crate::log::scene::SceneTick {
                     t,
                     contacts: o.tips.clone(),
