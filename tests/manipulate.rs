@@ -246,3 +246,62 @@ fn exploration_run_is_deterministic_and_solve_times_are_opt_in() {
     assert_eq!(n_timed, n);
     assert_eq!(timed, n, "every tick's solve time logged");
 }
+
+/// The method's position targets (`--targets`): a slippery cylinder (mu 0.24, 50 g; the benchmark suite's
+/// cylinder-044 of seed 20261221), explored, then lifted. With the trajectory's targets (the default, the
+/// paper's) every finger is held at its place on the object and the lift succeeds; with only their
+/// rigid-motion part the index and ring slide around the cylinder toward the middle, nothing pulls them back,
+/// and the cylinder is dropped during the lift (docs/control.md, "Position targets").
+#[test]
+fn trajectory_targets_lift_a_slippery_cylinder_that_rigid_motion_targets_drop() {
+    let dir = tempfile::tempdir().unwrap();
+    let dmp = learn(dir.path());
+    let object = dir.path().join("cylinder.json");
+    std::fs::write(
+        &object,
+        serde_json::json!({
+            "version": 1, "name": "cylinder", "mass": 0.05044, "mu": 0.24,
+            "placement": {"x": 0.0, "y": 0.0, "yaw": 0.0},
+            "parts": [{"type": "cylinder", "radius": 0.026735, "half_height": 0.043155}]
+        })
+        .to_string(),
+    )
+    .unwrap();
+    let contact = dir.path().join("contact.json");
+    let out = hx()
+        .args(["explore", "--seed", "0", "--object"])
+        .arg(&object)
+        .arg("-o")
+        .arg(&contact)
+        .output()
+        .unwrap();
+    succeeded(&out);
+    let run = |mode: &str| {
+        hx().current_dir(dir.path())
+            .args([
+                "manipulate",
+                "--seed",
+                "0",
+                "--duration",
+                "0.5",
+                "--targets",
+                mode,
+            ])
+            .arg("--object")
+            .arg(&object)
+            .arg("--contact")
+            .arg(&contact)
+            .arg("--dmp")
+            .arg(&dmp)
+            .arg("-o")
+            .arg(dir.path().join(format!("{mode}.mcap")))
+            .output()
+            .unwrap()
+    };
+    let held = run("trajectory");
+    succeeded(&held);
+    let dropped = run("rigid-motion");
+    let err = String::from_utf8_lossy(&dropped.stderr);
+    assert!(!dropped.status.success(), "rigid-motion targets held it");
+    assert!(err.contains("lift phase"), "{err}");
+}

@@ -50,6 +50,9 @@ pub struct ManipulateParams {
     /// of the same seed; without it the field is 0 and the log is deterministic. The outcome reports the
     /// mean and maximum solve times either way.
     pub log_solve_time: bool,
+    /// How the method's position targets come from the trajectory's (the baseline always follows the
+    /// trajectory's).
+    pub targets: super::TargetMode,
 }
 
 impl Default for ManipulateParams {
@@ -68,6 +71,7 @@ impl Default for ManipulateParams {
             max_object_error: 0.03,
             log_rate: 100.0,
             log_solve_time: false,
+            targets: super::TargetMode::default(),
         }
     }
 }
@@ -409,8 +413,10 @@ pub fn manipulate<H: Hand + ?Sized>(
             }
             _ => (tips0.clone(), None),
         };
-        let mut targets = forces.position_targets(&obs.tips, &targets);
-        if let (Some(model), GraspForces::Gfo { .. }) = (&workspace, &*forces) {
+        let mut targets = forces.position_targets(params.targets, &obs.tips, &targets);
+        if let (Some(model), GraspForces::Gfo { .. }, super::TargetMode::RigidMotion) =
+            (&workspace, &*forces, params.targets)
+        {
             targets = limit_to_workspace(model, &obs.q, &obs.tips, &targets);
         }
         let (w_ext, arm) = phase.load(t, &weight, params);

@@ -227,6 +227,32 @@ pub fn weight_wrench(mass: f64, gravity_palm: &Vector3<f64>) -> Vector6<f64> {
     Vector6::new(f.x, f.y, f.z, 0.0, 0.0, 0.0)
 }
 
+/// How the method's fingertip position targets come from the trajectory's (docs/control.md, "Position
+/// targets").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TargetMode {
+    /// Every fingertip follows its own trajectory target (the paper, Sec. IV-E): the contacts' offsets in
+    /// the object frame at the task's start carried along the desired trajectory, and the held contacts
+    /// before it. A finger that slid or rolled is pulled back toward its place on the object.
+    #[default]
+    Trajectory,
+    /// Only the rigid-motion part of the targets (eq. C2), within the fingers' joint ranges (eq. C3, where
+    /// the hand has a kinematic model): a finger that slid is not pulled back, and no position error changes
+    /// the squeeze the GFO decided.
+    RigidMotion,
+}
+
+impl TargetMode {
+    /// The mode's name on the command line and in run logs.
+    pub fn name(self) -> &'static str {
+        match self {
+            TargetMode::Trajectory => "trajectory",
+            TargetMode::RigidMotion => "rigid-motion",
+        }
+    }
+}
+
 /// Grasp forces of one tick and how they were obtained.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TickForces {
@@ -328,25 +354,19 @@ impl GraspForces {
     }
 
     /// The fingertip targets the position controller (`u_p`) tracks this tick, from the trajectory's
-    /// `targets` and the measured contacts `tips`.
-    ///
-    /// - GFO: only the rigid-motion part of the trajectory's targets ([`rigid_targets`], docs/control.md eq.
-    ///   C2). The GFO's forces are balanced (`G h = -w_ext`, eq. 7b) and set the internal (squeezing) forces;
-    ///   a position error that changes the fingers' relative placement — a finger that slid or rolled, lags
-    ///   behind (the articulated hand's damped fingers), or cannot reach its target — would otherwise add
-    ///   joint-stiffness forces of the same size as the grasp forces, in directions the GFO did not check
-    ///   against the friction cones (measured: 15-35 deg between commanded and sensed forces before obj3
-    ///   slipped out on the articulated hand; docs/control.md).
-    /// - VSF: `targets` unchanged. The springs' forces are not balanced in general; the baseline's grasp is
-    ///   balanced by the hand's position stiffness, as the paper's.
+    /// `targets` and the measured contacts `tips` ([`TargetMode`]): the trajectory's targets unchanged, or,
+    /// for the GFO with [`TargetMode::RigidMotion`], only their rigid-motion part ([`rigid_targets`],
+    /// docs/control.md eq. C2). The VSF always takes the trajectory's: the springs' forces are not balanced in
+    /// general, and the baseline's grasp is balanced by the hand's position stiffness, as the paper's.
     pub fn position_targets(
         &self,
+        mode: TargetMode,
         tips: &[Point3<f64>],
         targets: &[Point3<f64>],
     ) -> Vec<Point3<f64>> {
-        match self {
-            GraspForces::Gfo { .. } => rigid_targets(tips, targets),
-            GraspForces::Vsf(_) => targets.to_vec(),
+        match (self, mode) {
+            (GraspForces::Gfo { .. }, TargetMode::RigidMotion) => rigid_targets(tips, targets),
+            _ => targets.to_vec(),
         }
     }
 
@@ -487,7 +507,7 @@ mod tests {
     }
 
     #[test]
-    fn only_the_gfo_hands_the_squeeze_to_the_force_law() {
+    fn only_the_rigid_motion_mode_hands_the_squeeze_to_the_force_law() {
         let tips = four_tips();
         let mut targets = tips.clone();
         targets[0] += Vector3::new(0.0, 0.0, -0.003);
@@ -500,21 +520,28 @@ mod tests {
                 f_max: 10.0,
             },
         };
-        let out = gfo.position_targets(&tips, &targets);
+        let out = gfo.position_targets(TargetMode::RigidMotion, &tips, &targets);
         let d = |a: &[Point3<f64>]| (a[0] - a[3]).norm();
         assert!(
             (d(&out) - d(&tips)).abs() < 1e-12,
-            "GFO: index-thumb distance kept"
+            "GFO, rigid motion: index-thumb distance kept"
+        );
+        assert_eq!(
+            gfo.position_targets(TargetMode::Trajectory, &tips, &targets),
+            targets,
+            "GFO, trajectory: the trajectory's targets, the index pulled 3 mm"
         );
         let pts: Vec<Vector3<f64>> = tips.iter().map(|p| p.coords).collect();
         let vsf = GraspForces::Vsf(
             VirtualSprings::with_squeeze(&pts, &Vector3::new(0.05, 0.0, 0.03), 1.0).unwrap(),
         );
-        assert_eq!(
-            vsf.position_targets(&tips, &targets),
-            targets,
-            "VSF: the trajectory's targets"
-        );
+        for mode in [TargetMode::Trajectory, TargetMode::RigidMotion] {
+            assert_eq!(
+                vsf.position_targets(mode, &tips, &targets),
+                targets,
+                "VSF: the trajectory's targets in either mode"
+            );
+        }
     }
 
     #[test]

@@ -60,6 +60,10 @@ pub fn run_simulated(run: &SimulatedRun) -> Result<Outcome> {
     for (k, v) in [("task", task), ("method", run.method.name().to_string())] {
         info.extra.insert(k.to_string(), v);
     }
+    if contact.is_some() {
+        info.extra
+            .insert("targets".into(), run.params.targets.name().to_string());
+    }
     let mass = scene.object.mass;
     let hand = &mut scene.hand;
     hand.pregrasp()?;

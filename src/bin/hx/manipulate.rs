@@ -3,7 +3,8 @@
 
 use crate::ui::{self, Ui};
 use hx::control::{
-    task_name, ManipulateParams, Method, DEFAULT_GFO_BOUNDS, DEFAULT_VSF_SQUEEZE_PER_WEIGHT,
+    task_name, ManipulateParams, Method, TargetMode, DEFAULT_GFO_BOUNDS,
+    DEFAULT_VSF_SQUEEZE_PER_WEIGHT,
 };
 use hx::sim::{run_simulated, Fidelity, SimulatedRun};
 use serde_json::json;
@@ -47,6 +48,10 @@ pub struct Args {
     /// Upper bound of the GFO force magnitudes (N).
     #[arg(long, default_value_t = DEFAULT_GFO_BOUNDS.f_max)]
     f_max: f64,
+    /// The method's fingertip position targets: each finger's trajectory target (the paper), or only their
+    /// rigid-motion part within the joint ranges (docs/control.md).
+    #[arg(long, value_enum, default_value_t = TargetMode::Trajectory)]
+    targets: TargetMode,
     /// Baseline: initial spring force per finger, in object weights.
     #[arg(long, default_value_t = DEFAULT_VSF_SQUEEZE_PER_WEIGHT)]
     vsf_squeeze: f64,
@@ -109,6 +114,7 @@ pub fn run(args: Args, ui: &Ui) -> anyhow::Result<()> {
         duration: args.duration.unwrap_or(model.duration),
         lift_height: args.lift,
         log_solve_time: args.log_solve_time,
+        targets: args.targets,
         ..Default::default()
     };
     for (name, v) in [
