@@ -578,15 +578,8 @@ impl RunChannels {
             return self.scene(w, s);
         }
         let cones = super::scene::cones(s);
-        let names: Vec<String> = cones
-            .iter()
-            .map(|c| self.cone_frame_name(c.set, c.finger))
-            .collect();
-        let placed: Vec<(&str, &str, Isometry3<f64>)> = cones
-            .iter()
-            .zip(&names)
-            .map(|(c, n)| (frames::PALM, n.as_str(), c.pose))
-            .collect();
+        let names = self.cone_frame_names(&cones);
+        let placed = cone_transforms(&cones, &names);
         self.hand_tf_with(w, s.t, palm, model, q, objects, &placed)?;
         if let Some(ch) = self.scene {
             w.write_ros(ch, s.t, &super::scene::tick_markers(s))?;
@@ -674,18 +667,18 @@ impl RunChannels {
             );
         };
         if !cones.is_empty() {
-            let names: Vec<String> = cones
-                .iter()
-                .map(|c| self.cone_frame_name(c.set, c.finger))
-                .collect();
-            let placed: Vec<(&str, &str, Isometry3<f64>)> = cones
-                .iter()
-                .zip(&names)
-                .map(|(c, n)| (frames::PALM, n.as_str(), c.pose))
-                .collect();
-            self.write_tf(w, tf, s.t, &placed)?;
+            let names = self.cone_frame_names(&cones);
+            self.write_tf(w, tf, s.t, &cone_transforms(&cones, &names))?;
         }
         self.cone_geometry(w, s.t, &cones)
+    }
+
+    /// The frames the cones are drawn in.
+    fn cone_frame_names(&self, cones: &[super::scene::ConeAt]) -> Vec<String> {
+        cones
+            .iter()
+            .map(|c| self.cone_frame_name(c.set, c.finger))
+            .collect()
     }
 
     /// The frame a cone is drawn in ([`super::scene::cone_frame`]; the names are made once per log).
@@ -797,6 +790,18 @@ impl RunChannels {
             ),
         }
     }
+}
+
+/// `palm_link -> frame` for each cone, placing it at its contact (`names`: the cones' frames, in order).
+fn cone_transforms<'a>(
+    cones: &[super::scene::ConeAt],
+    names: &'a [String],
+) -> Vec<(&'static str, &'a str, Isometry3<f64>)> {
+    cones
+        .iter()
+        .zip(names)
+        .map(|(c, n)| (frames::PALM, n.as_str(), c.pose))
+        .collect()
 }
 
 #[cfg(test)]
