@@ -237,10 +237,12 @@ impl Channels {
             }
             self.run.display_tick(
                 log,
-                r.palm,
-                r.model,
-                &obs.q,
-                &objects,
+                &crate::log::HandFrames {
+                    palm: r.palm,
+                    model: r.model,
+                    q: &obs.q,
+                    objects: &objects,
+                },
                 &SceneTick {
                     t,
                     contacts: obs.tips.clone(),

@@ -546,58 +546,49 @@ impl RunChannels {
     }
 
     /// `/tf` of a hand at `t`: `world -> palm_link` (where the palm's world pose is known), every URDF joint
-    /// of `model` at joint values `q` (the hand's links), and `palm_link -> name` for each object frame.
-    pub fn hand_tf(
-        &mut self,
-        w: &mut LogWriter,
-        t: f64,
-        palm: Option<Isometry3<f64>>,
-        model: Option<&crate::hand::HandModel>,
-        q: &nalgebra::DVector<f64>,
-        objects: &[(&str, Isometry3<f64>)],
-    ) -> Result<()> {
-        self.hand_tf_with(w, t, palm, model, q, objects, &[])
+    /// of the hand's model at its joint values (the hand's links), and `palm_link -> name` for each object
+    /// frame.
+    pub fn hand_tf(&mut self, w: &mut LogWriter, t: f64, hand: &HandFrames) -> Result<()> {
+        self.hand_tf_with(w, t, hand, &[])
     }
 
     /// A display tick of a hand: one `/tf` message with the hand ([`RunChannels::hand_tf`]), the object
     /// frames and the frames of the scene's friction cones, then the scene ([`RunChannels::scene`]: `/scene`,
     /// and `/scene/cones` when the cones change). One message per tick, so a viewer that keeps the last `/tf`
     /// before a seek has every frame.
-    #[allow(clippy::too_many_arguments)]
     pub fn display_tick(
         &mut self,
         w: &mut LogWriter,
-        palm: Option<Isometry3<f64>>,
-        model: Option<&crate::hand::HandModel>,
-        q: &nalgebra::DVector<f64>,
-        objects: &[(&str, Isometry3<f64>)],
+        hand: &HandFrames,
         s: &super::scene::SceneTick,
     ) -> Result<()> {
         if self.tf.is_none() || self.scene.is_none() || self.scene_cones.is_none() {
-            self.hand_tf(w, s.t, palm, model, q, objects)?;
+            self.hand_tf(w, s.t, hand)?;
             return self.scene(w, s);
         }
         let cones = super::scene::cones(s);
         let names = self.cone_frame_names(&cones);
         let placed = cone_transforms(&cones, &names);
-        self.hand_tf_with(w, s.t, palm, model, q, objects, &placed)?;
+        self.hand_tf_with(w, s.t, hand, &placed)?;
         if let Some(ch) = self.scene {
             w.write_ros(ch, s.t, &super::scene::tick_markers(s))?;
         }
         self.cone_geometry(w, s.t, &cones)
     }
 
-    #[allow(clippy::too_many_arguments)]
     fn hand_tf_with(
         &mut self,
         w: &mut LogWriter,
         t: f64,
-        palm: Option<Isometry3<f64>>,
-        model: Option<&crate::hand::HandModel>,
-        q: &nalgebra::DVector<f64>,
-        objects: &[(&str, Isometry3<f64>)],
+        hand: &HandFrames,
         extra: &[(&str, &str, Isometry3<f64>)],
     ) -> Result<()> {
+        let HandFrames {
+            palm,
+            model,
+            q,
+            objects,
+        } = *hand;
         if self.tf.is_none() {
             return Ok(());
         }
@@ -790,6 +781,19 @@ impl RunChannels {
             ),
         }
     }
+}
+
+/// What `/tf` draws of a hand at a display tick ([`RunChannels::hand_tf`], [`RunChannels::display_tick`]).
+#[derive(Clone, Copy)]
+pub struct HandFrames<'a> {
+    /// The palm's pose in the world, where it is known.
+    pub palm: Option<Isometry3<f64>>,
+    /// The hand's kinematic model, for its links (none: no links).
+    pub model: Option<&'a crate::hand::HandModel>,
+    /// The joint values.
+    pub q: &'a nalgebra::DVector<f64>,
+    /// Object frames, each placed in the palm frame.
+    pub objects: &'a [(&'a str, Isometry3<f64>)],
 }
 
 /// `palm_link -> frame` for each cone, placing it at its contact (`names`: the cones' frames, in order).

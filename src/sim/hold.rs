@@ -123,10 +123,12 @@ impl Logger {
             }
             self.ch.display_tick(
                 &mut self.w,
-                Some(hand.palm_pose()),
-                Some(hand.model()),
-                &o.q,
-                &objects,
+                &crate::log::HandFrames {
+                    palm: Some(hand.palm_pose()),
+                    model: Some(hand.model()),
+                    q: &o.q,
+                    objects: &objects,
+                },
                 &crate::log::scene::SceneTick {
                     t,
                     contacts: o.tips.clone(),

@@ -474,10 +474,12 @@ impl DemoLog {
         }
         self.ch.display_tick(
             &mut self.log,
-            Some(hand.palm_pose()),
-            Some(hand.model()),
-            q,
-            &objects,
+            &crate::log::HandFrames {
+                palm: Some(hand.palm_pose()),
+                model: Some(hand.model()),
+                q,
+                objects: &objects,
+            },
             scene,
         )
     }
