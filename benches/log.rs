@@ -107,8 +107,9 @@ fn bench_step(c: &mut Criterion) {
                 ch.pose_at(&mut w, PoseTopic::Virtual, t, &iso)
                     .expect("pose");
                 if i % 20 == 0 {
-                    ch.scene(
+                    ch.display_tick(
                         &mut w,
+                        None,
                         &SceneTick {
                             t,
                             contacts: tips.clone(),

@@ -237,12 +237,12 @@ impl Channels {
             }
             self.run.display_tick(
                 log,
-                &crate::log::HandFrames {
+                Some(&crate::log::HandFrames {
                     palm: r.palm,
                     model: r.model,
                     q: &obs.q,
                     objects: &objects,
-                },
+                }),
                 &SceneTick {
                     t,
                     contacts: obs.tips.clone(),

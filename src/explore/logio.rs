@@ -75,7 +75,7 @@ pub fn write_log_in(path: &Path, trace: &Trace, info: &RunInfo, format: LogForma
                 let period = (s.t * frames::TF_RATE).floor() as i64;
                 if last_period != Some(period) {
                     last_period = Some(period);
-                    ch.scene(&mut w, &scene_tick(s, last_command))?;
+                    ch.display_tick(&mut w, None, &scene_tick(s, last_command))?;
                 }
             }
             Item::Command(s) => {

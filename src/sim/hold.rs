@@ -123,12 +123,12 @@ impl Logger {
             }
             self.ch.display_tick(
                 &mut self.w,
-                &crate::log::HandFrames {
+                Some(&crate::log::HandFrames {
                     palm: Some(hand.palm_pose()),
                     model: Some(hand.model()),
                     q: &o.q,
                     objects: &objects,
-                },
+                }),
                 &crate::log::scene::SceneTick {
                     t,
                     contacts: o.tips.clone(),

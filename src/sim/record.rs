@@ -474,12 +474,12 @@ impl DemoLog {
         }
         self.ch.display_tick(
             &mut self.log,
-            &crate::log::HandFrames {
+            Some(&crate::log::HandFrames {
                 palm: Some(hand.palm_pose()),
                 model: Some(hand.model()),
                 q,
                 objects: &objects,
-            },
+            }),
             scene,
         )
     }

@@ -52,26 +52,42 @@ impl RunChannels {
         self.hand_tf_with(w, t, hand, &[])
     }
 
-    /// A display tick of a hand: one `/tf` message with the hand ([`RunChannels::hand_tf`]), the object
-    /// frames and the frames of the scene's friction cones, then the scene ([`RunChannels::scene`]: `/scene`,
-    /// and `/scene/cones` when the cones change). One message per tick, so a viewer that keeps the last `/tf`
-    /// before a seek has every frame.
+    /// A display tick: one `/tf` message with the hand ([`RunChannels::hand_tf`], where there is one: `hx
+    /// explore`'s trace has none), its object frames and the frames of the scene's friction cones; then the
+    /// scene: contacts and force arrows on `/scene`, and the cones' geometry on `/scene/cones` when a cone
+    /// appears, disappears (a `DELETE`) or changes its mu. One `/tf` message per tick, so a viewer that keeps
+    /// the last one before a seek has every frame. A log without `/tf` gets the cones placed by their poses on
+    /// `/scene/cones` every tick.
     pub fn display_tick(
         &mut self,
         w: &mut LogWriter,
-        hand: &HandFrames,
+        hand: Option<&HandFrames>,
         s: &scene::SceneTick,
     ) -> Result<()> {
-        if self.tf.is_none() || self.scene.is_none() || self.scene_cones.is_none() {
-            self.hand_tf(w, s.t, hand)?;
-            return self.scene(w, s);
-        }
-        let cones = scene::cones(s);
+        let cones = match (self.scene, self.scene_cones) {
+            (Some(_), Some(_)) => scene::cones(s),
+            _ => Vec::new(),
+        };
         let names = self.cone_frame_names(&cones);
-        let placed = cone_transforms(&cones, &names);
-        self.hand_tf_with(w, s.t, hand, &placed)?;
-        if let Some(ch) = self.scene {
-            w.write_ros(ch, s.t, &scene::tick_markers(s))?;
+        let placed = match self.tf {
+            Some(_) => cone_transforms(&cones, &names),
+            None => Vec::new(),
+        };
+        match (hand, self.tf) {
+            (Some(h), _) => self.hand_tf_with(w, s.t, h, &placed)?,
+            (None, Some(tf)) if !placed.is_empty() => self.write_tf(w, tf, s.t, &placed)?,
+            (None, _) => {}
+        }
+        let Some(ch) = self.scene else { return Ok(()) };
+        w.write_ros(ch, s.t, &scene::tick_markers(s))?;
+        let Some(cones_ch) = self.scene_cones else {
+            return Ok(());
+        };
+        if self.tf.is_none() {
+            if cones.is_empty() {
+                return Ok(());
+            }
+            return w.write_ros(cones_ch, s.t, &scene::placed_cone_markers(s.t, &cones));
         }
         self.cone_geometry(w, s.t, &cones)
     }
@@ -133,31 +149,6 @@ impl RunChannels {
             Some(ch) => w.write_ros(ch, t, &scene::object_markers(t, parts)),
             None => Ok(()),
         }
-    }
-
-    /// The scene of a display tick: contacts and force arrows on `/scene`; the friction cones' frames on
-    /// `/tf` (`palm_link -> cone_true_<finger>` ..., a message of their own: a hand's display tick writes them
-    /// with the hand's frames through [`RunChannels::display_tick`]) and their geometry on `/scene/cones` when
-    /// a cone appears, disappears or changes its mu. A log without `/tf` gets the cones placed by their poses
-    /// on `/scene/cones` every tick.
-    pub fn scene(&mut self, w: &mut LogWriter, s: &scene::SceneTick) -> Result<()> {
-        let Some(ch) = self.scene else { return Ok(()) };
-        w.write_ros(ch, s.t, &scene::tick_markers(s))?;
-        let Some(cones_ch) = self.scene_cones else {
-            return Ok(());
-        };
-        let cones = scene::cones(s);
-        let Some(tf) = self.tf else {
-            if cones.is_empty() {
-                return Ok(());
-            }
-            return w.write_ros(cones_ch, s.t, &scene::placed_cone_markers(s.t, &cones));
-        };
-        if !cones.is_empty() {
-            let names = self.cone_frame_names(&cones);
-            self.write_tf(w, tf, s.t, &cone_transforms(&cones, &names))?;
-        }
-        self.cone_geometry(w, s.t, &cones)
     }
 
     /// The frames the cones are drawn in.
