@@ -301,7 +301,18 @@ fn object_rotation_after_a_slip_is_not_a_slip_of_the_fingers_still_holding() {
     let searched = [0, 1, 2];
     let none = [false; 4];
     let all = |_: usize| true;
-    let paper = reading_slips(&r, &s, &searched, &[3], false, &none, &all, 1.3e-3, None);
+    let paper = reading_slips(
+        &r,
+        &s,
+        &searched,
+        &[3],
+        false,
+        false,
+        &none,
+        &all,
+        1.3e-3,
+        None,
+    );
     assert!(paper.iter().any(|(i, _)| *i == 1 || *i == 2), "{paper:?}");
     // with the holding confirmation, once the index is known to slip, only the index slips
     let after_index = [true, false, false, false];
@@ -311,6 +322,7 @@ fn object_rotation_after_a_slip_is_not_a_slip_of_the_fingers_still_holding() {
         &searched,
         &[3],
         true,
+        false,
         &after_index,
         &all,
         1.3e-3,
@@ -324,6 +336,7 @@ fn object_rotation_after_a_slip_is_not_a_slip_of_the_fingers_still_holding() {
         &searched,
         &[3],
         true,
+        false,
         &none,
         &|i| i == 0,
         1.3e-3,
@@ -340,7 +353,18 @@ fn an_apparent_slip_against_the_force_is_no_slip_with_the_coulomb_check() {
     let none = [false; 4];
     let all = |_: usize| true;
     let searched = [0, 1, 2];
-    let plain = reading_slips(&r, &s, &searched, &[3], false, &none, &all, 1.3e-3, None);
+    let plain = reading_slips(
+        &r,
+        &s,
+        &searched,
+        &[3],
+        false,
+        false,
+        &none,
+        &all,
+        1.3e-3,
+        None,
+    );
     assert!(!plain.is_empty());
     // forces whose side the apparent motions are against: no slip; along it: the same slips
     let against: Vec<Vector3<f64>> =
@@ -357,6 +381,7 @@ fn an_apparent_slip_against_the_force_is_no_slip_with_the_coulomb_check() {
             &s,
             &searched,
             &[3],
+            false,
             false,
             &none,
             &all,
@@ -376,6 +401,53 @@ fn an_apparent_slip_against_the_force_is_no_slip_with_the_coulomb_check() {
         &Vector3::new(0.3, 0.0, -1.0),
         &Vector3::new(-1.0, 0.0, 0.0)
     ));
+}
+
+#[test]
+fn an_apparent_slip_that_an_anchor_s_own_slide_explains_is_no_slip_with_the_anchor_check() {
+    let r = tips(0.0, &turned(0.0), [true; 4]);
+    let none = [false; 4];
+    let all = |_: usize| true;
+    let judge = |s: &Fingertips, searched: &[usize], anchors: &[usize], check: bool| {
+        reading_slips(
+            &r, s, searched, anchors, false, check, &none, &all, 1.3e-3, None,
+        )
+        .into_iter()
+        .map(|x| x.0)
+        .collect::<Vec<_>>()
+    };
+    // stage 1: the thumb (3), the only anchor, slides 2.9 mm along its surface; the judged fingers hold
+    let mut p = turned(0.0);
+    p[3][1] += 2.9e-3;
+    let thumb_slid = tips(0.1, &p, [true; 4]);
+    assert_eq!(judge(&thumb_slid, &[0, 1, 2], &[3], false), vec![0, 1, 2]);
+    assert!(judge(&thumb_slid, &[0, 1, 2], &[3], true).is_empty());
+    assert_eq!(
+        anchor_slip(&r, &thumb_slid, 0, &[3], &[1, 2], 1.3e-3),
+        Some(3)
+    );
+    // ... and when the index slides too, the index is still a slip
+    p[0][2] += 2.0e-3;
+    let both = tips(0.2, &p, [true; 4]);
+    assert!(judge(&both, &[0, 1, 2], &[3], true).contains(&0));
+    // a probe: the ring (2) is judged against three anchors, one of which (the middle, 1) slides
+    let mut q = turned(0.0);
+    q[1][1] += 3.0e-3;
+    let middle_slid = tips(0.1, &q, [true; 4]);
+    assert_eq!(judge(&middle_slid, &[2], &[0, 1, 3], false), vec![2]);
+    assert!(judge(&middle_slid, &[2], &[0, 1, 3], true).is_empty());
+    // a true slip with every anchor holding is a slip with the check as without it
+    let mut t = turned(0.0);
+    t[2][1] -= 1.6e-3;
+    let ring_slid = tips(0.1, &t, [true; 4]);
+    assert_eq!(judge(&ring_slid, &[2], &[0, 1, 3], true), vec![2]);
+    assert_eq!(judge(&ring_slid, &[0, 1, 2], &[3], true), vec![2]);
+    // a rigid motion of the whole object is no slip, and no anchor is blamed for it
+    let moved = tips(0.1, &turned(1.5), [true; 4]);
+    assert_eq!(anchor_slip(&r, &moved, 0, &[3], &[1, 2], 1.3e-3), None);
+    // without a rest of the group in touch, no anchor can be blamed
+    let lone = tips(0.1, &p, [true, false, false, true]);
+    assert_eq!(anchor_slip(&r, &lone, 0, &[3], &[1, 2], 1.3e-3), None);
 }
 
 #[test]

@@ -24,6 +24,9 @@ struct Trial {
     anchors: Vec<usize>,
     /// Slips confirmed against the fingers still holding ([`reading_slips`]; false when absent).
     holding: bool,
+    /// Apparent slips that an anchor's own slip explains are not slips ([`super::trace::anchor_slip`];
+    /// false when absent).
+    anchor_check: bool,
     /// Slip vectors refined over the slide ([`refined_slip`]; false when absent).
     refine: bool,
     /// Slips must go along the force ([`coulomb_consistent`]; false when absent).
@@ -356,6 +359,7 @@ fn parse_trials(trace: &Trace, src: &str, n: usize, thumb: usize) -> Result<Vec<
             searched,
             anchors,
             holding: flag("holding"),
+            anchor_check: flag("anchor_check"),
             refine: flag("refine"),
             coulomb: flag("coulomb"),
             directions,
@@ -393,6 +397,7 @@ fn judge_trial(trace: &Trace, tr: &Trial, p: &JudgeParams, n: usize) -> Judged {
             &tr.searched,
             &tr.anchors,
             tr.holding,
+            tr.anchor_check,
             &slipped,
             &judged,
             p.slip_threshold,

@@ -41,6 +41,6 @@ pub use params_file::{
 pub use probe::probe_direction;
 pub use procedure::{explore, explore_into, Exploration, Progress};
 pub use trace::{
-    anchors_moved, coulomb_consistent, is_reference, reading_slips, refined_slip, slip_at,
-    slip_normal, slip_relative, stage1_outcome, JudgeParams, Slip, Trace,
+    anchor_slip, anchors_moved, coulomb_consistent, is_reference, reading_slips, refined_slip,
+    slip_at, slip_normal, slip_relative, stage1_outcome, JudgeParams, Slip, Trace,
 };

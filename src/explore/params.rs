@@ -88,6 +88,13 @@ pub struct SlipJudging {
     ///
     /// [`reading_slips`]: super::trace::reading_slips
     pub holding_check: bool,
+    /// An apparent slip that one anchor's own slip explains is not a slip: the judged finger holds against
+    /// the rest of the reference group while that anchor moved against it (extension, hx; see
+    /// [`anchor_slip`](super::trace::anchor_slip)); false: every displacement relative to the anchors
+    /// (the paper, whose thumb reference assumes that the thumb holds). Event field `anchor_check`.
+    /// Absent from a params file: false (the judgement of the files written before the check existed).
+    #[serde(default)]
+    pub anchor_check: bool,
     /// A slip must go along the side of the finger's force, `d . f > 0` (extension, hx; see
     /// [`coulomb_consistent`](super::trace::coulomb_consistent)); false: any displacement beyond a_slip
     /// (the paper). Event field `coulomb`.
@@ -384,6 +391,7 @@ impl Default for ExploreParams {
                 settle_s: 0.0,
                 reference: SlipReference::Anchors,
                 holding_check: false,
+                anchor_check: true,
                 coulomb_check: true,
                 refine: true,
                 friction_rule: FrictionRule::Sensed,
@@ -442,6 +450,7 @@ impl ExploreParams {
         p.slip.reference = SlipReference::Thumb;
         p.probes.fingers = ProbeFingers::Off;
         p.slip.holding_check = false;
+        p.slip.anchor_check = false;
         p.regrasp.target = RegraspTarget::InitialRelativeToThumb;
         p.regrasp.recentre_beyond = None;
         p.slip.refine = false;
@@ -458,6 +467,7 @@ impl ExploreParams {
         p.balance.force_min_normal = 1.0;
         p.balance.torque = TorqueWeight::Unweighted;
         p.slip.coulomb_check = false;
+        p.slip.anchor_check = false;
         p.probes.order = ProbeOrder::ProbesFirst;
         p.stage1.after_slip_s = None;
         p.stage2.motion_limit = None;

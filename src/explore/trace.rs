@@ -121,6 +121,9 @@ pub fn slip_relative(
 /// only if it goes along the force's side, `d . f_i > 0` ([`coulomb_consistent`]): under Coulomb friction
 /// a finger slides along the tangential part of its force, whatever the normal; an apparent displacement
 /// against it comes from the object's motion (e.g. its rotation after another finger's slip).
+///
+/// With `anchor_check` (an extension), an apparent slip that one anchor's own slip explains is not a slip
+/// ([`anchor_slip`]).
 #[allow(clippy::too_many_arguments)]
 pub fn reading_slips(
     reference: &Fingertips,
@@ -128,6 +131,7 @@ pub fn reading_slips(
     searched: &[usize],
     anchors: &[usize],
     holding: bool,
+    anchor_check: bool,
     slipped: &[bool],
     judged: &dyn Fn(usize) -> bool,
     a_slip: f64,
@@ -151,6 +155,12 @@ pub fn reading_slips(
                 continue;
             }
         }
+        if anchor_check {
+            let peers: Vec<usize> = still.iter().copied().filter(|&j| j != i).collect();
+            if anchor_slip(reference, sample, i, anchors, &peers, a_slip).is_some() {
+                continue;
+            }
+        }
         if holding {
             let mut all: Vec<usize> = anchors.to_vec();
             all.extend(still.iter().copied().filter(|&j| j != i));
@@ -163,6 +173,48 @@ pub fn reading_slips(
         out.push((i, d));
     }
     out
+}
+
+/// The anchor whose own slip explains finger `finger`'s apparent slip, if one does (an extension of eq. 5):
+/// an anchor `a` such that, against the rigid motion fitted to the rest of the reference group (the other
+/// anchors and the `peers`, the judged fingers still holding; [`math::rigid_residual`]), `finger` has moved
+/// by at most `a_slip` and `a` by more. The slip reference assumes that the anchors hold; an anchor that
+/// slides (the thumb in stage 1 under a force outside its cone, or one of a probe's three anchors) moves
+/// every judged finger relative to it by its own slide, and eq. 2 then turns a vector along the anchor's
+/// surface into the judged finger's normal (on the suite of docs/benchmark.md, about a quarter of the normal
+/// estimates more than 10 deg off). The rest of the group must be in touch at both readings and hold at least
+/// one finger; the object's motion is then the one that the judged finger and the rest agree on.
+pub fn anchor_slip(
+    reference: &Fingertips,
+    sample: &Fingertips,
+    finger: usize,
+    anchors: &[usize],
+    peers: &[usize],
+    a_slip: f64,
+) -> Option<usize> {
+    let touching = |j: usize| {
+        reference.touch.get(j).copied().unwrap_or(false)
+            && sample.touch.get(j).copied().unwrap_or(false)
+            && j < reference.position.len()
+            && j < sample.position.len()
+    };
+    if !touching(finger) {
+        return None;
+    }
+    let p0: Vec<Point3<f64>> = reference.position.iter().map(pt).collect();
+    let p1: Vec<Point3<f64>> = sample.position.iter().map(pt).collect();
+    anchors.iter().copied().find(|&a| {
+        let rest: Vec<usize> = anchors
+            .iter()
+            .chain(peers)
+            .copied()
+            .filter(|&j| j != a && j != finger && touching(j))
+            .collect();
+        touching(a)
+            && !rest.is_empty()
+            && !math::is_slip(&math::rigid_residual(&p0, &p1, finger, &rest), a_slip)
+            && math::is_slip(&math::rigid_residual(&p0, &p1, a, &rest), a_slip)
+    })
 }
 
 /// The Coulomb consistency of an apparent slip `d` of a finger pushing along `force`: a sliding finger
