@@ -290,6 +290,17 @@ fn turned(deg: f64) -> Vec<[f64; 3]> {
         .collect()
 }
 
+/// `reading_slips` of a stage-1 reading: index, middle and ring judged against the thumb, a_slip 1.3 mm.
+fn stage1_slips(
+    r: &Fingertips,
+    s: &Fingertips,
+    slipped: &[bool],
+    judged: &dyn Fn(usize) -> bool,
+    checks: &SlipChecks,
+) -> Vec<(usize, Vector3<f64>)> {
+    reading_slips(r, s, &[0, 1, 2], &[3], slipped, judged, 1.3e-3, checks)
+}
+
 #[test]
 fn object_rotation_after_a_slip_is_not_a_slip_of_the_fingers_still_holding() {
     // the index (0) slips 2 mm, then the object turns 2 deg: relative to the thumb the middle (1) and the
@@ -298,49 +309,33 @@ fn object_rotation_after_a_slip_is_not_a_slip_of_the_fingers_still_holding() {
     let mut p = turned(2.0);
     p[0][1] += 0.002;
     let s = tips(0.1, &p, [true; 4]);
-    let searched = [0, 1, 2];
     let none = [false; 4];
     let all = |_: usize| true;
-    let paper = reading_slips(
-        &r,
-        &s,
-        &searched,
-        &[3],
-        false,
-        false,
-        &none,
-        &all,
-        1.3e-3,
-        None,
-    );
+    let paper = stage1_slips(&r, &s, &none, &all, &SlipChecks::default());
     assert!(paper.iter().any(|(i, _)| *i == 1 || *i == 2), "{paper:?}");
     // with the holding confirmation, once the index is known to slip, only the index slips
     let after_index = [true, false, false, false];
-    let hold = reading_slips(
+    let hold = stage1_slips(
         &r,
         &s,
-        &searched,
-        &[3],
-        true,
-        false,
         &after_index,
         &all,
-        1.3e-3,
-        None,
+        &SlipChecks {
+            holding: true,
+            ..Default::default()
+        },
     );
     assert!(hold.is_empty(), "{hold:?}");
     // a finger already slipped or no longer judged is not reported again
-    let first = reading_slips(
+    let first = stage1_slips(
         &r,
         &s,
-        &searched,
-        &[3],
-        true,
-        false,
         &none,
         &|i| i == 0,
-        1.3e-3,
-        None,
+        &SlipChecks {
+            holding: true,
+            ..Default::default()
+        },
     );
     assert_eq!(first.iter().map(|x| x.0).collect::<Vec<_>>(), vec![0]);
 }
@@ -352,19 +347,7 @@ fn an_apparent_slip_against_the_force_is_no_slip_with_the_coulomb_check() {
     let s = tips(0.1, &turned(2.0), [true; 4]);
     let none = [false; 4];
     let all = |_: usize| true;
-    let searched = [0, 1, 2];
-    let plain = reading_slips(
-        &r,
-        &s,
-        &searched,
-        &[3],
-        false,
-        false,
-        &none,
-        &all,
-        1.3e-3,
-        None,
-    );
+    let plain = stage1_slips(&r, &s, &none, &all, &SlipChecks::default());
     assert!(!plain.is_empty());
     // forces whose side the apparent motions are against: no slip; along it: the same slips
     let against: Vec<Vector3<f64>> =
@@ -376,17 +359,15 @@ fn an_apparent_slip_against_the_force_is_no_slip_with_the_coulomb_check() {
             });
     let along: Vec<Vector3<f64>> = against.iter().map(|f| -f).collect();
     let judge = |forces: &[Vector3<f64>]| {
-        reading_slips(
+        stage1_slips(
             &r,
             &s,
-            &searched,
-            &[3],
-            false,
-            false,
             &none,
             &all,
-            1.3e-3,
-            Some(forces),
+            &SlipChecks {
+                coulomb: Some(forces),
+                ..Default::default()
+            },
         )
     };
     let c = judge(&against);
@@ -410,7 +391,17 @@ fn an_apparent_slip_that_an_anchor_s_own_slide_explains_is_no_slip_with_the_anch
     let all = |_: usize| true;
     let judge = |s: &Fingertips, searched: &[usize], anchors: &[usize], check: bool| {
         reading_slips(
-            &r, s, searched, anchors, false, check, &none, &all, 1.3e-3, None,
+            &r,
+            s,
+            searched,
+            anchors,
+            &none,
+            &all,
+            1.3e-3,
+            &SlipChecks {
+                anchor: check,
+                ..Default::default()
+            },
         )
         .into_iter()
         .map(|x| x.0)

@@ -7,7 +7,7 @@ use super::math;
 use super::model::*;
 use super::trace::{
     arr, is_reference, pt, reading_slips, refined_slip, sensed_force_sum, sensed_slip_angle,
-    slip_normal, v3, Event, Fingertips, JudgeParams, Pose, Slip, StartData, Trace,
+    slip_normal, v3, Event, Fingertips, JudgeParams, Pose, Slip, SlipChecks, StartData, Trace,
 };
 use crate::error::{Error, Result};
 use crate::log::msg::{EventKind, Stage};
@@ -396,12 +396,14 @@ fn judge_trial(trace: &Trace, tr: &Trial, p: &JudgeParams, n: usize) -> Judged {
             s,
             &tr.searched,
             &tr.anchors,
-            tr.holding,
-            tr.anchor_check,
             &slipped,
             &judged,
             p.slip_threshold,
-            tr.coulomb.then_some(tr.directions.as_slice()),
+            &SlipChecks {
+                holding: tr.holding,
+                anchor: tr.anchor_check,
+                coulomb: tr.coulomb.then_some(tr.directions.as_slice()),
+            },
         ) {
             slips[i] = Some(d);
             when[i] = s.t;

@@ -42,5 +42,5 @@ pub use probe::probe_direction;
 pub use procedure::{explore, explore_into, Exploration, Progress};
 pub use trace::{
     anchor_slip, anchors_moved, coulomb_consistent, is_reference, reading_slips, refined_slip,
-    slip_at, slip_normal, slip_relative, stage1_outcome, JudgeParams, Slip, Trace,
+    slip_at, slip_normal, slip_relative, stage1_outcome, JudgeParams, Slip, SlipChecks, Trace,
 };

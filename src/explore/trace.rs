@@ -109,33 +109,37 @@ pub fn slip_relative(
     math::is_slip(&d, a_slip).then_some(d)
 }
 
+/// The extensions' checks of a slip (each off in the paper's test; [`reading_slips`]).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct SlipChecks<'a> {
+    /// A stage-1 slip must also show relative to the rigid motion of the anchors and of the other judged
+    /// fingers that have not slipped so far in the trial (they hold the object too): a rotation of the
+    /// object after one finger's slip moves the far fingers relative to the thumb, not relative to the
+    /// fingers still holding.
+    pub holding: bool,
+    /// An apparent slip that one anchor's own slip explains is not a slip ([`anchor_slip`]).
+    pub anchor: bool,
+    /// Each finger's force direction in the trial: a displacement is a slip only if it goes along the
+    /// force's side, `d . f_i > 0` ([`coulomb_consistent`]). Under Coulomb friction a finger slides along
+    /// the tangential part of its force, whatever the normal; an apparent displacement against it comes from
+    /// the object's motion (e.g. its rotation after another finger's slip).
+    pub coulomb: Option<&'a [Vector3<f64>]>,
+}
+
 /// The slips of one reading of a trial (shared by the online procedure and [`estimate`]): for each judged
 /// finger not yet slipped (`slipped[i]` false) and still judged (`judged(i)`), its displacement relative
-/// to the anchors ([`slip_relative`]) if it slipped. With `holding` (an extension against false slips),
-/// a slip must also show relative to the rigid motion of the anchors and of the other judged fingers
-/// that have not slipped so far in the trial (they hold the object too): a rotation of the object after
-/// one finger's slip moves the far fingers relative to the thumb, not relative to the fingers still
-/// holding. The decisions use the slipped set as it was before this reading (order-independent).
-///
-/// With `coulomb` (an extension: each finger's force direction in the trial), a displacement is a slip
-/// only if it goes along the force's side, `d . f_i > 0` ([`coulomb_consistent`]): under Coulomb friction
-/// a finger slides along the tangential part of its force, whatever the normal; an apparent displacement
-/// against it comes from the object's motion (e.g. its rotation after another finger's slip).
-///
-/// With `anchor_check` (an extension), an apparent slip that one anchor's own slip explains is not a slip
-/// ([`anchor_slip`]).
+/// to the anchors ([`slip_relative`]) if it slipped and passes the `checks`. The decisions use the slipped
+/// set as it was before this reading (order-independent).
 #[allow(clippy::too_many_arguments)]
 pub fn reading_slips(
     reference: &Fingertips,
     sample: &Fingertips,
     searched: &[usize],
     anchors: &[usize],
-    holding: bool,
-    anchor_check: bool,
     slipped: &[bool],
     judged: &dyn Fn(usize) -> bool,
     a_slip: f64,
-    coulomb: Option<&[Vector3<f64>]>,
+    checks: &SlipChecks,
 ) -> Vec<(usize, Vector3<f64>)> {
     let still: Vec<usize> = searched
         .iter()
@@ -150,18 +154,18 @@ pub fn reading_slips(
         let Some(d) = slip_relative(reference, sample, i, anchors, a_slip) else {
             continue;
         };
-        if let Some(f) = coulomb.and_then(|f| f.get(i)) {
+        if let Some(f) = checks.coulomb.and_then(|f| f.get(i)) {
             if !coulomb_consistent(f, &d) {
                 continue;
             }
         }
-        if anchor_check {
+        if checks.anchor {
             let peers: Vec<usize> = still.iter().copied().filter(|&j| j != i).collect();
             if anchor_slip(reference, sample, i, anchors, &peers, a_slip).is_some() {
                 continue;
             }
         }
-        if holding {
+        if checks.holding {
             let mut all: Vec<usize> = anchors.to_vec();
             all.extend(still.iter().copied().filter(|&j| j != i));
             if all.len() > anchors.len()

@@ -69,12 +69,14 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
                         &self.sample,
                         searched,
                         anchors,
-                        holding,
-                        self.p.slip.anchor_check,
                         &slipped,
                         &|_| true,
                         self.p.slip.threshold,
-                        self.p.slip.coulomb_check.then_some(initial_dirs.as_slice()),
+                        &SlipChecks {
+                            holding,
+                            anchor: self.p.slip.anchor_check,
+                            coulomb: self.p.slip.coulomb_check.then_some(initial_dirs.as_slice()),
+                        },
                     );
                     for (i, d) in found {
                         {
