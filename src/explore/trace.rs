@@ -94,12 +94,10 @@ pub fn slip_relative(
 ) -> Option<Vector3<f64>> {
     // a reading without touch has no contact point (the hand reports the tip centre, a tip radius off):
     // no slip is judged on it
-    let touching = |s: &Fingertips, j: usize| s.touch.get(j).copied().unwrap_or(false);
-    if !touching(sample, finger)
-        || !touching(reference, finger)
+    if !touching_both(reference, sample, finger)
         || anchors
             .iter()
-            .any(|&j| !touching(sample, j) || !touching(reference, j))
+            .any(|&j| !touching_both(reference, sample, j))
     {
         return None;
     }
@@ -107,6 +105,12 @@ pub fn slip_relative(
     let p1: Vec<Point3<f64>> = sample.position.iter().map(pt).collect();
     let d = math::rigid_residual(&p0, &p1, finger, anchors);
     math::is_slip(&d, a_slip).then_some(d)
+}
+
+/// Finger `j` touches at both readings (a reading without touch has no contact point).
+fn touching_both(reference: &Fingertips, sample: &Fingertips, j: usize) -> bool {
+    let touching = |s: &Fingertips| s.touch.get(j).copied().unwrap_or(false);
+    touching(reference) && touching(sample)
 }
 
 /// The extensions' checks of a slip (each off in the paper's test; [`reading_slips`]).
@@ -197,8 +201,7 @@ pub fn anchor_slip(
     a_slip: f64,
 ) -> Option<usize> {
     let touching = |j: usize| {
-        reference.touch.get(j).copied().unwrap_or(false)
-            && sample.touch.get(j).copied().unwrap_or(false)
+        touching_both(reference, sample, j)
             && j < reference.position.len()
             && j < sample.position.len()
     };
