@@ -598,6 +598,21 @@ fn cli_logs_are_byte_identical_and_bad_objects_exit_2() {
     let tips = r.read::<hx::log::msg::Fingertips>("/hand/tips").unwrap();
     assert!(tips.len() > 100 && tips.last().unwrap().1.touch.iter().all(|t| *t));
     assert!(r.has_topic("/tf") && r.has_topic("/object/marker") && r.has_topic("/frame/virtual"));
+    // the contacts at every 1 ms step, the true pose and the virtual frame at a run log's 100 Hz
+    for topic in ["/object/true", "/frame/virtual"] {
+        let poses = r.read::<hx::log::msg::Pose>(topic).unwrap();
+        let every = tips.len() as f64 / poses.len() as f64;
+        assert!(
+            (every - 10.0).abs() < 0.5,
+            "{topic}: one pose per {every} steps"
+        );
+        assert!(
+            poses
+                .windows(2)
+                .all(|w| ((w[1].1.t - w[0].1.t) - 0.01).abs() < 1e-6),
+            "{topic} is not at 100 Hz"
+        );
+    }
 
     let bad = dir.path().join("bad.json");
     std::fs::write(&bad, r#"{"version": 1, "name": "x", "mass": -1, "mu": 0.5, "parts": [], "placement": {"x": 0, "y": 0}, "grasp_points": {"index": [0,0,0], "middle": [0,0,0], "ring": [0,0,0], "thumb": [0,0,0]}}"#).unwrap();

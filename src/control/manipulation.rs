@@ -69,7 +69,7 @@ impl Default for ManipulateParams {
             min_fingers_in_touch: 2,
             lost_touch_s: 0.5,
             max_object_error: 0.03,
-            log_rate: 100.0,
+            log_rate: crate::log::POSE_RATE,
             log_solve_time: false,
             targets: super::TargetMode::default(),
         }

@@ -32,6 +32,11 @@ pub enum Resolution {
 /// angles, velocities and efforts are logged as the hand reports them.
 pub const JOINT_STATE_RATE: f64 = 1000.0 / 3.0;
 
+/// Rate of the pose topics of a run log (Hz): `/object/true`, `/frame/virtual` and `/object/desired`, and
+/// `/hand/joint_states` in `hx manipulate`'s run logs. The contacts and wrenches that these poses are
+/// computed from or compared with are logged at the force sensors' 1 kHz.
+pub const POSE_RATE: f64 = 100.0;
+
 /// Whether a sample at `t_ns` is due on a channel of rate `rate` (Hz) whose last sample was at `last_ns`:
 /// at least one period later, less a tenth of a period for the rounding of the caller's tick times.
 pub fn rate_due(last_ns: Option<u64>, t_ns: u64, rate: f64) -> bool {

@@ -21,7 +21,7 @@ mod writer;
 
 pub use channels::{
     quant, rate_due, wrench_topic, HandFrames, PoseTopic, Resolution, RunChannels, Topics,
-    ANGLE_RESOLUTION, FORCE_RESOLUTION, JOINT_STATE_RATE, POSITION_RESOLUTION,
+    ANGLE_RESOLUTION, FORCE_RESOLUTION, JOINT_STATE_RATE, POSE_RATE, POSITION_RESOLUTION,
 };
 pub use reader::{ChannelInfo, ChunkCache, LogReader};
 pub use writer::{ChannelId, LogWriter, RUN_LOG_ZSTD_LEVEL};

@@ -6,7 +6,9 @@ use super::scene::{ObjectVariation, Scene, SceneOptions};
 use crate::error::Result;
 use crate::frame::{virtual_frame, Centre};
 use crate::hand::{Command, HandSensors, Observation};
-use crate::log::{frames, LogWriter, PoseTopic, Resolution, RunChannels, RunInfo, Topics};
+use crate::log::{
+    frames, LogWriter, PoseTopic, Resolution, RunChannels, RunInfo, Topics, POSE_RATE,
+};
 use nalgebra::{Isometry3, Point3};
 use std::path::PathBuf;
 
@@ -65,6 +67,9 @@ struct Logger {
     /// Steps logged.
     steps: u64,
     tf_every: u64,
+    /// Steps between two samples of `/object/true` and `/frame/virtual` (their rate in a run log,
+    /// [`POSE_RATE`]).
+    pose_every: u64,
 }
 
 impl Logger {
@@ -84,6 +89,7 @@ impl Logger {
             last_marker: None,
             steps: 0,
             tf_every: frames::tf_every(layout.dt),
+            pose_every: ((1.0 / POSE_RATE) / layout.dt).round().max(1.0) as u64,
         })
     }
 
@@ -103,19 +109,27 @@ impl Logger {
         }
         self.ch
             .tips_at(&mut self.w, t, &o.tips, &o.forces, &o.touch)?;
+        let pose_due = self.steps.is_multiple_of(self.pose_every);
+        let tf_due = self.steps.is_multiple_of(self.tf_every);
         let truth = hand.true_object_pose();
-        self.ch.pose_at(&mut self.w, PoseTopic::True, t, &truth)?;
+        if pose_due {
+            self.ch.pose_at(&mut self.w, PoseTopic::True, t, &truth)?;
+        }
         if let Some(m) = o.marker {
             if self.last_marker != Some(m) {
                 self.ch.pose_at(&mut self.w, PoseTopic::Marker, t, &m)?;
                 self.last_marker = Some(m);
             }
         }
-        let virt = virtual_frame(&o.tips, Centre::MidRange).ok();
-        if let Some(v) = &virt {
+        let virt = if pose_due || tf_due {
+            virtual_frame(&o.tips, Centre::MidRange).ok()
+        } else {
+            None
+        };
+        if let (true, Some(v)) = (pose_due, &virt) {
             self.ch.pose_at(&mut self.w, PoseTopic::Virtual, t, v)?;
         }
-        if self.steps.is_multiple_of(self.tf_every) {
+        if tf_due {
             let mut objects = vec![(frames::OBJECT, truth)];
             if let Some(m) = self.last_marker {
                 objects.push((frames::OBJECT_MARKER, m));
