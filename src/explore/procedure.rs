@@ -252,10 +252,29 @@ fn ground_truth_of<H: HandSensors + ?Sized>(hand: &H) -> Option<GroundTruth> {
 }
 
 /// The virtual frame origin (eq. 1, mid-range) of the contacts: the target of the centre-bound forces and
-/// the reference point of the balanced wrench.
+/// the reference point of the balanced wrench. The origin alone, without the frame's orientation: two
+/// contacts at one point (two tips on either side of one convex edge) leave the orientation undefined but
+/// not the centre.
 pub(super) fn centre_of(tips: &[Point3<f64>]) -> Result<Point3<f64>> {
-    let f = crate::frame::virtual_frame(tips, crate::frame::Centre::MidRange)?;
-    Ok(Point3::from(f.translation.vector))
+    if tips.len() < 3 {
+        return Err(Error::invalid_found(
+            "virtual frame",
+            "contacts",
+            "at least 3 contact points",
+            tips.len(),
+        ));
+    }
+    for (i, p) in tips.iter().enumerate() {
+        crate::error::check_finite(
+            "virtual frame",
+            &format!("contacts[{i}]"),
+            p.coords.as_slice(),
+        )?;
+    }
+    Ok(crate::frame::mid_range_in(
+        tips,
+        &crate::frame::principal_axes(tips),
+    ))
 }
 
 /// Per finger: (slipped in stage 1, a probe slipped, stage-2 slip outcomes).
@@ -490,4 +509,33 @@ pub(super) fn finger_list(names: &[String], v: &[usize]) -> String {
         .map(|&i| names[i].as_str())
         .collect::<Vec<_>>()
         .join(", ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::centre_of;
+    use nalgebra::Point3;
+
+    /// The centre is the virtual frame's origin, and stays defined when two contacts coincide (two tips on
+    /// either side of one convex edge), where the frame's orientation is not.
+    #[test]
+    fn centre_of_is_the_frame_origin_and_survives_coincident_contacts() {
+        let tips = [
+            Point3::new(0.03, 0.04, 0.10),
+            Point3::new(0.03, 0.0, 0.11),
+            Point3::new(0.03, -0.04, 0.10),
+            Point3::new(-0.04, 0.0, 0.09),
+        ];
+        let f = crate::frame::virtual_frame(&tips, crate::frame::Centre::MidRange).unwrap();
+        assert_eq!(centre_of(&tips).unwrap().coords, f.translation.vector);
+        let mut same = tips;
+        same[2] = same[1] + nalgebra::Vector3::new(3e-5, 0.0, 0.0);
+        assert!(crate::frame::virtual_frame(&same, crate::frame::Centre::MidRange).is_err());
+        let c = centre_of(&same).unwrap();
+        assert!(c.coords.iter().all(|x| x.is_finite()));
+        assert!((c - Point3::new(-0.005, 0.02, 0.10)).norm() < 0.02);
+        same[0].x = f64::NAN;
+        assert!(centre_of(&same).is_err());
+        assert!(centre_of(&tips[..2]).is_err());
+    }
 }
