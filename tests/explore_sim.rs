@@ -354,8 +354,8 @@ fn a_finger_that_loses_touch_while_the_grasp_settles_keeps_closing() {
 /// A generated grooved block (suite seed 101, object 4; mu 0.27) on the articulated hand, noise seed 0: each
 /// stage-2 trial moves it a few mm on the table and the thumb-relative regrasps kept the drift, so it reached
 /// the 10 mm bound and the exploration stopped ("the object moved 11.3 mm"). With recentring
-/// (`regrasp.recentre_beyond`, 5 mm) a regrasp that starts beyond 5 mm goes to the absolute initial contacts
-/// and carries the object back: the exploration finishes and no regrasp starts beyond the bound.
+/// (`regrasp.recentre_beyond`, 5 mm) a regrasp that starts beyond 5 mm first moves the grasp back by the
+/// object's drift and carries it back: the exploration finishes and no regrasp starts beyond the bound.
 #[test]
 fn recentring_regrasps_carry_a_drifting_object_back() {
     let dir = tempfile::tempdir().unwrap();
@@ -372,6 +372,38 @@ fn recentring_regrasps_carry_a_drifting_object_back() {
     assert!(!recentred.is_empty(), "{}", lines.join("\n"));
     assert!(recentred.iter().all(|&d| d > 5e-3 && d < 10e-3));
     assert!(m.object_displacement.max_m < 10e-3);
+    // each recentring regrasp brings the object (marker) back to less than half its drift: the grasp moved
+    // as it is carries it (goals at the initial contacts' absolute positions left it 5.4 -> 6.0 mm here)
+    let drift_at = |t: f64| {
+        let m0 = &trace.markers[0].position;
+        let m = trace
+            .markers
+            .iter()
+            .rev()
+            .find(|p| p.t <= t + 1e-9)
+            .unwrap_or(&trace.markers[0]);
+        (0..3)
+            .map(|k| (m.position[k] - m0[k]).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    };
+    for (k, e) in trace.events.iter().enumerate() {
+        if e.kind != EventKind::RegraspStart || e.data.get("recentre_m").is_none() {
+            continue;
+        }
+        let end = trace.events[k + 1..]
+            .iter()
+            .find(|x| x.kind == EventKind::RegraspEnd && x.finger.is_none())
+            .unwrap();
+        let (before, after) = (drift_at(e.t), drift_at(end.t));
+        assert!(
+            after < 0.5 * before,
+            "recentring at t = {:.3} s: {:.2} -> {:.2} mm",
+            e.t,
+            before * 1e3,
+            after * 1e3
+        );
+    }
 }
 
 /// obj3 seed 2 on the articulated hand with hx's defaults (the thumb probed, normals from the sensed

@@ -277,8 +277,8 @@ pub struct Regrasp {
     pub speed: f64,
     /// Recentring (extension; hx 5 mm, half of `safety.max_object_displacement`; `null` in the paper and
     /// core presets): a regrasp to the initial contacts that starts with the object farther than this from
-    /// its start pose (marker; the thumb's contact without one) goes to their absolute positions instead of
-    /// relative to the thumb, so the contacts that held carry the object back. Each trial's residual
+    /// its start pose (marker; the thumb's contact without one) first moves the grasp as it is back by the
+    /// object's translation, so the contacts that hold carry the object back. Each trial's residual
     /// wrench moves the object a little and a thumb-relative regrasp keeps that drift: over many trials it
     /// reaches the displacement bound and stops the exploration. Half the bound leaves a trial's drift
     /// (a few mm on the generated objects) room before the bound.

@@ -411,9 +411,15 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
     /// How far the object is from its start pose (m): the marker's translation, the thumb's contact
     /// without a marker.
     pub(super) fn object_drift(&self) -> f64 {
+        self.object_drift_vector().norm()
+    }
+
+    /// The object's translation since the start (m, palm frame): the marker's, or the thumb contact's
+    /// without a marker.
+    pub(super) fn object_drift_vector(&self) -> Vector3<f64> {
         match (&self.marker0, &self.obs.marker) {
-            (Some(m0), Some(m)) => (m.translation.vector - m0.translation.vector).norm(),
-            _ => (self.obs.tips[self.thumb] - self.thumb0).norm(),
+            (Some(m0), Some(m)) => m.translation.vector - m0.translation.vector,
+            _ => self.obs.tips[self.thumb] - self.thumb0,
         }
     }
 

@@ -24,16 +24,25 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
         if self.p.regrasp.target == RegraspTarget::InitialAbsolute {
             return self.regrasp_goals(stage, dirs, base, json!({}));
         }
-        let drift = self.object_drift();
-        if self.p.regrasp.recentre_beyond.is_some_and(|d| drift > d) {
+        let drift = self.object_drift_vector();
+        if self
+            .p
+            .regrasp
+            .recentre_beyond
+            .is_some_and(|d| drift.norm() > d)
+        {
             self.say(
                 stage,
                 format!(
-                    "the object is {:.1} mm from its start: regrasp to the absolute initial contacts",
-                    drift * 1e3
+                    "the object is {:.1} mm from its start: the grasp carries it back",
+                    drift.norm() * 1e3
                 ),
             );
-            return self.regrasp_goals(stage, dirs, base, json!({ "recentre_m": drift }));
+            // the grasp as it is, moved back by the object's drift: every contact keeps its place on the
+            // object, so none is pulled off its face (as goals at the initial contacts' absolute positions
+            // do to a contact that slid), and the contacts that hold carry the object back
+            let goals = self.obs.tips.iter().map(|p| p - drift).collect();
+            self.regrasp_goals(stage, dirs, goals, json!({ "recentre_m": drift.norm() }))?;
         }
         self.regrasp_to(stage, dirs, refs, &base)
     }
