@@ -27,7 +27,7 @@ test: fmt-check clippy
 	$(CARGO) test --benches --no-run
 	$(CARGO) test --doc
 
-# The official ROS 2 readers (rosbags, mcap-ros2-support) on a log of every command (tests/ros2.rs, ignored
+# The official ROS 2 readers (rosbags, mcap-ros2-support) on a log of every command (tests/it/ros2.rs, ignored
 # by a plain `cargo test` because it needs Python): a venv with pinned versions, created on first use.
 ROS2_VENV ?= target/venv-ros2
 ROS2_PIP = rosbags==0.11.9 mcap==1.6.0 mcap-ros2-support==0.6.0
@@ -37,12 +37,14 @@ $(ROS2_VENV)/.installed:
 	$(ROS2_VENV)/bin/pip install --quiet $(ROS2_PIP)
 	touch $@
 test-ros2: venv-ros2
-	HX_ROS2_PYTHON=$(abspath $(ROS2_VENV))/bin/python $(CARGO) test --test ros2 -- --include-ignored
+	HX_ROS2_PYTHON=$(abspath $(ROS2_VENV))/bin/python $(CARGO) test --test it -- --include-ignored ros2::
 
 # The quick path while developing: unit tests and the integration tests that simulate no physics.
-FAST_TESTS = --test frame --test grasp --test hand --test log --test dmp --test eval --test explore --test params
+# The integration tests are one binary (tests/it/main.rs, one module per area), selected here by module.
+FAST_TESTS = frame:: grasp:: hand:: log:: dmp:: eval:: explore:: params::
 test-fast:
-	$(CARGO) test --lib $(FAST_TESTS)
+	$(CARGO) test --lib
+	$(CARGO) test --test it -- $(FAST_TESTS)
 
 bench:
 	$(CARGO) bench
@@ -70,8 +72,8 @@ benchmark: release
 clean:
 	$(CARGO) clean
 
-# The mutation fuzz of every reader (tests/fuzz.rs) for 10 minutes on the release binary; `make test` runs
+# The mutation fuzz of every reader (tests/it/fuzz.rs) for 10 minutes on the release binary; `make test` runs
 # the same harness for about a minute.
 .PHONY: fuzz
 fuzz:
-	HX_FUZZ_SECONDS=600 $(CARGO) test --release --test fuzz -- --nocapture
+	HX_FUZZ_SECONDS=600 $(CARGO) test --release --test it -- --nocapture fuzz::

@@ -72,7 +72,7 @@ impl PhysicsSettings {
     /// iterations. Every substep recomputes the multibody's dense mass matrix (rapier's cost driver for a
     /// 16-joint hand), so this halves it; measured: a tip pressed 0.5 deg inside the cone creeps 0.01-0.03 mm in
     /// 0.5 s (0.003-0.008 mm with 4 substeps), starts to slide 0.5 deg outside, and a J^T press reads back
-    /// within 1.2 mN (`tests/sim.rs`); one substep of 4 PGS iterations creeps 0.12 mm (mu 0.8), too much. The
+    /// within 1.2 mN (`tests/it/sim.rs`); one substep of 4 PGS iterations creeps 0.12 mm (mu 0.8), too much. The
     /// fingertips fidelity's 2 mm prediction distance (rapier's 2 cm made speculative contacts for every finger
     /// link near the object: 26 % of the step time); one-part compounds kept (their own shape was not faster).
     pub fn articulated() -> PhysicsSettings {

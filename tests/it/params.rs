@@ -1,6 +1,6 @@
 //! The exploration params file (kind `hx.explore_params`): the shipped presets, `--print-params`, partial
 //! files, and bad files refused with one line naming the file and the field. No physics is simulated here
-//! (the exploration with a params file is in tests/explore_sim.rs).
+//! (the exploration with a params file is in tests/it/explore_sim.rs).
 
 use assert_cmd::Command;
 use hx::explore::{params_file_json, read_params, ExploreParams, Preset, SearchMode};

@@ -1,5 +1,5 @@
 //! Exploration on the simulated hand (rapier): obj1 with the motion guard, and the ignored campaign and
-//! false-slip diagnostics (`cargo test --release --test explore_sim -- --ignored --nocapture`).
+//! false-slip diagnostics (`cargo test --release --test it -- --ignored --nocapture explore_sim::`).
 
 use hx::explore::*;
 use hx::log::msg::EventKind;

@@ -1,5 +1,5 @@
 //! Exploration on the synthetic plane hand (quasi-static, fast): accuracy, modes, safety, model file, offline
-//! re-estimation. Explorations on the simulated hand are in tests/explore_sim.rs.
+//! re-estimation. Explorations on the simulated hand are in tests/it/explore_sim.rs.
 
 use hx::explore::synthetic::PlaneHand;
 use hx::explore::*;
