@@ -160,10 +160,17 @@ proptest! {
         let r = GfoSolver::new(n).unwrap().solve(&cs, &bd, &Vector6::zeros()).unwrap();
         prop_assert_eq!(r.status, GfoStatus::Infeasible, "{:?}", r);
         prop_assert!(r.fallback);
-        // The least-violation fallback: inside every cone and bound, only the balance given up.
-        prop_assert_eq!(r.fallback_kind, Some(hx::grasp::GfoFallback::LeastViolation));
-        prop_assert!(r.residuals.cone <= 1e-6 && r.residuals.lower <= 1e-6 && r.residuals.upper <= 1e-6, "{:?}", r.residuals);
-        prop_assert!(r.residuals.wrench > 1e-3, "{:?}", r.residuals);
+        if r.over_budget {
+            // a rare problem needs more iterations than a call's budget (one at 105, against a median of
+            // 43 and at most 69 in the 441 problems around it): the documented over-budget fallback
+            prop_assert_eq!(r.iterations, hx::grasp::GFO_MAX_ITERATIONS);
+            prop_assert_eq!(r.fallback_kind, Some(hx::grasp::GfoFallback::CentreBound));
+        } else {
+            // The least-violation fallback: inside every cone and bound, only the balance given up.
+            prop_assert_eq!(r.fallback_kind, Some(hx::grasp::GfoFallback::LeastViolation));
+            prop_assert!(r.residuals.cone <= 1e-6 && r.residuals.lower <= 1e-6 && r.residuals.upper <= 1e-6, "{:?}", r.residuals);
+            prop_assert!(r.residuals.wrench > 1e-3, "{:?}", r.residuals);
+        }
     }
 
     /// A solver reused over a sequence of problems gives exactly what a fresh solver gives, and is set up
@@ -430,4 +437,55 @@ fn cli_malformed_problems_exit_2_naming_file_and_field() {
     let (code, _, err) = run(&["gfo", dir.path().join("absent.json").to_str().unwrap()]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("absent.json"));
+}
+
+/// The one infeasible problem of the inclined family proptest found to need more than a call's budget
+/// (`GFO_MAX_ITERATIONS`, 100): 105 iterations, where the 441 problems around it take 43 (median) to 69. With
+/// the default budget the call stops at 100 with the flagged centre-bound forces; with 200 the least-violation
+/// forces come out, inside every cone and bound.
+#[test]
+fn an_infeasible_problem_past_the_iteration_budget_falls_back_flagged() {
+    let (n, t, frac) = (4, 23.764159887538003f64.to_radians(), 0.6027217244466727);
+    let mu = frac * t.tan();
+    let mut cs = vec![Contact::new(
+        Vector3::new(0.03, 0.0, 0.0),
+        Vector3::new(-t.cos(), 0.0, t.sin()),
+        mu,
+    )];
+    for k in 0..n - 1 {
+        cs.push(Contact::new(
+            Vector3::new(-0.03, 0.02 * k as f64 - 0.02, 0.0),
+            Vector3::new(t.cos(), 0.0, t.sin()),
+            mu,
+        ));
+    }
+    let bd = GfoBounds {
+        f_min: 1.0,
+        f_max: 10.0,
+    };
+    let r = GfoSolver::new(n)
+        .unwrap()
+        .solve(&cs, &bd, &Vector6::zeros())
+        .unwrap();
+    assert_eq!(r.status, GfoStatus::Infeasible);
+    assert!(r.over_budget && r.fallback);
+    assert_eq!(r.iterations, hx::grasp::GFO_MAX_ITERATIONS);
+    assert_eq!(r.fallback_kind, Some(hx::grasp::GfoFallback::CentreBound));
+    let budget = hx::grasp::GfoBudget {
+        max_iterations: 200,
+        time_limit: None,
+    };
+    let r = GfoSolver::new(n)
+        .unwrap()
+        .with_budget(budget)
+        .unwrap()
+        .solve(&cs, &bd, &Vector6::zeros())
+        .unwrap();
+    assert_eq!(r.status, GfoStatus::Infeasible);
+    assert!(!r.over_budget && r.iterations > 100);
+    assert_eq!(
+        r.fallback_kind,
+        Some(hx::grasp::GfoFallback::LeastViolation)
+    );
+    assert!(r.residuals.cone <= 1e-6 && r.residuals.lower <= 1e-6 && r.residuals.upper <= 1e-6);
 }

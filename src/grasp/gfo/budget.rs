@@ -12,7 +12,9 @@ use std::time::{Duration, Instant};
 /// Interior-point iterations a call may use over all its attempts by default ([`GfoBudget`]): clarabel's former
 /// per-attempt limit, now for the whole call. Measured (hx gfo on the infeasible family of `tests/it/grasp.rs`,
 /// 2-5 contacts tilted 10-40 deg, mu below tan(tilt)): the exact attempt plus the least-violation ones take up
-/// to 62 iterations on a 640-problem grid and 69 on the worst case proptest found; 60 cut that one short.
+/// to 62 iterations on a 640-problem grid and 69 on a case proptest found; 60 cut that one short. One isolated
+/// problem proptest found takes 105 (4 contacts tilted 23.764 deg; 43-69 in the 441 around it): it ends over
+/// budget with the flagged centre-bound forces (`tests/it/grasp.rs`).
 pub const GFO_MAX_ITERATIONS: u32 = 100;
 
 /// Work bound of one GFO call (module doc, "Budget").
