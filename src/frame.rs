@@ -75,7 +75,8 @@ pub fn principal_axes(contacts: &[Point3<f64>]) -> Matrix3<f64> {
     ])
 }
 
-fn validate(contacts: &[Point3<f64>]) -> Result<()> {
+/// At least 3 contacts, all finite: what the frame's origin needs.
+fn check_contacts(contacts: &[Point3<f64>]) -> Result<()> {
     if contacts.len() < 3 {
         return Err(Error::invalid_found(
             "virtual frame",
@@ -91,6 +92,12 @@ fn validate(contacts: &[Point3<f64>]) -> Result<()> {
             p.coords.as_slice(),
         )?;
     }
+    Ok(())
+}
+
+/// [`check_contacts`], and no two contacts closer than `MIN_CONTACT_DISTANCE`: what the orientation needs.
+fn validate(contacts: &[Point3<f64>]) -> Result<()> {
+    check_contacts(contacts)?;
     for i in 0..contacts.len() {
         for j in i + 1..contacts.len() {
             let d = (contacts[i] - contacts[j]).norm();
@@ -151,15 +158,23 @@ pub fn orientation(contacts: &[Point3<f64>]) -> Result<Rotation3<f64>> {
 /// The virtual object frame `x_o = (p_o, R_o)` of the contacts (eq. 1), with the origin per `centre`.
 pub fn virtual_frame(contacts: &[Point3<f64>], centre: Centre) -> Result<Isometry3<f64>> {
     let r = orientation(contacts)?;
-    let p = match centre {
-        Centre::Mean => mean(contacts),
-        Centre::MidRange => mid_range_in(contacts, &principal_axes(contacts)),
-        Centre::MidRangeAxisAligned => mid_range_in(contacts, &Matrix3::identity()),
-    };
+    let p = origin(contacts, centre)?;
     Ok(Isometry3::from_parts(
         Translation3::from(p.coords),
         UnitQuaternion::from_rotation_matrix(&r),
     ))
+}
+
+/// The virtual frame's origin alone (eq. 1a, or its mid-range form): defined for at least 3 finite contacts,
+/// also where two of them coincide (two tips on either side of one convex edge), which leaves the orientation
+/// undefined but not the origin.
+pub fn origin(contacts: &[Point3<f64>], centre: Centre) -> Result<Point3<f64>> {
+    check_contacts(contacts)?;
+    Ok(match centre {
+        Centre::Mean => mean(contacts),
+        Centre::MidRange => mid_range_in(contacts, &principal_axes(contacts)),
+        Centre::MidRangeAxisAligned => mid_range_in(contacts, &Matrix3::identity()),
+    })
 }
 
 #[cfg(test)]

@@ -256,25 +256,7 @@ fn ground_truth_of<H: HandSensors + ?Sized>(hand: &H) -> Option<GroundTruth> {
 /// contacts at one point (two tips on either side of one convex edge) leave the orientation undefined but
 /// not the centre.
 pub(super) fn centre_of(tips: &[Point3<f64>]) -> Result<Point3<f64>> {
-    if tips.len() < 3 {
-        return Err(Error::invalid_found(
-            "virtual frame",
-            "contacts",
-            "at least 3 contact points",
-            tips.len(),
-        ));
-    }
-    for (i, p) in tips.iter().enumerate() {
-        crate::error::check_finite(
-            "virtual frame",
-            &format!("contacts[{i}]"),
-            p.coords.as_slice(),
-        )?;
-    }
-    Ok(crate::frame::mid_range_in(
-        tips,
-        &crate::frame::principal_axes(tips),
-    ))
+    crate::frame::origin(tips, crate::frame::Centre::MidRange)
 }
 
 /// Per finger: (slipped in stage 1, a probe slipped, stage-2 slip outcomes).
