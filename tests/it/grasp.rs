@@ -63,6 +63,26 @@ fn tilt(v: &Vector3<f64>, axis_seed: &Vector3<f64>, angle: f64) -> Vector3<f64> 
     Rotation3::from_axis_angle(&Unit::new_normalize(axis), angle) * v
 }
 
+/// The inclined family of `low_friction_inclined_normals_are_infeasible`: one contact at +x and `n - 1` at -x,
+/// every normal tilted up by `tilt_deg`, mu = `frac` tan(tilt) (at least 0.01).
+fn inclined(n: usize, tilt_deg: f64, frac: f64) -> Vec<Contact> {
+    let t = tilt_deg.to_radians();
+    let mu = (0.01f64).max(frac * t.tan());
+    let mut cs = vec![Contact::new(
+        Vector3::new(0.03, 0.0, 0.0),
+        Vector3::new(-t.cos(), 0.0, t.sin()),
+        mu,
+    )];
+    for k in 0..n - 1 {
+        cs.push(Contact::new(
+            Vector3::new(-0.03, 0.02 * k as f64 - 0.02, 0.0),
+            Vector3::new(t.cos(), 0.0, t.sin()),
+            mu,
+        ));
+    }
+    cs
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 200, .. ProptestConfig::default() })]
 
@@ -150,12 +170,7 @@ proptest! {
     fn low_friction_inclined_normals_are_infeasible(
         n in 2usize..=5, tilt_deg in 10.0..40.0f64, frac in 0.0..0.9f64,
     ) {
-        let t = tilt_deg.to_radians();
-        let mu = (0.01f64).max(frac * t.tan());
-        let mut cs = vec![Contact::new(Vector3::new(0.03, 0.0, 0.0), Vector3::new(-t.cos(), 0.0, t.sin()), mu)];
-        for k in 0..n - 1 {
-            cs.push(Contact::new(Vector3::new(-0.03, 0.02 * k as f64 - 0.02, 0.0), Vector3::new(t.cos(), 0.0, t.sin()), mu));
-        }
+        let cs = inclined(n, tilt_deg, frac);
         let bd = GfoBounds { f_min: 1.0, f_max: 10.0 };
         let r = GfoSolver::new(n).unwrap().solve(&cs, &bd, &Vector6::zeros()).unwrap();
         prop_assert_eq!(r.status, GfoStatus::Infeasible, "{:?}", r);
@@ -445,20 +460,8 @@ fn cli_malformed_problems_exit_2_naming_file_and_field() {
 /// forces come out, inside every cone and bound.
 #[test]
 fn an_infeasible_problem_past_the_iteration_budget_falls_back_flagged() {
-    let (n, t, frac) = (4, 23.764159887538003f64.to_radians(), 0.6027217244466727);
-    let mu = frac * t.tan();
-    let mut cs = vec![Contact::new(
-        Vector3::new(0.03, 0.0, 0.0),
-        Vector3::new(-t.cos(), 0.0, t.sin()),
-        mu,
-    )];
-    for k in 0..n - 1 {
-        cs.push(Contact::new(
-            Vector3::new(-0.03, 0.02 * k as f64 - 0.02, 0.0),
-            Vector3::new(t.cos(), 0.0, t.sin()),
-            mu,
-        ));
-    }
+    let n = 4;
+    let cs = inclined(n, 23.764159887538003, 0.6027217244466727);
     let bd = GfoBounds {
         f_min: 1.0,
         f_max: 10.0,
