@@ -9,9 +9,9 @@ use std::path::{Path, PathBuf};
 
 /// The zstd level of run logs (level 0 of [`LogWriter::create_with`]): 1, zstd's fastest positive level.
 /// The block compression is the largest part of what logging costs a run, and it runs at about a quarter of
-/// the run's mean instructions per cycle (cache misses in zstd's hash table): level 1's table is 64 KiB (hash log 14) against level 2's 256 KiB, which
-/// cuts the compression's share of a logged `hx sim` by about 40 % for files about 15 % larger (docs/formats.md,
-/// "Size and cost").
+/// the run's mean instructions per cycle (cache misses in zstd's hash table): level 1's table is 64 KiB
+/// (hash log 14) against level 2's 256 KiB, which cuts the compression's share of a logged `hx sim` by about
+/// 40 % for files about 15 % larger (docs/formats.md, "Size and cost").
 pub const RUN_LOG_ZSTD_LEVEL: u32 = 1;
 
 /// A channel of an open [`LogWriter`].
