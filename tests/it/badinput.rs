@@ -353,16 +353,7 @@ fn write_rosbag(path: &Path, schema: &str, encoding: &str) {
         };
         let data = ros::encode(&m).unwrap();
         let t = 1_000_000_000u64 + u64::from(i) * 10_000_000;
-        w.write_to_known_channel(
-            &mcap::records::MessageHeader {
-                channel_id: ch,
-                sequence: i,
-                log_time: t,
-                publish_time: t,
-            },
-            &data,
-        )
-        .unwrap();
+        crate::common::write_at(&mut w, ch, i, t, &data);
     }
     w.finish().unwrap();
 }

@@ -621,16 +621,7 @@ fn learns_from_rosbag2_fingertip_pose_arrays() {
                     })
                     .collect(),
             };
-            w.write_to_known_channel(
-                &mcap::records::MessageHeader {
-                    channel_id: ch,
-                    sequence: i as u32,
-                    log_time: ns,
-                    publish_time: ns,
-                },
-                &ros::encode(&m).unwrap(),
-            )
-            .unwrap();
+            crate::common::write_at(&mut w, ch, i as u32, ns, &ros::encode(&m).unwrap());
         }
         w.finish().unwrap();
     }
@@ -692,16 +683,7 @@ fn rosbag2_joint_states_are_read_and_names_checked() {
                 .collect();
             let bytes = hand_joint_state(i as i32, 0, "", &nr, &pos, &[], &[]);
             let t = i as u64 * 100_000_000;
-            w.write_to_known_channel(
-                &mcap::records::MessageHeader {
-                    channel_id: ch,
-                    sequence: i,
-                    log_time: t,
-                    publish_time: t,
-                },
-                &bytes,
-            )
-            .unwrap();
+            crate::common::write_at(&mut w, ch, i, t, &bytes);
         }
         w.finish().unwrap();
     };
@@ -763,16 +745,7 @@ fn write_joint_bag(path: &std::path::Path, topics: &[&str], from: u32, to: u32) 
         let bytes = hand_joint_state(i as i32, 0, "", &nr, &pos, &[], &[]);
         let t = i as u64 * 100_000_000;
         for &ch in &chans {
-            w.write_to_known_channel(
-                &mcap::records::MessageHeader {
-                    channel_id: ch,
-                    sequence: i,
-                    log_time: t,
-                    publish_time: t,
-                },
-                &bytes,
-            )
-            .unwrap();
+            crate::common::write_at(&mut w, ch, i, t, &bytes);
         }
     }
     w.finish().unwrap();

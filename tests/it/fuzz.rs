@@ -346,16 +346,7 @@ fn fresh_seeds(dir: &Path) -> Vec<(String, PathBuf)> {
                 ..Default::default()
             };
             let t = 1_000_000_000u64 + u64::from(i) * 10_000_000;
-            w.write_to_known_channel(
-                &mcap::records::MessageHeader {
-                    channel_id: c,
-                    sequence: i,
-                    log_time: t,
-                    publish_time: t,
-                },
-                &ros::encode(&m).unwrap(),
-            )
-            .unwrap();
+            crate::common::write_at(&mut w, c, i, t, &ros::encode(&m).unwrap());
         }
         w.finish().unwrap();
     }

@@ -219,16 +219,7 @@ fn write_rosbag_with(path: &Path, n: u32, summary: bool) {
         };
         let data = cdr::serialize::<_, _, cdr::CdrLe>(&msg, cdr::Infinite).unwrap();
         let t = 1_700_000_000_000_000_000u64 + i as u64 * 10_000_000;
-        w.write_to_known_channel(
-            &mcap::records::MessageHeader {
-                channel_id: ch,
-                sequence: i,
-                log_time: t,
-                publish_time: t,
-            },
-            &data,
-        )
-        .unwrap();
+        crate::common::write_at(&mut w, ch, i, t, &data);
     }
     w.finish().unwrap();
 }

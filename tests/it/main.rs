@@ -5,6 +5,7 @@
 mod badinput;
 mod benchmark;
 mod cli;
+mod common;
 mod dmp;
 mod eval;
 mod explore;
