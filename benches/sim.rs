@@ -62,7 +62,7 @@ fn bench_rapier_fingertips(c: &mut Criterion, settings: PhysicsSettings, name: &
     let mut w = World::new(&obj, settings).expect("world");
     let tips: Vec<_> = centres
         .iter()
-        .map(|p| w.add_tip(p, hand.model().tip_radius, 0.03).0)
+        .map(|p| w.add_tip(p, hand.model().tip_radius, 0.03).expect("tip").0)
         .collect();
     let mid = hx::sim::object::mid_range(&centres);
     let mut g = c.benchmark_group("sim");

@@ -11,14 +11,15 @@
 #   (articulated or fingertips; default: hx's, the articulated hand) the simulated hand of the explorations
 #   and runs (the demonstrations are recorded with `hx record`'s default); OBJECTS (default "obj1 obj2 obj3")
 #   the objects, built-in names or object files (a file's runs are named by its file name without .json);
-#   METHOD_ARGS (default empty) more options of the method's `hx manipulate` runs, e.g. "--f-min 1".
+#   METHOD_ARGS (default empty) more options of the method's `hx manipulate` runs, e.g. "--f-min 1";
+#   TIP_CONTACT (point, patch or dome; default: hx's, point) the fingertip contact of the explorations and runs.
 set -eu
 HX=${1:-target/release/hx}
 OUT=${2:-results/experiment}
 SHARD=${3:-0/1}
 REPS=${REPS:-10}
 JOBS=${JOBS:-$(nproc 2>/dev/null || echo 2)}
-FID=${FIDELITY:+--fidelity $FIDELITY}
+FID=${FIDELITY:+--fidelity $FIDELITY}${TIP_CONTACT:+ --tip-contact $TIP_CONTACT}
 OBJECTS=${OBJECTS:-obj1 obj2 obj3}
 METHOD_ARGS=${METHOD_ARGS:-}
 i=${SHARD%/*}

@@ -134,7 +134,12 @@ impl ArticulatedRig {
                 .map(|(lo, hi)| 0f64.max(*lo).min(*hi)),
         );
         let merge = Merge::of(model);
-        let mprops = merge.mass_properties(model);
+        // with the dome, each tip link (the force sensor) rides on the dome's spring: its mass goes to the
+        // sphere's body instead of its finger link's
+        let domed = world.settings.tip_contact.compliance().is_some();
+        let tip_links: Vec<usize> = model.fingers.iter().map(|f| f.tip_link).collect();
+        let riding = if domed { tip_links.as_slice() } else { &[] };
+        let mprops = merge.mass_properties(model, riding);
         let pw = &mut world.pw;
         let link_bodies = insert_link_bodies(pw, model, &merge, &mprops, palm, &q0);
         let first_collider = insert_colliders(pw, model, &merge, &link_bodies)?;
@@ -147,6 +152,9 @@ impl ArticulatedRig {
             if let (true, Some(mp)) = (merge.owner[l] == l, mp) {
                 weights[bases.group[l]] += mp.mass() as f64 * (-pw.gravity.z as f64);
             }
+        }
+        for &l in riding {
+            weights[bases.group[l]] += tree.links[l].inertial.mass * (-pw.gravity.z as f64);
         }
         let arm_loads = std::iter::once(palm_body)
             .chain(bases.bases.iter().copied())
@@ -163,8 +171,8 @@ impl ArticulatedRig {
             })?;
             tip_colliders.push(c);
         }
-        for &c in &tip_colliders {
-            world.make_fingertip(c);
+        for (c, &l) in tip_colliders.iter_mut().zip(&tip_links) {
+            *c = world.make_fingertip(*c, Some(tree.links[l].inertial.mass))?;
         }
         Ok(ArticulatedRig {
             palm: palm_body,
@@ -380,11 +388,15 @@ impl Merge {
         }
     }
 
-    /// Mass properties of each owner body (the sum over the links merged into it), `None` for merged links.
-    fn mass_properties(&self, model: &HandModel) -> Vec<Option<MassProperties>> {
+    /// Mass properties of each owner body (the sum over the links merged into it, but the links `riding`),
+    /// `None` for merged links.
+    fn mass_properties(&self, model: &HandModel, riding: &[usize]) -> Vec<Option<MassProperties>> {
         let tree = &model.tree;
         let mut mprops: Vec<Option<MassProperties>> = vec![None; tree.links.len()];
         for (i, link) in tree.links.iter().enumerate() {
+            if riding.contains(&i) {
+                continue;
+            }
             let iner = &link.inertial;
             let mass = if iner.mass > 0.0 { iner.mass } else { 1e-3 };
             let mut inertia = iner.inertia;

@@ -11,6 +11,13 @@
 //! solver's lever arms per manifold point, not per solver contact (rapier3d 0.36.1
 //! `src/geometry/narrow_phase/pair_update.rs` line 680-690 writes them to `manifold.points[contact_id]`): extra
 //! solver contacts added to a sphere's one-point manifold would all share one lever arm.
+//!
+//! The dome ([`TipContact::Dome`]) is the patch on a compliant mount: the tip sphere and its ring copies sit
+//! on a small body of their own ([`DomeCompliance::mass`]), held at the sphere's place on the finger by a
+//! spring-damper in translation (rotation locked to the finger; a rapier impulse joint with force-based motors
+//! on its three linear axes). The spring is the dome's Hertz contact ([`DomeCompliance::omd_dome`]): under a
+//! steady load it passes the contact force to the finger unchanged, and the sphere gives way by
+//! `force / stiffness`.
 
 use rapier3d::prelude::*;
 
@@ -22,16 +29,54 @@ pub enum TipContact {
     Point,
     /// A ring of contact points around the sphere's contact point (see the module docs).
     Patch(PatchContact),
+    /// The patch on the dome's compliant mount (see the module docs).
+    Dome(PatchContact, DomeCompliance),
+}
+
+impl TipContact {
+    /// The contact patch, if the tip has one (the patch and the dome).
+    pub fn patch(&self) -> Option<PatchContact> {
+        match self {
+            TipContact::Point => None,
+            TipContact::Patch(p) | TipContact::Dome(p, _) => Some(*p),
+        }
+    }
+
+    /// The dome's compliance, if the tip has one.
+    pub fn compliance(&self) -> Option<DomeCompliance> {
+        match self {
+            TipContact::Dome(_, d) => Some(*d),
+            _ => None,
+        }
+    }
+
+    /// How a report names it: `point`, or the patch's ring and the dome's spring.
+    pub fn describe(&self) -> String {
+        let ring = |p: &PatchContact| format!("ring radius {} m, {} points", p.radius, p.points);
+        match self {
+            TipContact::Point => "point".into(),
+            TipContact::Patch(p) => format!("patch ({})", ring(p)),
+            TipContact::Dome(p, d) => format!(
+                "dome ({}; spring {} N/m, damping {} N s/m, mass {} kg)",
+                ring(p),
+                d.stiffness,
+                d.damping,
+                d.mass
+            ),
+        }
+    }
 }
 
 /// The fingertip contact model by name, as the command line chooses it (`--tip-contact`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
 pub enum TipContactModel {
-    /// [`TipContact::Point`].
+    /// The rigid sphere's point contact (`TipContact::Point`).
     #[default]
     Point,
-    /// [`TipContact::Patch`] of the OMD dome ([`PatchContact::omd_dome`]).
+    /// The OMD dome's contact patch (`TipContact::Patch`, `PatchContact::omd_dome`).
     Patch,
+    /// The patch on the dome's compliance (`TipContact::Dome`, `DomeCompliance::omd_dome`).
+    Dome,
 }
 
 impl TipContactModel {
@@ -40,6 +85,10 @@ impl TipContactModel {
         match self {
             TipContactModel::Point => TipContact::Point,
             TipContactModel::Patch => TipContact::Patch(PatchContact::omd_dome(tip_radius)),
+            TipContactModel::Dome => TipContact::Dome(
+                PatchContact::omd_dome(tip_radius),
+                DomeCompliance::omd_dome(tip_radius),
+            ),
         }
     }
 
@@ -48,6 +97,7 @@ impl TipContactModel {
         match self {
             TipContactModel::Point => "point",
             TipContactModel::Patch => "patch",
+            TipContactModel::Dome => "dome",
         }
     }
 }
@@ -76,6 +126,68 @@ pub const PATCH_POINTS: usize = 4;
 pub fn hertz_contact_radius(force: f64, r: f64, e: f64, nu: f64) -> f64 {
     let e_star = e / (1.0 - nu * nu);
     (3.0 * force * r / (4.0 * e_star)).cbrt()
+}
+
+/// Mass on the dome's spring where no hand model gives it (kg): the force sensor's, the URDF's tip link
+/// (`data/hands/allegro_right.urdf`, 16.8 g). The articulated hand puts its own tip link's mass there. (The
+/// dome alone, a silicone shell of 11 mm radius, about 2 mm thick, weighs about 2 g; a sphere that light
+/// does not hold the patch's twist in rapier's solver: `docs/sim.md` "Fingertip contact".)
+pub const DOME_MASS: f64 = 0.0168;
+
+/// The OMD dome's compliance: a linear spring-damper holding the tip sphere at its place on the finger.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DomeCompliance {
+    /// Stiffness of the spring, the same along every axis (N/m).
+    pub stiffness: f64,
+    /// Damping of the spring (N s/m).
+    pub damping: f64,
+    /// Mass of the sphere's body (kg): what rides on the spring.
+    pub mass: f64,
+}
+
+impl DomeCompliance {
+    /// The dome as a Hertz contact of an elastic sphere of radius `tip_radius` on a rigid flat at
+    /// [`PATCH_REFERENCE_FORCE`]: the spring is the secant stiffness `F / delta` at that force (`delta = a^2 /
+    /// r`, so the sphere sinks by Hertz's indentation there; the tangent stiffness `2 E* a` is 1.5 times it).
+    /// At Poisson's ratio 0.5 the secant `4/3 E* a` equals Mindlin's initial tangential stiffness `8 G a /
+    /// (2 - nu)` of the same contact (the dome in shear; the simulated sphere gives way along the normal
+    /// only, `World::make_fingertip`). Damping is critical for [`DOME_MASS`] on the spring (no loss factor
+    /// of the silicone is published: a stated assumption).
+    pub fn omd_dome(tip_radius: f64) -> DomeCompliance {
+        let stiffness = hertz_secant_stiffness(
+            PATCH_REFERENCE_FORCE,
+            tip_radius,
+            DOME_YOUNGS_MODULUS,
+            DOME_POISSON_RATIO,
+        );
+        DomeCompliance {
+            stiffness,
+            damping: 0.0,
+            mass: 0.0,
+        }
+        .with_mass(DOME_MASS)
+    }
+
+    /// The same spring carrying `mass` (kg), critically damped for it.
+    pub fn with_mass(self, mass: f64) -> DomeCompliance {
+        DomeCompliance {
+            damping: 2.0 * (self.stiffness * mass).sqrt(),
+            mass,
+            ..self
+        }
+    }
+}
+
+/// Hertz indentation (m) of an elastic sphere (radius `r`, modulus `e`, Poisson's ratio `nu`) pressed with
+/// `force` on a rigid flat: `delta = a^2 / r`.
+pub fn hertz_indentation(force: f64, r: f64, e: f64, nu: f64) -> f64 {
+    let a = hertz_contact_radius(force, r, e, nu);
+    a * a / r
+}
+
+/// Secant stiffness `F / delta` (N/m) of a Hertz contact at `force` (`4/3 E* a`).
+pub fn hertz_secant_stiffness(force: f64, r: f64, e: f64, nu: f64) -> f64 {
+    force / hertz_indentation(force, r, e, nu)
 }
 
 /// Hertz contact stiffness `dF/d delta = 2 E* a` (N/m) at contact radius `a`.

@@ -130,10 +130,10 @@ impl SimHand {
                 .iter()
                 .map(|p| {
                     let (body, collider) =
-                        world.add_tip(&(palm0 * p), model.tip_radius, cfg.tip_mass);
-                    Tip { body, collider }
+                        world.add_tip(&(palm0 * p), model.tip_radius, cfg.tip_mass)?;
+                    Ok(Tip { body, collider })
                 })
-                .collect();
+                .collect::<Result<_>>()?;
             Fingers::Tips(FreeTips {
                 tips,
                 palm0,

@@ -34,7 +34,7 @@ pub mod setup;
 pub mod variation;
 pub mod world;
 
-pub use contact::{PatchContact, TipContact, TipContactModel};
+pub use contact::{DomeCompliance, PatchContact, TipContact, TipContactModel};
 pub use explore::{explore_simulated, SimExploration, SimExploreOptions};
 pub use hand::{Fidelity, SimConfig, SimHand};
 pub use hold::{run_sim, SimRunOptions, SimSummary};

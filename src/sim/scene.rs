@@ -106,11 +106,10 @@ impl Scene {
         ] {
             info.extra.insert(k.to_string(), v);
         }
-        if let super::contact::TipContact::Patch(p) = self.hand.config().physics.tip_contact {
-            info.extra.insert(
-                "tip_contact".into(),
-                format!("patch (ring radius {} m, {} points)", p.radius, p.points),
-            );
+        let tip_contact = self.hand.config().physics.tip_contact;
+        if tip_contact != super::contact::TipContact::Point {
+            info.extra
+                .insert("tip_contact".into(), tip_contact.describe());
         }
         info
     }

@@ -215,7 +215,8 @@ mod tests {
     use crate::hand::Shape;
     use crate::sim::articulated::{ARM_DAMPING, ARM_STIFFNESS};
     use crate::sim::contact::{
-        PatchContact, DOME_POISSON_RATIO, DOME_YOUNGS_MODULUS, PATCH_REFERENCE_FORCE,
+        DomeCompliance, PatchContact, DOME_POISSON_RATIO, DOME_YOUNGS_MODULUS,
+        PATCH_REFERENCE_FORCE,
     };
     use crate::sim::variation::{FRICTION_CHANGE, PLACEMENT_SHIFT, YAW_CHANGE};
     use crate::sim::world::{GRAVITY, HIGH_FRICTION, OBJECT_RESTITUTION};
@@ -284,6 +285,13 @@ mod tests {
         let patch = PatchContact::omd_dome(hand.tip_radius);
         put("fingertips.patch_radius", patch.radius);
         put("fingertips.patch_points", patch.points as f64);
+        let dome = DomeCompliance::omd_dome(hand.tip_radius);
+        put("fingertips.dome_stiffness", dome.stiffness);
+        for f in &hand.fingers {
+            let sensor = dome.with_mass(hand.tree.links[f.tip_link].inertial.mass);
+            put("fingertips.dome_mass", sensor.mass);
+            put("fingertips.dome_damping", sensor.damping);
+        }
         for f in &hand.fingers {
             for g in &hand.tree.links[f.tip_link].collisions {
                 if let Shape::Sphere { radius } = g.shape {

@@ -2,7 +2,7 @@
 //! false slips (`docs/sim.md`, design note `rapier-findings.md`), and fingertip force sensing from the contact
 //! impulses.
 
-use super::contact::{orthonormal_vector, PatchHooks, TipContact, PATCH_TAG};
+use super::contact::{orthonormal_vector, DomeCompliance, PatchHooks, TipContact, PATCH_TAG};
 use super::conv::{
     point_from_rapier, pose_from_rapier, pose_to_rapier, vec_from_rapier, vec_to_rapier,
 };
@@ -125,6 +125,22 @@ pub struct World {
     hooks: Option<PatchHooks>,
     /// Each fingertip collider's copies on its patch ring (`(tip, copies)`), with [`TipContact::Patch`].
     patch_copies: Vec<(ColliderHandle, Vec<ColliderHandle>)>,
+    /// The domes' springs, with [`TipContact::Dome`].
+    domes: Vec<DomeSpring>,
+}
+
+/// A dome's spring between a fingertip sphere's body and the body it hangs from.
+struct DomeSpring {
+    parent: RigidBodyHandle,
+    body: RigidBodyHandle,
+    /// The sphere.
+    collider: ColliderHandle,
+    /// The sphere's prismatic joint.
+    joint: MultibodyJointHandle,
+    /// The sphere's rest pose in the parent body.
+    anchor: Pose,
+    /// N/m.
+    stiffness: f64,
 }
 
 /// Collision groups of a hand collider: touches table and object, never other hand links.
@@ -246,10 +262,10 @@ impl World {
                 )),
             Some(body),
         );
-        let hooks = match settings.tip_contact {
-            TipContact::Point => None,
-            TipContact::Patch(patch) => Some(PatchHooks { patch }),
-        };
+        let hooks = settings
+            .tip_contact
+            .patch()
+            .map(|patch| PatchHooks { patch });
         Ok(World {
             pw,
             table,
@@ -258,6 +274,7 @@ impl World {
             settings,
             hooks,
             patch_copies: Vec::new(),
+            domes: Vec::new(),
         })
     }
 
@@ -267,13 +284,14 @@ impl World {
     }
 
     /// Adds a fingertip: a rotation-locked dynamic sphere without gravity (gravity compensated), centre
-    /// `centre` (world), in the hand's collision group, taking the object's friction.
+    /// `centre` (world), in the hand's collision group, taking the object's friction. Fails with the dome
+    /// contact, which needs an articulated finger ([`World::make_fingertip`]).
     pub fn add_tip(
         &mut self,
         centre: &Point3<f64>,
         radius: f64,
         mass: f64,
-    ) -> (RigidBodyHandle, ColliderHandle) {
+    ) -> Result<(RigidBodyHandle, ColliderHandle)> {
         let body = self.pw.insert_body(
             RigidBodyBuilder::dynamic()
                 .translation(vec_to_rapier(&centre.coords))
@@ -289,19 +307,36 @@ impl World {
                 .collision_groups(hand_groups()),
             Some(body),
         );
-        self.make_fingertip(collider);
-        (body, collider)
+        let collider = self.make_fingertip(collider, None)?;
+        Ok((body, collider))
     }
 
-    /// Makes `collider` a fingertip of the settings' [`TipContact`]: with a patch, the collider becomes ring
-    /// point 0 and gets `points - 1` massless copies on its body (ring points 1..), all with rapier's
+    /// Makes `collider` a fingertip of the settings' [`TipContact`] and returns the fingertip's collider. With a
+    /// dome, the sphere first moves onto a body of its own on the dome's spring ([`World::mount_dome`]; the
+    /// returned handle is the moved sphere's). With a patch (the patch and the dome), the collider becomes
+    /// ring point 0 and gets `points - 1` massless copies on its body (ring points 1..), all with rapier's
     /// contact-modification hook (`src/sim/contact.rs`). A point contact leaves it as it is.
-    pub fn make_fingertip(&mut self, collider: ColliderHandle) {
-        let TipContact::Patch(patch) = self.settings.tip_contact else {
-            return;
+    ///
+    /// `sensor_mass` (kg) is what the dome's sphere carries, where the hand model gives it (the tip link's
+    /// mass, taken off its finger link; the spring critically damped for it); `None`: the settings'
+    /// [`DomeCompliance::mass`].
+    pub fn make_fingertip(
+        &mut self,
+        collider: ColliderHandle,
+        sensor_mass: Option<f64>,
+    ) -> Result<ColliderHandle> {
+        let collider = match self.settings.tip_contact.compliance() {
+            Some(dome) => {
+                let dome = sensor_mass.map_or(dome, |m| dome.with_mass(m));
+                self.mount_dome(collider, &dome)?
+            }
+            None => collider,
+        };
+        let Some(patch) = self.settings.tip_contact.patch() else {
+            return Ok(collider);
         };
         let Some(parent) = self.pw.colliders[collider].parent() else {
-            return;
+            return Ok(collider);
         };
         let hooks = ActiveHooks::MODIFY_SOLVER_CONTACTS;
         let tip = &mut self.pw.colliders[collider];
@@ -317,6 +352,124 @@ impl World {
             })
             .collect();
         self.patch_copies.push((collider, copies));
+        Ok(collider)
+    }
+
+    /// Puts a fingertip's sphere on a body of its own (mass `dome.mass`, the parent's gravity scale), placed
+    /// where the collider is and hanging from the collider's body
+    /// by a prismatic multibody joint: the sphere is one more link of its finger's multibody (a body not yet
+    /// in one becomes its root), free to move along one axis through its centre, its rotation that of its
+    /// finger. The axis follows the contact normal ([`World::step`] turns it onto the normal of the sphere's
+    /// contact with the object before each step), so the sphere gives way along the normal; in the contact
+    /// plane it is held rigidly. The dome's spring acts on the joint's coordinate ([`World::step`] applies
+    /// `-k x` on the sphere and `+k x` on its body at the sphere's rest point, from the positions at the
+    /// step's start) and its damping is the multibody's own joint damping, implicit in the mass matrix.
+    ///
+    /// Measured and not kept: the dome's own mass (about 2 g) on the spring. The ring's four contacts on a
+    /// sphere that light do not share the normal load in rapier's solver, and the patch loses its twist: at
+    /// half the patch's torsional friction a pinched cube turned up to 72 deg in 0.6 s with 2 g on the
+    /// spring, 47 deg with 10 g, 0.06 deg with the sensor's 16.8 g and 0.02 deg with 30 g (hence the tip
+    /// link rides on the spring, [`super::contact::DOME_MASS`]). Three free translations (the dome's shear
+    /// too) lost the twist the same way at 2 g.
+    ///
+    /// The sphere is a massless copy of the collider; the collider itself stays on its body for its mass and
+    /// touches nothing any more (no collision group). Returns the copy's handle. A rotation-locked body (the
+    /// fingertips fidelity's free tips) cannot carry a multibody link: an error.
+    fn mount_dome(
+        &mut self,
+        collider: ColliderHandle,
+        dome: &DomeCompliance,
+    ) -> Result<ColliderHandle> {
+        let refuse = |why: &str| {
+            Error::invalid(
+                "fingertip contact",
+                "dome",
+                format!("a fingertip on an articulated finger ({why}); use the patch contact here"),
+            )
+        };
+        let c = &self.pw.colliders[collider];
+        let (Some(parent), Some(anchor)) = (c.parent(), c.position_wrt_parent().copied()) else {
+            return Err(refuse("this collider has no body"));
+        };
+        if !(self.pw.bodies[parent].locked_axes() & LockedAxes::ROTATION_LOCKED).is_empty() {
+            return Err(refuse("the free fingertip spheres do not turn"));
+        }
+        let pose = *c.position();
+        let mut sphere = c.clone();
+        self.pw.colliders[collider].set_collision_groups(InteractionGroups::none());
+        sphere.set_mass(0.0);
+        sphere.set_position_wrt_parent(Pose::IDENTITY);
+        let m = dome.mass as f32;
+        // a solid sphere's inertia (the sphere turns with its finger)
+        let radius = sphere.shape().as_ball().map_or(0.01, |b| b.radius);
+        let inertia = 0.4 * m * radius * radius;
+        let gravity_scale = self.pw.bodies[parent].gravity_scale();
+        let body = self.pw.insert_body(
+            RigidBodyBuilder::dynamic()
+                .pose(pose)
+                .gravity_scale(gravity_scale)
+                .can_sleep(false)
+                .additional_mass_properties(MassProperties::new(
+                    Vector::ZERO,
+                    m,
+                    Vector::splat(inertia),
+                )),
+        );
+        let handle = self.pw.insert_collider(sphere, Some(body));
+        let joint = GenericJointBuilder::new(JointAxesMask::LOCKED_PRISMATIC_AXES)
+            .local_frame1(anchor)
+            .local_frame2(Pose::IDENTITY)
+            .contacts_enabled(false);
+        let joint = self
+            .pw
+            .insert_multibody_joint(parent, body, joint)
+            .ok_or_else(|| refuse("rapier refused the sphere's joint"))?;
+        if let Some((mb, link)) = self.pw.multibody_joints.get_mut(joint) {
+            if let Some(id) = mb.link(link).map(|l| l.assembly_id()) {
+                mb.damping_mut()[id] = dome.damping as f32;
+            }
+        }
+        self.domes.push(DomeSpring {
+            parent,
+            body,
+            collider: handle,
+            joint,
+            anchor,
+            stiffness: dome.stiffness,
+        });
+        Ok(handle)
+    }
+
+    /// Readies each dome for the next step: its joint's axis turned onto the normal of its sphere's contact
+    /// with the object (kept while out of contact), and its spring force set, `-k x` on the sphere's body (its
+    /// forces reset first) and `+k x` on its parent at the sphere's rest point, `x` the sphere's offset from
+    /// that point. The parent's forces are its driver's to reset every step (`ArticulatedRig::apply_torques`
+    /// does).
+    fn ready_domes(&mut self) {
+        for i in 0..self.domes.len() {
+            let normal = self.contact(self.domes[i].collider).normal;
+            let d = &self.domes[i];
+            let parent = *self.pw.bodies[d.parent].position();
+            if let Some(n) = normal {
+                // the axis in the joint's rest frame (the anchor's)
+                let n_rest = (parent.rotation * d.anchor.rotation).inverse() * vec_to_rapier(&n);
+                let turn = Rotation::from_rotation_arc(Vector::X, n_rest.normalize());
+                if let Some((mb, link)) = self.pw.multibody_joints.get_mut(d.joint) {
+                    if let Some(l) = mb.link_mut(link) {
+                        l.joint.data.local_frame1 =
+                            Pose::from_parts(d.anchor.translation, d.anchor.rotation * turn);
+                        l.joint.data.local_frame2 = Pose::from_parts(Vector::ZERO, turn);
+                    }
+                }
+            }
+            let rest = (parent * d.anchor).translation;
+            let x = self.pw.bodies[d.body].translation() - rest;
+            let f = -x * d.stiffness as f32;
+            let b = &mut self.pw.bodies[d.body];
+            b.reset_forces(false);
+            b.add_force(f, false);
+            self.pw.bodies[d.parent].add_force_at_point(-f, rest, false);
+        }
     }
 
     /// The colliders a fingertip touches with: itself, and its patch ring's copies.
@@ -333,8 +486,9 @@ impl World {
         std::iter::once(collider).chain(copies.iter().copied())
     }
 
-    /// Advances one time step.
+    /// Advances one time step (the domes' springs set first).
     pub fn step(&mut self) {
+        self.ready_domes();
         match &self.hooks {
             Some(hooks) => self.pw.step_with_events(hooks, &()),
             None => self.pw.step(),

@@ -7,6 +7,7 @@ mod benchmark;
 mod cli;
 mod common;
 mod dmp;
+mod dome;
 mod eval;
 mod explore;
 mod explore_sim;

@@ -5,8 +5,13 @@ use hx::hand::{Command, Hand, HandSensors};
 use hx::sim::contact::patch_twist_capacity;
 use hx::sim::conv::{point_from_rapier, vec_to_rapier};
 use hx::sim::object::ObjectSpec;
+use hx::sim::world::hand_groups;
 use hx::sim::{Fidelity, PatchContact, PhysicsSettings, SimConfig, SimHand, TipContact, World};
 use nalgebra::{Point3, Vector3};
+use rapier3d::prelude::{
+    CoefficientCombineRule, ColliderBuilder, ColliderHandle, MassProperties, RigidBodyBuilder,
+    RigidBodyHandle,
+};
 
 fn slab(mu: f64) -> ObjectSpec {
     let text = serde_json::json!({
@@ -26,11 +31,48 @@ fn press(mu: f64, alpha: f64, seconds: f64) -> (f64, Vector3<f64>) {
     press_with(PhysicsSettings::default(), mu, alpha, seconds)
 }
 
+/// A fingertip of radius `r` and mass `mass` at `centre` (world) for the settings' contact: the world's free,
+/// rotation-locked tip sphere, or, for the dome (which hangs from a finger link), a sphere on a body that can
+/// turn but hardly does (1000 kg m^2 about every axis: a stand-in for a finger's last link) with the dome mounted
+/// on it. Returns the body to push and the fingertip's collider.
+pub(super) fn test_tip(
+    w: &mut World,
+    centre: &Point3<f64>,
+    r: f64,
+    mass: f64,
+) -> (RigidBodyHandle, ColliderHandle) {
+    if w.settings.tip_contact.compliance().is_none() {
+        return w.add_tip(centre, r, mass).unwrap();
+    }
+    let body = w.pw.insert_body(
+        RigidBodyBuilder::dynamic()
+            .translation(vec_to_rapier(&centre.coords))
+            .gravity_scale(0.0)
+            .can_sleep(false)
+            .additional_mass_properties(MassProperties::new(
+                rapier3d::math::Vector::ZERO,
+                0.0,
+                rapier3d::math::Vector::splat(1000.0),
+            )),
+    );
+    let collider = w.pw.insert_collider(
+        ColliderBuilder::ball(r as f32)
+            .mass(mass as f32)
+            .friction(10.0)
+            .friction_combine_rule(CoefficientCombineRule::Min)
+            .collision_groups(hand_groups()),
+        Some(body),
+    );
+    (body, w.make_fingertip(collider, None).unwrap())
+}
+
+/// [`press`] with `settings`. The displacement is the tip sphere's (its collider's): with the dome, the sphere
+/// sits on its spring, away from the tip body the force pushes.
 fn press_with(settings: PhysicsSettings, mu: f64, alpha: f64, seconds: f64) -> (f64, Vector3<f64>) {
     let r = 0.012;
     let mut w = World::new(&slab(mu), settings).unwrap();
     let top = 0.04;
-    let (tip, col) = w.add_tip(&Point3::new(0.0, 0.0, top + r - 1e-5), r, 0.03);
+    let (tip, col) = test_tip(&mut w, &Point3::new(0.0, 0.0, top + r - 1e-5), r, 0.03);
     let f = Vector3::new(alpha.sin(), 0.0, -alpha.cos()) * 5.0;
     // settle with a pure normal press, then tilt the force
     let mut start = None;
@@ -49,7 +91,7 @@ fn press_with(settings: PhysicsSettings, mu: f64, alpha: f64, seconds: f64) -> (
         w.step();
         if i == 199 {
             start = Some(
-                point_from_rapier(w.pw.bodies[tip].translation())
+                point_from_rapier(w.pw.colliders[col].translation())
                     - w.object_pose().translation.vector,
             );
         }
@@ -59,7 +101,7 @@ fn press_with(settings: PhysicsSettings, mu: f64, alpha: f64, seconds: f64) -> (
         }
     }
     let end =
-        point_from_rapier(w.pw.bodies[tip].translation()) - w.object_pose().translation.vector;
+        point_from_rapier(w.pw.colliders[col].translation()) - w.object_pose().translation.vector;
     let d = end - start.unwrap();
     ((d.x * d.x + d.y * d.y).sqrt(), sum / n.max(1) as f64)
 }
@@ -138,7 +180,7 @@ fn patch_tip_starts_to_slide_at_the_friction_cone() {
 /// A 4 cm cube (0.1 kg, mu 0.5) without gravity, pinched between two tips pressing 2 N each along x, with a
 /// torque `torque` about x (the contacts' normal) on the cube from 0.3 s. Returns the cube's rotation about x
 /// (rad) over time, one value per 10 ms after 0.3 s, for 0.6 s.
-fn pinch_twist(tip_contact: TipContact, torque: f64) -> Vec<f64> {
+pub(super) fn pinch_twist(tip_contact: TipContact, torque: f64) -> Vec<f64> {
     let settings = PhysicsSettings {
         tip_contact,
         ..PhysicsSettings::default()
@@ -160,7 +202,7 @@ fn pinch_twist(tip_contact: TipContact, torque: f64) -> Vec<f64> {
     let mut tips = Vec::new();
     for side in [1.0, -1.0] {
         let p = Point3::from(c + Vector3::x() * side * (0.02 + r - 1e-5));
-        let (tip, _) = w.add_tip(&p, r, 0.03);
+        let (tip, _) = test_tip(&mut w, &p, r, 0.03);
         tips.push((tip, side));
     }
     let mut angles = Vec::new();
@@ -248,7 +290,9 @@ fn thrown_tip_penetration(settings: PhysicsSettings, speed: f64) -> f64 {
     let r = 0.012;
     let mut w = World::new(&slab(0.5), settings).unwrap();
     let top = 0.04;
-    let (tip, _) = w.add_tip(&Point3::new(0.0, 0.0, top + r + 0.01), r, 0.03);
+    let (tip, _) = w
+        .add_tip(&Point3::new(0.0, 0.0, top + r + 0.01), r, 0.03)
+        .unwrap();
     w.pw.bodies[tip].set_linvel(vec_to_rapier(&Vector3::new(0.0, 0.0, -speed)), true);
     let mut deepest: f64 = 0.0;
     for _ in 0..100 {
@@ -317,7 +361,12 @@ fn run_hold_with(fidelity: Fidelity, seed: u64, seconds: f64) -> Vec<f64> {
     run_hold_contact(fidelity, TipContact::Point, seed, seconds)
 }
 
-fn run_hold_contact(fidelity: Fidelity, tip: TipContact, seed: u64, seconds: f64) -> Vec<f64> {
+pub(super) fn run_hold_contact(
+    fidelity: Fidelity,
+    tip: TipContact,
+    seed: u64,
+    seconds: f64,
+) -> Vec<f64> {
     let obj = ObjectSpec::load("obj2").unwrap();
     let mut cfg = SimConfig::for_fidelity(fidelity);
     cfg.physics.tip_contact = tip;
@@ -427,7 +476,16 @@ fn base_drift(h: &SimHand) -> f64 {
 /// slip > 1.3 mm relative to the object. Articulated: the finger bases stay within 50 um of the palm in the
 /// pre-grasp (the preshape swings the fingers) and within 20 um in the hold and the lift (its start and stop).
 fn hold_and_lift(object: &str, fidelity: Fidelity) {
-    let mut h = SimHand::new(ObjectSpec::load(object).unwrap(), fidelity, 2).unwrap();
+    hold_and_lift_with(object, fidelity, TipContact::Point);
+}
+
+/// [`hold_and_lift`] with the fingertip contact `tip`.
+pub(super) fn hold_and_lift_with(object: &str, fidelity: Fidelity, tip: TipContact) {
+    let mut cfg = SimConfig::for_fidelity(fidelity);
+    cfg.physics.tip_contact = tip;
+    let model = HandModel::allegro().unwrap();
+    let mut h =
+        SimHand::with_model(model, ObjectSpec::load(object).unwrap(), fidelity, 2, cfg).unwrap();
     let mut drift: f64 = 0.0;
     h.pregrasp_with(|h| {
         drift = drift.max(base_drift(h));
@@ -501,7 +559,7 @@ fn articulated_jt_press(fixed: bool) {
     articulated_jt_press_with(fixed, TipContact::Point);
 }
 
-fn articulated_jt_press_with(fixed: bool, tip: TipContact) {
+pub(super) fn articulated_jt_press_with(fixed: bool, tip: TipContact) {
     let mut cfg = SimConfig::for_fidelity(Fidelity::Articulated);
     cfg.physics.tip_contact = tip;
     let mut h = SimHand::with_model(
@@ -541,8 +599,11 @@ fn articulated_jt_press_with(fixed: bool, tip: TipContact) {
         f.norm(),
         (f - (-n * 5.0)).norm() * 1e3
     );
+    // the object stays, but for the dome's give: the domes take up the forces' change from the pre-grasp's
+    // hold (at most the 5 N press over the dome's spring)
+    let give = tip.compliance().map_or(0.0, |d| 5.0 / d.stiffness);
     let moved = (h.true_object_pose_world().translation.vector - start.translation.vector).norm();
-    assert!(moved < 1e-4, "object moved {moved} m");
+    assert!(moved < 1e-4 + give, "object moved {moved} m");
     assert!(
         (f - (-n * 5.0)).norm() < 0.1,
         "read back {f:?}, commanded {:?}",

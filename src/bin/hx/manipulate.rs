@@ -41,8 +41,9 @@ pub struct Args {
     /// Simulator fidelity.
     #[arg(long, value_enum, default_value_t = Fidelity::Articulated)]
     fidelity: Fidelity,
-    /// Fingertip contact: `point` (the rigid sphere's point contact) or `patch` (the OMD dome's contact patch,
-    /// whose friction also resists a twist about the contact normal; docs/sim.md).
+    /// Fingertip contact: `point` (the rigid sphere's point contact), `patch` (the OMD dome's contact patch,
+    /// whose friction also resists a twist about the contact normal) or `dome` (the patch on the dome's
+    /// compliance; articulated hand only); docs/sim.md.
     #[arg(long, value_enum, default_value_t = TipContactModel::Point)]
     tip_contact: TipContactModel,
     /// Lower bound of the GFO normal forces (N); the default is about the baseline's initial squeeze (3
