@@ -33,9 +33,21 @@ fn logs() -> &'static Vec<PathBuf> {
                 .arg(&sim)
                 .output()
                 .unwrap());
+            // a 2 s task (task1's 16 s log has the same channels and schemas, only more messages)
+            let task = d.join("short.json");
+            std::fs::write(
+                &task,
+                r#"{"version": 1, "name": "short", "duration": 2.0, "keyframes": [
+                    {"t": 0.0, "position": [0, 0, 0], "rpy": [0, 0, 0]},
+                    {"t": 2.0, "position": [0, -0.005, 0.005], "rpy": [0.01, 0, 0]}]}"#,
+            )
+            .unwrap();
             let rec = d.join("record.mcap");
             ok(hx()
-                .args(["record", "--task", "task1", "--object", "obj1", "-o"])
+                .arg("record")
+                .arg("--task")
+                .arg(&task)
+                .args(["--object", "obj1", "-o"])
                 .arg(&rec)
                 .output()
                 .unwrap());
