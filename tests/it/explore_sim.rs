@@ -232,7 +232,10 @@ fn diagnose_false_slips() {
 }
 
 /// `hx explore --params data/explore-hx.json` is the default exploration byte for byte (contact model and
-/// printed lines), and `--params data/explore-paper.json` is `--preset paper`'s (obj1, seed 1).
+/// printed lines), and `--params data/explore-paper.json` is `--preset paper`'s (obj1, seed 1). On the
+/// fingertips hand: what is compared is how the parameters are read, which the hand does not change, and its
+/// explorations run the same stages (stage 1, probes, stage 2) at a quarter of the articulated hand's cost;
+/// the paper's procedure still gives another model there.
 #[test]
 fn params_file_of_a_preset_explores_as_the_preset() {
     let dir = tempfile::tempdir().unwrap();
@@ -240,7 +243,8 @@ fn params_file_of_a_preset_explores_as_the_preset() {
     let explore = |name: &str, extra: &[&str]| {
         let out = dir.path().join(format!("{name}.json"));
         let mut c = assert_cmd::Command::cargo_bin("hx").unwrap();
-        c.args(["explore", "--object", "obj1", "--seed", "1", "-o"])
+        c.args(["explore", "--object", "obj1", "--seed", "1"])
+            .args(["--fidelity", "fingertips", "-o"])
             .arg(&out)
             .args(extra);
         let o = c.output().unwrap();
