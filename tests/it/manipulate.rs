@@ -205,14 +205,17 @@ fn bad_inputs_exit_2_with_the_file_named() {
 }
 
 /// The method's run (GFO every tick) is deterministic too: the log carries no wall-clock solve times unless
-/// `--log-solve-time` asks for them.
+/// `--log-solve-time` asks for them. The runs are on the default (articulated) hand; the contact model they
+/// read is explored on the fingertips hand (an input file here, a fifth of the articulated exploration's cost;
+/// obj2's mu within 0.005 of the truth).
 #[test]
 fn exploration_run_is_deterministic_and_solve_times_are_opt_in() {
     let dir = tempfile::tempdir().unwrap();
     let dmp = learn(dir.path());
     let contact = dir.path().join("contact.json");
     let out = hx()
-        .args(["explore", "--object", "obj2", "--seed", "1", "-o"])
+        .args(["explore", "--object", "obj2", "--seed", "1"])
+        .args(["--fidelity", "fingertips", "-o"])
         .arg(&contact)
         .output()
         .unwrap();
