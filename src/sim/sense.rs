@@ -1,6 +1,7 @@
 //! What the simulated hand senses every step (encoders, fingertip force sensors with their noise, touch,
 //! the marker tracker) and the ground truth it knows besides (for logs and reports only).
 
+use super::conv::point_from_rapier;
 use super::hand::SimHand;
 use crate::hand::Observation;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
@@ -37,7 +38,7 @@ impl SimHand {
         self.true_forces.iter().map(|f| r.inverse() * f).collect()
     }
 
-    /// Ground truth: fingertip sphere centres (palm frame).
+    /// Ground truth: fingertip sphere centres (palm frame), kinematic: with the dome, the spheres' rest positions.
     pub fn true_tip_centres(&self) -> Vec<Point3<f64>> {
         let inv = self.palm_pose().inverse();
         self.tip_centres_world().iter().map(|p| inv * p).collect()
@@ -49,7 +50,15 @@ impl SimHand {
         let inv = palm.inverse();
         let nf = self.model.fingers.len();
         let r = self.model.tip_radius;
-        let centres_world = self.tip_centres_world();
+        let mut centres_world = self.tip_centres_world();
+        if self.cfg.physics.tip_contact.compliance().is_some() {
+            // the dome's give: the sphere sits its spring's deflection from the kinematic tip, and the OMD
+            // measures that deflection (its force reading is the deflection times the dome's stiffness), so
+            // the contact point is the sphere's
+            for (k, c) in centres_world.iter_mut().enumerate() {
+                *c = point_from_rapier(self.world.pw.colliders[self.tip_collider(k)].translation());
+            }
+        }
         let mut tips = Vec::with_capacity(nf);
         let mut forces = Vec::with_capacity(nf);
         let mut touch = Vec::with_capacity(nf);

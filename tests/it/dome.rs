@@ -5,7 +5,7 @@
 use super::sim::{
     articulated_jt_press_with, hold_and_lift_with, pinch_twist, run_hold_contact, test_tip,
 };
-use hx::hand::HandModel;
+use hx::hand::{Hand, HandModel, HandSensors};
 use hx::sim::contact::{
     hertz_indentation, patch_twist_capacity, DOME_POISSON_RATIO, DOME_YOUNGS_MODULUS,
 };
@@ -248,4 +248,51 @@ fn the_fingertips_hand_refuses_the_dome() {
         stderr.contains("dome") && stderr.lines().count() == 1,
         "{stderr}"
     );
+}
+
+/// The OMD measures its dome's deflection (its force reading is the deflection times the stiffness), so the
+/// dome's reported contact point is the sphere's, not the kinematic tip's: over 0.1 s of the pre-grasp's hold
+/// on obj1 the mean reported point of each finger sits its force over the spring from the kinematic point,
+/// along the normal, within 0.05 mm.
+#[test]
+fn the_dome_s_contact_point_is_the_sphere_s() {
+    let mut cfg = SimConfig::for_fidelity(Fidelity::Articulated);
+    cfg.physics.tip_contact = dome();
+    let k = dome().compliance().unwrap().stiffness;
+    let model = HandModel::allegro().unwrap();
+    let r = model.tip_radius;
+    let obj = ObjectSpec::load("obj1").unwrap();
+    let mut h = SimHand::with_model(model, obj, Fidelity::Articulated, 1, cfg).unwrap();
+    h.pregrasp().unwrap();
+    let mut offsets = vec![Vector3::zeros(); 4];
+    let mut expected = vec![Vector3::zeros(); 4];
+    for _ in 0..100 {
+        h.advance().unwrap();
+        let o = h.observe();
+        let normals = h.true_normals();
+        let rest = h.true_tip_centres();
+        for f in 0..4 {
+            let n = normals[f].expect("in touch");
+            offsets[f] += (o.tips[f] - (rest[f] - n * r)) / 100.0;
+            expected[f] += n * ((-o.forces[f].dot(&n)).max(0.0) / k) / 100.0;
+        }
+    }
+    for f in 0..4 {
+        eprintln!(
+            "finger {f}: reported point {:.4} mm from the kinematic one, force over the spring {:.4} mm",
+            offsets[f].norm() * 1e3,
+            expected[f].norm() * 1e3
+        );
+        assert!(
+            expected[f].norm() > 1e-4,
+            "finger {f}: pressed only {:?}",
+            expected[f]
+        );
+        assert!(
+            (offsets[f] - expected[f]).norm() < 5e-5,
+            "finger {f}: reported {:?} from the kinematic point, the spring says {:?}",
+            offsets[f],
+            expected[f]
+        );
+    }
 }
