@@ -219,13 +219,7 @@ fn manipulate_json_reports_the_run_in_si_units() {
 fn record_json_reports_the_demonstration() {
     let f = fixture();
     let task = f.dir.join("short.json");
-    std::fs::write(
-        &task,
-        r#"{"version": 1, "name": "short", "duration": 2.0, "keyframes": [
-            {"t": 0.0, "position": [0, 0, 0], "rpy": [0, 0, 0]},
-            {"t": 2.0, "position": [0, -0.005, 0.005], "rpy": [0.01, 0, 0]}]}"#,
-    )
-    .unwrap();
+    std::fs::write(&task, super::common::SHORT_TASK).unwrap();
     let out = f.dir.join("short.mcap");
     let (v, _) = json_of(
         &["record", "--task", s(&task), "--json", "-q", "-o", s(&out)],

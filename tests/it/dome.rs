@@ -3,9 +3,10 @@
 //! way by the dome's Hertz spring.
 
 use super::sim::{
-    articulated_jt_press_with, hold_and_lift_with, pinch_twist, run_hold_contact, test_tip,
+    articulated_jt_press_with, assert_sharp_cone, hold_and_lift_with, pinch_twist,
+    run_hold_contact, slab, test_tip,
 };
-use hx::hand::{Hand, HandModel, HandSensors};
+use hx::hand::{HandModel, HandSensors};
 use hx::sim::contact::{
     hertz_indentation, patch_twist_capacity, DOME_POISSON_RATIO, DOME_YOUNGS_MODULUS,
 };
@@ -30,20 +31,12 @@ fn patch() -> TipContact {
 /// A tip pressed on a fixed-mass slab with `force` (N) straight down for 0.4 s: the sphere's offset from the
 /// tip body along the press (m) and the force it reads on the slab (N), both averaged over the last 0.1 s.
 fn dome_press(force: f64) -> (f64, f64) {
-    let text = serde_json::json!({
-        "version": 1, "name": "slab", "mass": 0.5, "mu": 0.5,
-        "parts": [{"type": "box", "half_extents": [0.1, 0.1, 0.02]}],
-        "placement": {"x": 0.0, "y": 0.0},
-        "grasp_points": {"index": [0.0, 0.0, 0.02], "middle": [0.05, 0.0, 0.02],
-                         "ring": [-0.05, 0.0, 0.02], "thumb": [0.0, 0.05, 0.02]}
-    })
-    .to_string();
-    let slab = ObjectSpec::from_json_str("slab", &text).unwrap();
+    let object = slab(0.5);
     let settings = PhysicsSettings {
         tip_contact: dome(),
         ..PhysicsSettings::default()
     };
-    let mut w = World::new(&slab, settings).unwrap();
+    let mut w = World::new(&object, settings).unwrap();
     let (tip, col) = test_tip(&mut w, &Point3::new(0.0, 0.0, 0.04 + R - 1e-5), R, 0.03);
     let (mut offset, mut read, mut n) = (0.0, 0.0, 0);
     for i in 0..400 {
@@ -94,16 +87,8 @@ fn dome_gives_way_by_its_spring_and_passes_the_press_on() {
 /// (The tilt is ramped: a step tilt makes the spring's force on the sphere overshoot the pushed force, as a
 /// spring on a mass does, and the overshoot is outside the cone for a tilt just inside it.)
 fn dome_cone_press(settings: PhysicsSettings, mu: f64, alpha: f64) -> (f64, Vector3<f64>) {
-    let text = serde_json::json!({
-        "version": 1, "name": "slab", "mass": 0.5, "mu": mu,
-        "parts": [{"type": "box", "half_extents": [0.1, 0.1, 0.02]}],
-        "placement": {"x": 0.0, "y": 0.0},
-        "grasp_points": {"index": [0.0, 0.0, 0.02], "middle": [0.05, 0.0, 0.02],
-                         "ring": [-0.05, 0.0, 0.02], "thumb": [0.0, 0.05, 0.02]}
-    })
-    .to_string();
-    let slab = ObjectSpec::from_json_str("slab", &text).unwrap();
-    let mut w = World::new(&slab, settings).unwrap();
+    let object = slab(mu);
+    let mut w = World::new(&object, settings).unwrap();
     let (tip, col) = test_tip(&mut w, &Point3::new(0.0, 0.0, 0.04 + R - 1e-5), R, 0.03);
     let sphere = |w: &World| {
         point_from_rapier(w.pw.colliders[col].translation()) - w.object_pose().translation.vector
@@ -133,32 +118,7 @@ fn dome_cone_press(settings: PhysicsSettings, mu: f64, alpha: f64) -> (f64, Vect
 /// articulated hand's: 0.5 deg inside arctan(mu) the sphere holds, 0.5 deg outside it slides.
 #[test]
 fn dome_tip_starts_to_slide_at_the_friction_cone() {
-    for base in [PhysicsSettings::default(), PhysicsSettings::articulated()] {
-        let s = PhysicsSettings {
-            tip_contact: dome(),
-            ..base
-        };
-        for mu in [0.3f64, 0.5, 0.8] {
-            let cone = mu.atan();
-            let (inside, f) = dome_cone_press(s, mu, cone - 0.5f64.to_radians());
-            let (outside, _) = dome_cone_press(s, mu, cone + 0.5f64.to_radians());
-            eprintln!(
-                "dome, {} substeps x {} PGS, mu {mu}: 0.5 deg inside the cone slid {inside:.2e} m in 0.5 s, outside {outside:.2e} m",
-                s.solver_iterations, s.pgs_iterations
-            );
-            assert!(inside < 1e-4, "mu {mu}: slid {inside} m inside the cone");
-            assert!(
-                outside > 2e-3,
-                "mu {mu}: slid only {outside} m outside the cone"
-            );
-            let a = cone - 0.5f64.to_radians();
-            let want = Vector3::new(a.sin(), 0.0, -a.cos()) * 5.0;
-            assert!(
-                (f - want).norm() < 0.1,
-                "mu {mu}: read back {f:?}, pressed {want:?}"
-            );
-        }
-    }
+    assert_sharp_cone(dome(), dome_cone_press);
 }
 
 /// The dome's patch holds a twist below its torsional friction and lets go above it, as the rigid patch does.
@@ -264,8 +224,8 @@ fn the_dome_s_contact_point_is_the_sphere_s() {
     let obj = ObjectSpec::load("obj1").unwrap();
     let mut h = SimHand::with_model(model, obj, Fidelity::Articulated, 1, cfg).unwrap();
     h.pregrasp().unwrap();
-    let mut offsets = vec![Vector3::zeros(); 4];
-    let mut expected = vec![Vector3::zeros(); 4];
+    let mut offsets = [Vector3::zeros(); 4];
+    let mut expected = [Vector3::zeros(); 4];
     for _ in 0..100 {
         h.advance().unwrap();
         let o = h.observe();

@@ -35,13 +35,7 @@ fn logs() -> &'static Vec<PathBuf> {
                 .unwrap());
             // a 2 s task (task1's 16 s log has the same channels and schemas, only more messages)
             let task = d.join("short.json");
-            std::fs::write(
-                &task,
-                r#"{"version": 1, "name": "short", "duration": 2.0, "keyframes": [
-                    {"t": 0.0, "position": [0, 0, 0], "rpy": [0, 0, 0]},
-                    {"t": 2.0, "position": [0, -0.005, 0.005], "rpy": [0.01, 0, 0]}]}"#,
-            )
-            .unwrap();
+            std::fs::write(&task, super::common::SHORT_TASK).unwrap();
             let rec = d.join("record.mcap");
             ok(hx()
                 .arg("record")

@@ -13,7 +13,8 @@ use rapier3d::prelude::{
     RigidBodyHandle,
 };
 
-fn slab(mu: f64) -> ObjectSpec {
+/// A 20 x 20 x 4 cm, 0.5 kg slab with friction `mu`, its top face at z = 0.04 m.
+pub(super) fn slab(mu: f64) -> ObjectSpec {
     let text = serde_json::json!({
         "version": 1, "name": "slab", "mass": 0.5, "mu": mu,
         "parts": [{"type": "box", "half_extents": [0.1, 0.1, 0.02]}],
@@ -141,40 +142,47 @@ fn patch() -> TipContact {
     TipContact::Patch(PatchContact::omd_dome(0.012))
 }
 
-/// The patch keeps the cone as sharp as the point contact, with the fingertips fidelity's settings and the
-/// articulated hand's (a ring of contacts with one normal slides as one contact does).
-#[test]
-fn patch_tip_starts_to_slide_at_the_friction_cone() {
+/// Asserts that contact `tip` keeps the friction cone sharp, with the fingertips fidelity's settings and the
+/// articulated hand's, at mu 0.3, 0.5 and 0.8: pressed with 5 N 0.5 deg inside arctan(mu) the tip slides
+/// < 0.1 mm in 0.5 s, 0.5 deg outside > 2 mm, and its forces add up to the pressing force within 0.1 N.
+/// `press(settings, mu, alpha)` presses and returns the slide (m) and the mean force read on the object.
+pub(super) fn assert_sharp_cone(
+    tip: TipContact,
+    press: impl Fn(PhysicsSettings, f64, f64) -> (f64, Vector3<f64>),
+) {
     for base in [PhysicsSettings::default(), PhysicsSettings::articulated()] {
         let s = PhysicsSettings {
-            tip_contact: patch(),
+            tip_contact: tip,
             ..base
         };
         for mu in [0.3f64, 0.5, 0.8] {
             let cone = mu.atan();
-            let (inside, f) = press_with(s, mu, cone - 0.5f64.to_radians(), 0.5);
-            let (outside, _) = press_with(s, mu, cone + 0.5f64.to_radians(), 0.5);
+            let (inside, f) = press(s, mu, cone - 0.5f64.to_radians());
+            let (outside, _) = press(s, mu, cone + 0.5f64.to_radians());
             eprintln!(
-                "patch, {} substeps x {} PGS, mu {mu}: 0.5 deg inside the cone slid {:.2e} m in 0.5 s, outside {:.2e} m",
-                s.solver_iterations, s.pgs_iterations, inside, outside
+                "{}, {} substeps x {} PGS, mu {mu}: 0.5 deg inside the cone slid {:.2e} m in 0.5 s, outside {:.2e} m",
+                tip.describe(), s.solver_iterations, s.pgs_iterations, inside, outside
             );
             assert!(inside < 1e-4, "mu {mu}: slid {inside} m inside the cone");
             assert!(
                 outside > 2e-3,
                 "mu {mu}: slid only {outside} m outside the cone"
             );
-            // the ring's forces add up to the pressing force (5 N at the cone - 0.5 deg)
-            let want = Vector3::new(
-                (cone - 0.5f64.to_radians()).sin(),
-                0.0,
-                -(cone - 0.5f64.to_radians()).cos(),
-            ) * 5.0;
+            let a = cone - 0.5f64.to_radians();
+            let want = Vector3::new(a.sin(), 0.0, -a.cos()) * 5.0;
             assert!(
                 (f - want).norm() < 0.1,
                 "mu {mu}: read back {f:?}, pressed {want:?}"
             );
         }
     }
+}
+
+/// The patch keeps the cone as sharp as the point contact (a ring of contacts with one normal slides as one
+/// contact does; the ring's forces add up to the pressing force).
+#[test]
+fn patch_tip_starts_to_slide_at_the_friction_cone() {
+    assert_sharp_cone(patch(), |s, mu, alpha| press_with(s, mu, alpha, 0.5));
 }
 
 /// A 4 cm cube (0.1 kg, mu 0.5) without gravity, pinched between two tips pressing 2 N each along x, with a
