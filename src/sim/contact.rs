@@ -13,11 +13,11 @@
 //! solver contacts added to a sphere's one-point manifold would all share one lever arm.
 //!
 //! The dome ([`TipContact::Dome`]) is the patch on a compliant mount: the tip sphere and its ring copies sit
-//! on a small body of their own ([`DomeCompliance::mass`]), held at the sphere's place on the finger by a
-//! spring-damper in translation (rotation locked to the finger; a rapier impulse joint with force-based motors
-//! on its three linear axes). The spring is the dome's Hertz contact ([`DomeCompliance::omd_dome`]): under a
-//! steady load it passes the contact force to the finger unchanged, and the sphere gives way by
-//! `force / stiffness`.
+//! on a body of their own ([`DomeCompliance::mass`]), a prismatic multibody link of the finger whose axis
+//! follows the contact normal, pulled back to the sphere's place by an explicit spring and the link's
+//! implicit damping (`World::make_fingertip`). The spring is the dome's Hertz contact
+//! ([`DomeCompliance::omd_dome`]): under a steady load it passes the contact force to the finger unchanged,
+//! and the sphere gives way along the normal by `force / stiffness`.
 
 use rapier3d::prelude::*;
 
@@ -137,7 +137,7 @@ pub const DOME_MASS: f64 = 0.0168;
 /// The OMD dome's compliance: a linear spring-damper holding the tip sphere at its place on the finger.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DomeCompliance {
-    /// Stiffness of the spring, the same along every axis (N/m).
+    /// Stiffness of the spring along the contact normal (N/m).
     pub stiffness: f64,
     /// Damping of the spring (N s/m).
     pub damping: f64,

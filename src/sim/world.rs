@@ -400,8 +400,8 @@ impl World {
         sphere.set_mass(0.0);
         sphere.set_position_wrt_parent(Pose::IDENTITY);
         let m = dome.mass as f32;
-        // a solid sphere's inertia (the sphere turns with its finger)
-        let radius = sphere.shape().as_ball().map_or(0.01, |b| b.radius);
+        // a solid sphere's inertia, of the shape's bounding sphere (the sphere turns with its finger)
+        let radius = sphere.shape().compute_local_bounding_sphere().radius;
         let inertia = 0.4 * m * radius * radius;
         let gravity_scale = self.pw.bodies[parent].gravity_scale();
         let body = self.pw.insert_body(
