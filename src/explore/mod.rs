@@ -32,13 +32,13 @@ pub use math::DEFAULT_SLIP_THRESHOLD;
 pub use model::*;
 pub use params::{
     parse_distance, Balance, ExploreParams, FrictionRule, NormalRule, Preset, ProbeFingers,
-    ProbeOrder, Probes, Regrasp, RegraspTarget, Safety, SearchMode, SlipJudging, SlipReference,
-    Stage1, Stage1Mode, Stage2, TorqueWeight,
+    ProbeFrame, ProbeOrder, Probes, Regrasp, RegraspTarget, Safety, SearchMode, SlipJudging,
+    SlipReference, Stage1, Stage1Mode, Stage2, TorqueWeight,
 };
 pub use params_file::{
     params_file_json, parse_params, read_params, PARAMS_GROUPS, PARAMS_KIND, PARAMS_VERSION,
 };
-pub use probe::probe_direction;
+pub use probe::{probe_direction, probe_direction_toward};
 pub use procedure::{explore, explore_into, Exploration, Progress};
 pub use trace::{
     anchor_slip, anchors_moved, coulomb_consistent, is_reference, reading_slips, refined_slip,

@@ -191,6 +191,26 @@ pub struct Probes {
     /// Probe azimuths tried (one trial each, in the order 0, 180, 90, 270, 45, 225, 135, 315 deg about the
     /// centre-bound direction) until the finger slips; 1..=8, hx 4.
     pub azimuths: usize,
+    /// Where azimuth 0 points.
+    pub frame: ProbeFrame,
+}
+
+/// Where a probe's azimuth 0 points, about the finger's centre-bound direction `f_c`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ProbeFrame {
+    /// Toward `f_c x a`, `a` the palm axis least aligned with `f_c` ([`super::probe_direction`]; hx); the
+    /// order 0, 180, 90, 270 deg then depends on how the hand is held.
+    PalmAxes,
+    /// Every probed finger's azimuth 0 toward gravity: the first probe tilts the force down, toward the
+    /// table, the second up, then the two horizontal sides ([`super::probe_direction_toward`]).
+    Gravity,
+    /// The thumb's probes toward gravity, the other fingers' on the palm axes. Why: a probe's
+    /// tangential push must be held by the other contacts. Against a probed finger those are the thumb and
+    /// two fingers; against the thumb they are the three fingers opposite it, pressing along their normals,
+    /// whose friction is no larger than the thumb's, so a thumb tilted up or sideways pushes the object
+    /// before it slips. The table takes a push downward. Measured: docs/explore.md, Probes toward the table.
+    ThumbGravity,
 }
 
 /// Which fingers the probes push.
@@ -410,6 +430,7 @@ impl Default for ExploreParams {
                 tilt_max: 60f64.to_radians(),
                 tilt_factor: 1.0,
                 azimuths: 4,
+                frame: ProbeFrame::PalmAxes,
             },
             stage2: Stage2 {
                 mode: SearchMode::Parallel,

@@ -2,7 +2,7 @@
 //! their centre-bound direction until they slip, which gives their normals by eq. 2.
 
 use super::math;
-use super::params::{ProbeOrder, RegraspTarget, PROBE_AZIMUTHS};
+use super::params::{ProbeFrame, ProbeOrder, RegraspTarget, PROBE_AZIMUTHS};
 use super::procedure::{Explorer, Findings};
 use super::trace::stage1_outcome;
 use crate::error::Result;
@@ -20,8 +20,30 @@ pub fn probe_direction(f_c: &Vector3<f64>, tilt: f64, azimuth: f64) -> Vector3<f
         .min_by(|p, q| f.dot(p).abs().total_cmp(&f.dot(q).abs()))
         .copied()
         .unwrap_or_else(Vector3::x);
-    let e1 = f.cross(&a).normalize();
-    let e2 = f.cross(&e1);
+    tilted(&f, &f.cross(&a).normalize(), tilt, azimuth)
+}
+
+/// The probe direction with azimuth 0 toward `toward`'s part perpendicular to `f_c` (gravity:
+/// [`ProbeFrame::Gravity`], [`ProbeFrame::ThumbGravity`]), and the azimuth measured from it toward `f_c x e1`; [`probe_direction`] where
+/// that part is not finite or shorter than a tenth of `toward` (`f_c` within about 6 deg of it).
+pub fn probe_direction_toward(
+    f_c: &Vector3<f64>,
+    toward: &Vector3<f64>,
+    tilt: f64,
+    azimuth: f64,
+) -> Vector3<f64> {
+    let f = f_c.normalize();
+    let perp = toward - f * f.dot(toward);
+    if !perp.norm().is_finite() || perp.norm() <= 0.1 * toward.norm() {
+        return probe_direction(f_c, tilt, azimuth);
+    }
+    tilted(&f, &perp.normalize(), tilt, azimuth)
+}
+
+/// `f` (unit) tilted by `tilt` toward `e1 cos(azimuth) + (f x e1) sin(azimuth)`, `e1` a unit vector
+/// perpendicular to `f`.
+fn tilted(f: &Vector3<f64>, e1: &Vector3<f64>, tilt: f64, azimuth: f64) -> Vector3<f64> {
+    let e2 = f.cross(e1);
     (f * tilt.cos() + (e1 * azimuth.cos() + e2 * azimuth.sin()) * tilt.sin()).normalize()
 }
 
@@ -75,8 +97,16 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
         for &j in &targets {
             let anchors = self.anchors_for(&[j]);
             let refs = self.regrasp_refs(&[j], &anchors);
+            let gravity = match self.p.probes.frame {
+                ProbeFrame::Gravity => self.hand.gravity_palm(),
+                ProbeFrame::ThumbGravity if j == thumb => self.hand.gravity_palm(),
+                ProbeFrame::ThumbGravity | ProbeFrame::PalmAxes => None,
+            };
             for az in PROBE_AZIMUTHS.iter().take(self.p.probes.azimuths) {
-                let d = probe_direction(&fd.f_c[j], tilt, az.to_radians());
+                let d = match &gravity {
+                    Some(g) => probe_direction_toward(&fd.f_c[j], g, tilt, az.to_radians()),
+                    None => probe_direction(&fd.f_c[j], tilt, az.to_radians()),
+                };
                 let mut dirs = fd.normals.clone();
                 dirs[j] = d;
                 let fcj = fd.f_c[j];
@@ -130,5 +160,45 @@ impl<H: Hand + ?Sized> Explorer<'_, H> {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{probe_direction, probe_direction_toward};
+    use crate::explore::math::angle_between;
+    use nalgebra::Vector3;
+
+    #[test]
+    fn gravity_frame_tilts_the_first_probe_down_the_second_up() {
+        // the thumb's centre-bound direction of the default hand, palm z; gravity along the palm's x
+        let f_c = Vector3::new(0.03, -0.02, 1.0).normalize();
+        let g = Vector3::new(9.81, 0.0, 0.0);
+        let tilt = 40f64.to_radians();
+        let down = probe_direction_toward(&f_c, &g, tilt, 0.0);
+        let up = probe_direction_toward(&f_c, &g, tilt, std::f64::consts::PI);
+        let side = probe_direction_toward(&f_c, &g, tilt, std::f64::consts::FRAC_PI_2);
+        for d in [down, up, side] {
+            assert!((angle_between(&d, &f_c) - tilt).abs() < 1e-12);
+        }
+        let gp = (g - f_c * f_c.dot(&g)).normalize();
+        // the tilt of the first probe is along gravity's part perpendicular to f_c, the second against it
+        assert!(angle_between(&(down - f_c * f_c.dot(&down)), &gp) < 1e-9);
+        assert!(angle_between(&(up - f_c * f_c.dot(&up)), &(-gp)) < 1e-9);
+        assert!((side - f_c * f_c.dot(&side)).dot(&gp).abs() < 1e-12);
+        // the palm-axes frame starts elsewhere for this f_c: azimuth 0 is f_c x y, about the palm's -x
+        let palm = probe_direction(&f_c, tilt, 0.0);
+        assert!(angle_between(&palm, &down) > 1.0);
+    }
+
+    #[test]
+    fn gravity_frame_falls_back_to_the_palm_axes_for_a_vertical_force() {
+        let f_c = Vector3::new(0.0, 0.0, -1.0);
+        let g = Vector3::new(0.0, 0.005, -9.81);
+        for az in [0.0, 1.0, 3.0] {
+            let a = probe_direction_toward(&f_c, &g, 0.5, az);
+            let b = probe_direction(&f_c, 0.5, az);
+            assert_eq!(a, b);
+        }
     }
 }

@@ -508,3 +508,42 @@ fn a_finger_lifted_off_by_its_normal_estimate_is_recovered_along_its_centre_boun
     let again = estimate(&out.trace, &o.params.judge(), "trace").unwrap();
     assert_eq!(again, m);
 }
+
+/// `probes.frame` = `thumb_gravity` (opt-in): the thumb's first probe tilts its force toward gravity's part
+/// perpendicular to its centre-bound direction, down toward the table; with the default palm axes it does not
+/// (obj3 seed 2, fingertips hand).
+#[test]
+fn thumb_gravity_tilts_the_thumb_s_first_probe_toward_the_table() {
+    let scene = hx::sim::Scene::new(&hx::sim::SceneOptions::trial(
+        "obj3",
+        hx::sim::Fidelity::Fingertips,
+        2,
+    ))
+    .unwrap();
+    let g = hx::hand::HandSensors::gravity_palm(&scene.hand).unwrap();
+    let first_tilt = |frame: ProbeFrame| {
+        let mut o = sim_opts("obj3", 2, SearchMode::Parallel);
+        o.params.probes.frame = frame;
+        let out = explore_simulated(&o, &mut |_| {}).unwrap();
+        let m = out.model.unwrap();
+        let f_c = nalgebra::Vector3::from(m.fingers[3].initial_force_direction);
+        let first = out
+            .trace
+            .events
+            .iter()
+            .find(|e| {
+                e.kind == EventKind::TrialStart
+                    && e.stage == hx::log::msg::Stage::Probe
+                    && e.data["searched"] == serde_json::json!([3])
+            })
+            .expect("a probe of the thumb");
+        let d: [f64; 3] = serde_json::from_value(first.data["directions"][3].clone()).unwrap();
+        let d = nalgebra::Vector3::from(d);
+        let down = (g - f_c * f_c.dot(&g)).normalize();
+        (d - f_c * f_c.dot(&d)).normalize().dot(&down)
+    };
+    let toward = first_tilt(ProbeFrame::ThumbGravity);
+    assert!(toward > 0.999, "cosine to gravity's part {toward}");
+    let palm = first_tilt(ProbeFrame::PalmAxes);
+    assert!(palm < 0.9, "cosine to gravity's part {palm}");
+}
