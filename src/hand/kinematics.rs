@@ -214,12 +214,18 @@ impl KinematicTree {
                 (j.lower, j.upper)
             })
             .collect();
+        // the iterations' buffers (the products below are the same `gemm` as `&jm * jm.transpose()` and
+        // `jm.transpose() * y`, into these instead of new matrices)
+        let mut masked = vec![false; k];
+        let mut dq = DVector::<f64>::zeros(k);
+        let mut jmt = DMatrix::<f64>::zeros(k, 3);
+        let mut jjt_full = DMatrix::<f64>::zeros(3, 3);
         while iterations < opts.max_iterations && e > opts.tolerance {
             iterations += 1;
             let p = tip(&poses);
             self.point_linear_jacobian_into(&poses, link, &p, &mut jfull);
-            let mut masked = vec![false; k];
-            let mut dq = DVector::<f64>::zeros(k);
+            masked.fill(false);
+            dq.fill(0.0);
             // Active set: a joint at a limit whose step would push it further out is taken out of the
             // Jacobian, and the step is recomputed for the others.
             for _ in 0..=k {
@@ -230,14 +236,15 @@ impl KinematicTree {
                         jm.column_mut(c).copy_from(&jfull.column(a));
                     }
                 }
-                let jjt: Matrix3<f64> =
-                    (&jm * jm.transpose()).fixed_view::<3, 3>(0, 0).into_owned()
-                        + Matrix3::identity() * (lambda * lambda);
+                jm.transpose_to(&mut jmt);
+                jm.mul_to(&jmt, &mut jjt_full);
+                let jjt: Matrix3<f64> = jjt_full.fixed_view::<3, 3>(0, 0).into_owned()
+                    + Matrix3::identity() * (lambda * lambda);
                 let y = match jjt.cholesky() {
                     Some(ch) => ch.solve(&err),
                     None => Vector3::zeros(),
                 };
-                dq = jm.transpose() * y;
+                jmt.mul_to(&y, &mut dq);
                 let mut changed = false;
                 for c in 0..k {
                     if masked[c] {

@@ -186,22 +186,20 @@ impl SimHand {
                 tau += jv.transpose() * f;
             }
         }
+        // the Jacobian at each finger's contact point (the tip centre when not in contact), computed once for
+        // J^T f and the joint-limit avoidance
+        let mut j_contact: Vec<Option<nalgebra::Matrix6xX<f64>>> =
+            vec![None; self.model.fingers.len()];
         for (k, f) in self.forces.iter().enumerate() {
             if f.norm() == 0.0 {
                 continue;
             }
-            // J^T f with the Jacobian at the contact point (the tip centre when not in contact)
-            let point = self.obs.tips[k];
-            self.model.jacobian_at_palm_point_into(
-                &poses,
-                self.model.fingers[k].tip_link,
-                &point,
-                &mut j,
-            );
-            tau += j.fixed_rows::<3>(0).transpose() * f;
+            // J^T f with the Jacobian at the contact point
+            let jk = self.contact_jacobian(&poses, k, &mut j_contact);
+            tau += jk.fixed_rows::<3>(0).transpose() * f;
         }
         if self.cfg.null_space_stiffness > 0.0 {
-            self.add_joint_limit_avoidance(&poses, &mut j, &mut tau);
+            self.add_joint_limit_avoidance(&poses, &mut j_contact, &mut tau);
         }
         if let Some(ext) = &self.tip_external {
             // an external force at a tip-sphere centre acts on the joints through J^T
@@ -225,6 +223,26 @@ impl SimHand {
 }
 
 impl SimHand {
+    /// The 6 x n Jacobian of finger `k`'s tip link at its sensed contact point `obs.tips[k]` (the tip centre
+    /// out of contact), from `poses`: computed on first use in the step and kept in `cache[k]`.
+    fn contact_jacobian<'a>(
+        &self,
+        poses: &[nalgebra::Isometry3<f64>],
+        k: usize,
+        cache: &'a mut [Option<nalgebra::Matrix6xX<f64>>],
+    ) -> &'a nalgebra::Matrix6xX<f64> {
+        cache[k].get_or_insert_with(|| {
+            let mut j = nalgebra::Matrix6xX::zeros(self.model.dof());
+            self.model.jacobian_at_palm_point_into(
+                poses,
+                self.model.fingers[k].tip_link,
+                &self.obs.tips[k],
+                &mut j,
+            );
+            j
+        })
+    }
+
     /// Adds to `tau` each finger's joint-limit avoidance: `N (k (q_mid - q))`, with `N = I - J^T (J J^T)^-1 J`
     /// the null-space projector of the finger's 3 x n tip Jacobian `J` at its contact point (the tip centre
     /// out of contact) and `k` [`super::SimConfig::null_space_stiffness`]. `J N = 0`, so the term changes
@@ -234,7 +252,7 @@ impl SimHand {
     fn add_joint_limit_avoidance(
         &self,
         poses: &[nalgebra::Isometry3<f64>],
-        j: &mut nalgebra::Matrix6xX<f64>,
+        j_contact: &mut [Option<nalgebra::Matrix6xX<f64>>],
         tau: &mut DVector<f64>,
     ) {
         let k = self.cfg.null_space_stiffness;
@@ -249,8 +267,7 @@ impl SimHand {
             }
         };
         for (f, finger) in self.model.fingers.iter().enumerate() {
-            self.model
-                .jacobian_at_palm_point_into(poses, finger.tip_link, &self.obs.tips[f], j);
+            let j = self.contact_jacobian(poses, f, j_contact);
             // t0 = k (q_mid - q) on the finger's joints; N t0 = t0 - J^T (J J^T)^-1 J t0
             let t0 = |i: usize| k * (mid(i) - self.q[i]);
             let mut jt0 = Vector3::zeros();
