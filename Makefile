@@ -20,12 +20,13 @@ clippy:
 	$(CARGO) clippy --all-targets -- -D warnings
 
 # fmt check, clippy with warnings denied, all tests (unit, integration, doc); the benches are compiled, not run
-# (`make bench` runs them).
+# (`make bench` runs them); the API docs build without warnings (no broken intra-doc links).
 test: fmt-check clippy
 	$(CARGO) test --lib --bins --tests
 	$(MAKE) test-ros2
 	$(CARGO) test --benches --no-run
 	$(CARGO) test --doc
+	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --no-deps
 
 # The official ROS 2 readers (rosbags, mcap-ros2-support) on a log of every command (tests/it/ros2.rs, ignored
 # by a plain `cargo test` because it needs Python): a venv with pinned versions, created on first use.

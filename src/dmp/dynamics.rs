@@ -1,7 +1,7 @@
 //! The discrete DMP itself (Ijspeert et al. 2013): exponential canonical system, normalised Gaussian basis
 //! forcing term, spring-damper transformation system, ridge-regression learning and a fixed-step rollout.
 //! The Cartesian (per-dimension) system is here; the quaternion system (Ude et al. 2014) is in
-//! [`super::quat`]. The exact formulation is written down in `docs/dmp.md`.
+//! [`super::pose`]. The exact formulation is written down in `docs/dmp.md`.
 
 use serde::{Deserialize, Serialize};
 

@@ -94,7 +94,7 @@ pub struct SearchStep {
     /// Slip detected (eq. 5).
     pub slipped: bool,
     /// Angle between the sensed force in the 50 ms before the slip detection and the normal estimate (rad),
-    /// for a slip (see [`sensed_slip_angle`](super::trace::sensed_slip_angle)); absent in older files.
+    /// for a slip (see `sensed_slip_angle`, docs/explore.md Friction); absent in older files.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sensed_angle: Option<f64>,
 }

@@ -141,7 +141,7 @@ pub enum FrictionRule {
     /// `params.alpha_rule` = `commanded-min`.
     Commanded,
     /// The sensed force at the stage-2 slips (extension, hx; see
-    /// [`sensed_slip_angle`](super::trace::sensed_slip_angle)); model `params.alpha_rule` =
+    /// `sensed_slip_angle`, docs/explore.md Friction); model `params.alpha_rule` =
     /// `sensed-median`.
     Sensed,
 }

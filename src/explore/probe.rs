@@ -23,9 +23,10 @@ pub fn probe_direction(f_c: &Vector3<f64>, tilt: f64, azimuth: f64) -> Vector3<f
     tilted(&f, &f.cross(&a).normalize(), tilt, azimuth)
 }
 
-/// The probe direction with azimuth 0 toward `toward`'s part perpendicular to `f_c` (gravity:
-/// [`ProbeFrame::Gravity`], [`ProbeFrame::ThumbGravity`]), and the azimuth measured from it toward `f_c x e1`; [`probe_direction`] where
-/// that part is not finite or shorter than a tenth of `toward` (`f_c` within about 6 deg of it).
+/// The probe direction with azimuth 0 toward `toward`'s part `e1` perpendicular to `f_c` (gravity, for
+/// [`ProbeFrame::Gravity`] and [`ProbeFrame::ThumbGravity`]), the azimuth measured from it toward
+/// `f_c x e1`; [`probe_direction`] where that part is not finite or shorter than a tenth of `toward`
+/// (`f_c` within about 6 deg of it).
 pub fn probe_direction_toward(
     f_c: &Vector3<f64>,
     toward: &Vector3<f64>,

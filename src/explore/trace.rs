@@ -30,7 +30,7 @@ pub struct JudgeParams {
     pub slip_threshold: f64,
     /// Settling time after a trial starts before the slip reference is taken (s).
     pub settle_s: f64,
-    /// A finger's cone angle from the sensed force of its slipping stage-2 trials ([`sensed_slip_angle`]),
+    /// A finger's cone angle from the sensed force of its slipping stage-2 trials (`sensed_slip_angle`),
     /// instead of the smallest commanded angle that slipped (the paper).
     pub sensed_friction: bool,
     /// Eq. 2 with the mean sensed force over the slide ([`slip_normal`]) instead of the commanded direction.
@@ -130,8 +130,8 @@ pub struct SlipChecks<'a> {
     pub coulomb: Option<&'a [Vector3<f64>]>,
 }
 
-/// The slips of one reading of a trial (shared by the online procedure and [`estimate`]): for each judged
-/// finger not yet slipped (`slipped[i]` false) and still judged (`judged(i)`), its displacement relative
+/// The slips of one reading of a trial (shared by the online procedure and [`super::estimate`]): for each
+/// judged finger not yet slipped (`slipped[i]` false) and still judged (`judged(i)`), its displacement relative
 /// to the anchors ([`slip_relative`]) if it slipped and passes the `checks`. The decisions use the slipped
 /// set as it was before this reading (order-independent).
 #[allow(clippy::too_many_arguments)]
@@ -365,7 +365,7 @@ pub fn sensed_force_sum(
 }
 
 /// The outcome of a slip, `(slip vector, normal)`, by eq. 2 with the commanded direction `commanded` (the
-/// paper) or, with `sensed`, with the mean sensed force over the slide ([`sensed_force_sum`]).
+/// paper) or, with `sensed`, with the mean sensed force over the slide (`sensed_force_sum`).
 ///
 /// The paper's form takes the commanded force `f_ci`; it is exact only if the finger slides along the
 /// tangential part of its command. A finger that is not a pure force source (impedance, balancing, joint

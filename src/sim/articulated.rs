@@ -4,7 +4,7 @@
 //! limits, the URDF's inertias and primitive collision shapes). The palm itself (its mass and colliders) is one
 //! more anchor -> arm -> palm multibody. All arm joints get the same target and the same mass-scaled gains, so
 //! the palm and the finger bases move together (they differ by a few um under grasp loads, see
-//! [`ArticulatedRig::base_offsets`] and `docs/sim.md`): the same kinematics as one tree, at a fraction of the
+//! `ArticulatedRig::base_offsets` and `docs/sim.md`): the same kinematics as one tree, at a fraction of the
 //! cost (rapier's dense multibody dynamics is cubic in the degrees of freedom of each multibody: four 5-DOF
 //! fingers instead of one 17-DOF hand). Position control uses the joint motors (implicit PD); torques (J^T f,
 //! gravity compensation, extra torques) are applied as `+tau` on the child link and `-tau` on the parent.

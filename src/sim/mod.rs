@@ -6,10 +6,10 @@
 //! - [`noise`]: the deterministic seeded noise generator.
 //! - [`contact`]: the fingertip contact model (a rigid point, or the OMD dome's patch with torsional friction).
 //! - [`conv`]: the one conversion layer between nalgebra (`f64`) and rapier's glam types (`f32`).
-//! - [`bench`]: `hx benchmark`, the simulated exploration and manipulation of an object suite.
+//! - [`bench`](mod@bench): `hx benchmark`, the simulated exploration and manipulation of an object suite.
 //! - [`scene`]: the one set-up of a simulated experiment (object, variation, hand, pre-grasp, run info), from
-//!   which `hx sim` ([`run_sim`]), `hx record` ([`record`]), `hx explore` ([`explore_simulated`]) and
-//!   `hx manipulate` ([`run_simulated`]) start.
+//!   which `hx sim` ([`run_sim`]), `hx record` ([`record`](fn@record)), `hx explore`
+//!   ([`explore_simulated`]) and `hx manipulate` ([`run_simulated`]) start.
 
 mod actuation;
 pub mod articulated;

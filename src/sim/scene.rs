@@ -70,7 +70,7 @@ pub struct Scene {
 
 impl Scene {
     /// Loads the object, varies it as asked and builds the hand in its open pre-grasp (not yet closed:
-    /// [`Scene::pregrasp`]).
+    /// [`SimHand::pregrasp`]).
     pub fn new(opts: &SceneOptions) -> Result<Scene> {
         let object = load_object(&opts.object, opts.seed, opts.variation)?;
         let model = HandModel::allegro()?;

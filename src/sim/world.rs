@@ -312,7 +312,7 @@ impl World {
     }
 
     /// Makes `collider` a fingertip of the settings' [`TipContact`] and returns the fingertip's collider. With a
-    /// dome, the sphere first moves onto a body of its own on the dome's spring ([`World::mount_dome`]; the
+    /// dome, the sphere first moves onto a body of its own on the dome's spring (`World::mount_dome`; the
     /// returned handle is the moved sphere's). With a patch (the patch and the dome), the collider becomes
     /// ring point 0 and gets `points - 1` massless copies on its body (ring points 1..), all with rapier's
     /// contact-modification hook (`src/sim/contact.rs`). A point contact leaves it as it is.
