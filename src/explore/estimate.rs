@@ -5,9 +5,11 @@
 
 use super::math;
 use super::model::*;
+use super::params::FrictionRule;
 use super::trace::{
     arr, is_reference, pt, reading_slips, refined_slip, sensed_force_sum, sensed_slip_angle,
-    slip_normal, v3, Event, Fingertips, JudgeParams, Pose, Slip, SlipChecks, StartData, Trace,
+    slide_start_angle, slip_normal, v3, Event, Fingertips, JudgeParams, Pose, Slip, SlipChecks,
+    StartData, Trace,
 };
 use crate::error::{Error, Result};
 use crate::log::msg::{EventKind, Stage};
@@ -79,8 +81,8 @@ fn parse_dirs(
 pub struct ReestimateParams {
     /// Slip threshold a_slip (m).
     pub slip_threshold: Option<f64>,
-    /// Cone angles from the sensed force at slips (`true`) or the commanded angles (`false`).
-    pub sensed_friction: Option<bool>,
+    /// The friction rule of the cone angles.
+    pub friction: Option<FrictionRule>,
 }
 
 /// Re-estimates the contact model from a recorded trace, with the recorded parameters unless overridden:
@@ -100,10 +102,17 @@ pub fn reestimate_trace(
             .or(sd.slip_threshold)
             .unwrap_or(super::math::DEFAULT_SLIP_THRESHOLD),
         settle_s: sd.settle_s.unwrap_or(0.0),
-        sensed_friction: params
-            .sensed_friction
-            .or(sd.sensed_friction)
-            .unwrap_or(false),
+        friction: params
+            .friction
+            .or(sd.friction_rule)
+            .or(sd.sensed_friction.map(|s| {
+                if s {
+                    FrictionRule::Sensed
+                } else {
+                    FrictionRule::Commanded
+                }
+            }))
+            .unwrap_or(FrictionRule::Commanded),
         sensed_normal: sd.sensed_normal.unwrap_or(false),
     };
     estimate(trace, &jp, src)
@@ -223,11 +232,7 @@ pub fn estimate(trace: &Trace, p: &JudgeParams, src: &str) -> Result<ContactMode
             settle_s: p.settle_s,
             mode: sd.mode,
             search_steps: sd.search_steps,
-            alpha_rule: if p.sensed_friction {
-                "sensed-median".into()
-            } else {
-                "commanded-min".into()
-            },
+            alpha_rule: p.friction.alpha_rule().into(),
             normal_rule: if p.sensed_normal {
                 "sensed".into()
             } else {
@@ -571,8 +576,17 @@ impl Judgement<'_> {
                 continue;
             }
             let angle = math::angle_between(&tr.directions[i], normal);
-            let sensed_angle = at.and_then(|(_, t_slip, t_ref)| {
-                sensed_slip_angle(&self.trace.tips, i, t_ref, t_slip, normal)
+            let tips = &self.trace.tips;
+            let sensed_angle = at.and_then(|(_, t_slip, t_ref)| match self.p.friction {
+                FrictionRule::SensedStart => slide_start_angle(
+                    tips,
+                    i,
+                    &tr.anchors,
+                    (t_ref, t_slip),
+                    normal,
+                    self.p.slip_threshold,
+                ),
+                _ => sensed_slip_angle(tips, i, t_ref, t_slip, normal),
             });
             search.push(SearchStep {
                 angle,
@@ -587,7 +601,7 @@ impl Judgement<'_> {
         // normal estimated from that same slide): taking it as the estimate made values up (a probe tilted
         // 60 deg gave mu 1.7 on a surface of 0.35), so the finger is unidentified and gets the bound of the
         // directions it held (`Judgement::finger`). The commanded rule (the paper's) keeps `theta_0`.
-        let a = if self.p.sensed_friction {
+        let a = if self.p.friction.sensed() {
             math::median_lower(&sensed)
         } else {
             Some(math::min_slip_angle(

@@ -277,6 +277,22 @@ pub fn median_lower(values: &[f64]) -> Option<f64> {
     v.get(v.len().checked_sub(1)? / 2).copied()
 }
 
+/// The value at `x = 0` of the least-squares line `y = a + b x` through the points `(x_k, y_k)`; `None` for
+/// fewer than two points or points with no spread in `x` (the slope is then not determined).
+pub fn line_intercept(points: &[(f64, f64)]) -> Option<f64> {
+    let n = points.len() as f64;
+    if points.len() < 2 {
+        return None;
+    }
+    let (mx, my) = points
+        .iter()
+        .fold((0.0, 0.0), |(a, b), (x, y)| (a + x / n, b + y / n));
+    let (sxx, sxy) = points.iter().fold((0.0, 0.0), |(a, b), (x, y)| {
+        (a + (x - mx) * (x - mx), b + (x - mx) * (y - my))
+    });
+    (sxx > 1e-12 * n * (mx * mx).max(1e-18)).then(|| my - sxy / sxx * mx)
+}
+
 /// Friction coefficient of a cone half-angle: `mu = tan(alpha_mu)`.
 ///
 /// The paper writes `mu = arctan(alpha_mu)`; that is a slip: the Coulomb cone `|f_t| <= mu |f_n|` has
@@ -447,6 +463,16 @@ mod tests {
         assert!(alpha > cone && stick <= cone);
         assert!(alpha - stick <= t0 / 32.0 + 1e-12);
         assert_eq!(search_angles(t0, &outcomes, 5).len(), 5);
+    }
+
+    #[test]
+    fn line_intercept_extrapolates_to_zero() {
+        let pts: Vec<(f64, f64)> = (1..=10)
+            .map(|k| (k as f64 * 0.1, 0.7 - 0.02 * k as f64 * 0.1))
+            .collect();
+        assert!((line_intercept(&pts).unwrap() - 0.7).abs() < 1e-12);
+        assert_eq!(line_intercept(&pts[..1]), None);
+        assert_eq!(line_intercept(&[(0.5, 1.0), (0.5, 2.0)]), None);
     }
 
     #[test]

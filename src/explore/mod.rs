@@ -42,5 +42,6 @@ pub use probe::{probe_direction, probe_direction_toward};
 pub use procedure::{explore, explore_into, Exploration, Progress};
 pub use trace::{
     anchor_slip, anchors_moved, coulomb_consistent, is_reference, reading_slips, refined_slip,
-    slip_at, slip_normal, slip_relative, stage1_outcome, JudgeParams, Slip, SlipChecks, Trace,
+    slide_start_angle, slip_at, slip_normal, slip_relative, stage1_outcome, JudgeParams, Slip,
+    SlipChecks, Trace,
 };

@@ -93,8 +93,9 @@ pub struct SearchStep {
     pub angle: f64,
     /// Slip detected (eq. 5).
     pub slipped: bool,
-    /// Angle between the sensed force in the 50 ms before the slip detection and the normal estimate (rad),
-    /// for a slip (see `sensed_slip_angle`, docs/explore.md Friction); absent in older files.
+    /// Angle between the sensed force and the normal estimate (rad) for a slip: at the slide's start
+    /// (`slide_start_angle`, rule `sensed-start-median`) or in the 50 ms before the slip detection
+    /// (`sensed_slip_angle`, `sensed-median`; docs/explore.md Friction); absent in older files.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sensed_angle: Option<f64>,
 }
@@ -127,9 +128,9 @@ pub struct FingerModel {
     /// Stage-2 search history, in order.
     pub search: Vec<SearchStep>,
     /// Cone half-angle estimate (rad). By `params.alpha_rule`: `"commanded-min"` (the paper) the smallest
-    /// slipping commanded-force/normal angle, the stage-1 one included; `"sensed-median"` the lower median of
-    /// the stage-2 slips' `sensed_angle`, none for a finger without one (its stage-1 or probe angle only
-    /// bounds the cone from above).
+    /// slipping commanded-force/normal angle, the stage-1 one included; `"sensed-start-median"` and
+    /// `"sensed-median"` the lower median of the stage-2 slips' `sensed_angle`, none for a finger without
+    /// one (its stage-1 or probe angle only bounds the cone from above).
     #[serde(default)]
     pub alpha_mu: Option<f64>,
     /// This finger's friction estimate `tan(alpha_mu)`.
@@ -157,7 +158,8 @@ pub struct ModelParams {
     pub mode: String,
     /// Binary-search steps per finger.
     pub search_steps: usize,
-    /// How `alpha_mu` was made: `"commanded-min"` (the paper; the default when absent) or `"sensed-median"`.
+    /// How `alpha_mu` was made: `"commanded-min"` (the paper; the default when absent), `"sensed-median"` or
+    /// `"sensed-start-median"` ([`FrictionRule::alpha_rule`](super::FrictionRule::alpha_rule)).
     #[serde(default = "commanded_min")]
     pub alpha_rule: String,
     /// The force of eq. 2 that made the normals: `"commanded"` (the paper; the default when absent) or
@@ -581,25 +583,26 @@ impl ModelParams {
             ));
         }
         check_finite(src, "params.settle_s", &[self.settle_s])?;
-        let names = [
+        let names: [(&str, &String, &[&str]); 3] = [
             (
                 "params.alpha_rule",
                 &self.alpha_rule,
-                ["commanded-min", "sensed-median"],
+                &["commanded-min", "sensed-median", "sensed-start-median"],
             ),
-            ("params.mode", &self.mode, ["sequential", "parallel"]),
+            ("params.mode", &self.mode, &["sequential", "parallel"]),
             (
                 "params.normal_rule",
                 &self.normal_rule,
-                ["commanded", "sensed"],
+                &["commanded", "sensed"],
             ),
         ];
-        for (field, value, [a, b]) in names {
-            if value != a && value != b {
+        for (field, value, allowed) in names {
+            if !allowed.contains(&value.as_str()) {
+                let expected: Vec<String> = allowed.iter().map(|a| format!("`{a}`")).collect();
                 return Err(Error::invalid_found(
                     src,
                     field,
-                    format!("`{a}` or `{b}`"),
+                    format!("one of {}", expected.join(", ")),
                     value,
                 ));
             }

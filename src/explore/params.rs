@@ -140,10 +140,29 @@ pub enum FrictionRule {
     /// The smallest commanded force/normal angle that slipped (the paper's Alg. 2); model
     /// `params.alpha_rule` = `commanded-min`.
     Commanded,
-    /// The sensed force at the stage-2 slips (extension, hx; see
-    /// `sensed_slip_angle`, docs/explore.md Friction); model `params.alpha_rule` =
-    /// `sensed-median`.
+    /// The sensed force at the stage-2 slips, its mean over the 50 ms before each detection (extension, hx;
+    /// see `sensed_slip_angle`, docs/explore.md Friction); model `params.alpha_rule` = `sensed-median`.
     Sensed,
+    /// The sensed force at the stage-2 slips, at the start of each slide (extension, hx; see
+    /// `slide_start_angle`: on a curved face the window mean reads the cone low by the normal's turn
+    /// over the slide); model `params.alpha_rule` = `sensed-start-median`.
+    SensedStart,
+}
+
+impl FrictionRule {
+    /// Whether the cone comes from the sensed force (either sensed rule).
+    pub fn sensed(self) -> bool {
+        self != FrictionRule::Commanded
+    }
+
+    /// The model's `params.alpha_rule` for this rule.
+    pub fn alpha_rule(self) -> &'static str {
+        match self {
+            FrictionRule::Commanded => "commanded-min",
+            FrictionRule::Sensed => "sensed-median",
+            FrictionRule::SensedStart => "sensed-start-median",
+        }
+    }
 }
 
 /// Stage 1 (Alg. 1): every finger presses toward the grasp centre.
@@ -414,7 +433,7 @@ impl Default for ExploreParams {
                 anchor_check: true,
                 coulomb_check: true,
                 refine: true,
-                friction_rule: FrictionRule::Sensed,
+                friction_rule: FrictionRule::SensedStart,
                 normal_rule: NormalRule::Sensed,
             },
             stage1: Stage1 {
@@ -505,7 +524,7 @@ impl ExploreParams {
         JudgeParams {
             slip_threshold: self.slip.threshold,
             settle_s: self.slip.settle_s,
-            sensed_friction: self.slip.friction_rule == FrictionRule::Sensed,
+            friction: self.slip.friction_rule,
             sensed_normal: self.slip.normal_rule == NormalRule::Sensed,
         }
     }

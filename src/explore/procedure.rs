@@ -5,9 +5,7 @@
 use super::estimate::estimate;
 use super::math;
 use super::model::{ContactModel, GroundTruth};
-use super::params::{
-    ExploreParams, FrictionRule, NormalRule, SlipReference, Stage1Mode, TorqueWeight,
-};
+use super::params::{ExploreParams, NormalRule, SlipReference, Stage1Mode, TorqueWeight};
 use super::trace::*;
 use crate::error::{Error, Result};
 use crate::hand::{Command, Hand, HandSensors, Observation};
@@ -161,7 +159,8 @@ pub fn explore_into<H: Hand + ?Sized>(
             search_steps: params.stage2.search_steps,
             slip_threshold: Some(params.slip.threshold),
             settle_s: Some(params.slip.settle_s),
-            sensed_friction: Some(params.slip.friction_rule == FrictionRule::Sensed),
+            sensed_friction: Some(params.slip.friction_rule.sensed()),
+            friction_rule: Some(params.slip.friction_rule),
             sensed_normal: Some(params.slip.normal_rule == NormalRule::Sensed),
             stage1_rounds: Some(params.stage1.mode == Stage1Mode::Rounds),
             rigid_reference: Some(params.slip.reference == SlipReference::Anchors),

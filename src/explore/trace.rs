@@ -30,9 +30,9 @@ pub struct JudgeParams {
     pub slip_threshold: f64,
     /// Settling time after a trial starts before the slip reference is taken (s).
     pub settle_s: f64,
-    /// A finger's cone angle from the sensed force of its slipping stage-2 trials (`sensed_slip_angle`),
-    /// instead of the smallest commanded angle that slipped (the paper).
-    pub sensed_friction: bool,
+    /// Where a finger's cone angle comes from: the smallest commanded angle that slipped (the paper), or
+    /// the sensed force of its slipping stage-2 trials (`sensed_slip_angle`, [`slide_start_angle`]).
+    pub friction: super::FrictionRule,
     /// Eq. 2 with the mean sensed force over the slide ([`slip_normal`]) instead of the commanded direction.
     pub sensed_normal: bool,
 }
@@ -58,6 +58,60 @@ pub fn sensed_slip_angle(
     normal: &Vector3<f64>,
 ) -> Option<f64> {
     sensed_force_sum(tips, i, t_from, t_slip).map(|f| math::angle_between(&f, normal))
+}
+
+/// Readings of a slide used by [`slide_start_angle`]: at least this many past a quarter of the slip threshold.
+pub const SLIDE_START_MIN_READINGS: usize = 5;
+
+/// The cone half-angle (rad) of finger `i`'s slide between the slip reference at `t_ref` and the detection at
+/// `t_slip`, at the start of the slide: the least-squares line of the angle between each touching reading's
+/// sensed force and `normal` against the finger's displacement from the reference (relative to the rigid
+/// motion of the `anchors`, [`math::rigid_residual`]), taken at zero displacement. Only readings displaced
+/// by at least a quarter of `a_slip` count (below it the contact may still be turning from the trial's
+/// previous force toward the cone; a quarter of 1.3 mm is three standard deviations of the tip noise in a
+/// displacement); with fewer than `SLIDE_START_MIN_READINGS` of them, or no spread in displacement, it is
+/// the window mean of `sensed_slip_angle`.
+///
+/// Why (extension, hx): `normal` is the contact's normal at its initial point, and the cone is measured
+/// about it. On a curved face the normal turns as the contact slides: on a convex surface of radius `R` a
+/// slide `s` turns the inward normal by `s / R` away from the slide, so the sliding force, which stays on
+/// the cone about the local normal, is `s / R` inside the cone about the initial one. The window mean
+/// before the detection (about 1 mm into the slide) then reads the cone low by ~2 deg on a 30 mm cylinder
+/// (mu 0.07 low at mu 0.9), and more where the slide crosses an edge. The angle at zero displacement is the
+/// cone about the initial normal; on a flat face the line is level and both agree.
+pub fn slide_start_angle(
+    tips: &[Fingertips],
+    i: usize,
+    anchors: &[usize],
+    (t_ref, t_slip): (f64, f64),
+    normal: &Vector3<f64>,
+    a_slip: f64,
+) -> Option<f64> {
+    let touching = |s: &Fingertips, j: usize| s.touch.get(j).copied().unwrap_or(false);
+    let all_touch = |s: &Fingertips| touching(s, i) && anchors.iter().all(|&j| touching(s, j));
+    let reference = tips.iter().find(|s| s.t >= t_ref && all_touch(s));
+    let points: Vec<(f64, f64)> = reference
+        .map(|r| {
+            let p0: Vec<Point3<f64>> = r.position.iter().map(pt).collect();
+            tips.iter()
+                .filter(|s| s.t > r.t && s.t <= t_slip && all_touch(s))
+                .filter_map(|s| {
+                    let p1: Vec<Point3<f64>> = s.position.iter().map(pt).collect();
+                    let d = math::rigid_residual(&p0, &p1, i, anchors).norm();
+                    let f = v3(s.force.get(i)?);
+                    (d >= a_slip / 4.0 && f.norm() > 0.0)
+                        .then(|| (d, math::angle_between(&f, normal)))
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    let start = (points.len() >= SLIDE_START_MIN_READINGS)
+        .then(|| math::line_intercept(&points))
+        .flatten();
+    match start {
+        Some(a) => Some(a.clamp(0.0, std::f64::consts::FRAC_PI_2)),
+        None => sensed_slip_angle(tips, i, t_ref, t_slip, normal),
+    }
 }
 
 pub(crate) fn pt(a: &[f64; 3]) -> Point3<f64> {
@@ -406,9 +460,13 @@ pub(crate) struct StartData {
     /// The online settling time (s), used by re-estimation (0 when absent).
     #[serde(default)]
     pub settle_s: Option<f64>,
-    /// Cone angles from the sensed force at slips (absent in older logs: false, the commanded angle).
+    /// Cone angles from the sensed force at slips, by either sensed rule (absent in older logs: false, the
+    /// commanded angle).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sensed_friction: Option<bool>,
+    /// The friction rule (absent in older logs: `sensed` or `commanded` as `sensed_friction` says).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub friction_rule: Option<super::FrictionRule>,
     /// Normals (eq. 2) from the sensed force over the slide (absent in older logs: false, the commanded
     /// direction).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -422,4 +480,71 @@ pub(crate) struct StartData {
     /// Probes of the fingers that did not slip in stage 1.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub probe: Option<bool>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Finger 0 slides along x on a convex face of radius `r` (its force on the cone about the local
+    /// normal, `alpha - s / r` from the initial normal z) after a stick phase whose force still turns
+    /// toward the cone; fingers 1-3 hold still. Readings every 1 ms.
+    fn curved_slide(alpha: f64, r: f64, slide_readings: usize) -> Vec<Fingertips> {
+        let reading = |t: f64, x: f64, a: f64| Fingertips {
+            t,
+            position: vec![
+                [x, 0.0, 0.0],
+                [0.0, 0.03, 0.0],
+                [0.0, -0.03, 0.0],
+                [-0.05, 0.0, 0.0],
+            ],
+            force: vec![
+                [a.sin(), 0.0, a.cos()],
+                [0.0, 0.0, 1.0],
+                [0.0, 0.0, 1.0],
+                [0.0, 0.0, -1.0],
+            ],
+            touch: vec![true; 4],
+        };
+        let mut tips: Vec<Fingertips> = (0..10)
+            .map(|k| reading(k as f64 * 1e-3, 0.0, alpha * k as f64 / 10.0))
+            .collect();
+        for k in 0..slide_readings {
+            let s = (k + 1) as f64 * 1.4e-3 / slide_readings as f64;
+            tips.push(reading((10 + k) as f64 * 1e-3, s, alpha - s / r));
+        }
+        tips
+    }
+
+    #[test]
+    fn slide_start_angle_reads_the_cone_about_the_initial_normal_on_a_curved_face() {
+        let (alpha, r) = (40f64.to_radians(), 0.03);
+        let tips = curved_slide(alpha, r, 40);
+        let t_slip = tips.last().unwrap().t;
+        let n = Vector3::z();
+        let start = slide_start_angle(&tips, 0, &[1, 2, 3], (0.0, t_slip), &n, 1.3e-3).unwrap();
+        assert!((start - alpha).abs() < 1e-9, "{} deg", start.to_degrees());
+        // the window mean reads the cone low by the normal's turn over the slide (~2 deg here)
+        let mean = sensed_slip_angle(&tips, 0, 0.0, t_slip, &n).unwrap();
+        assert!(
+            mean < alpha - 1f64.to_radians(),
+            "{} deg",
+            mean.to_degrees()
+        );
+        // on a flat face (r -> infinity) both read the cone
+        let flat = curved_slide(alpha, 1e9, 40);
+        let a = slide_start_angle(&flat, 0, &[1, 2, 3], (0.0, t_slip), &n, 1.3e-3).unwrap();
+        assert!((a - alpha).abs() < 1e-6);
+    }
+
+    #[test]
+    fn slide_start_angle_falls_back_to_the_window_mean_on_a_short_slide() {
+        let tips = curved_slide(35f64.to_radians(), 0.03, 3);
+        let t_slip = tips.last().unwrap().t;
+        let n = Vector3::z();
+        assert_eq!(
+            slide_start_angle(&tips, 0, &[1, 2, 3], (0.0, t_slip), &n, 1.3e-3),
+            sensed_slip_angle(&tips, 0, 0.0, t_slip, &n)
+        );
+    }
 }

@@ -91,26 +91,18 @@ fn finds_normals_and_mu_on_a_box() {
 
 /// A damped finger slides slowly just beyond its cone: a trial a few degrees outside ends before the slide
 /// reaches the slip threshold, so the smallest commanded angle that slipped overestimates the cone, while the
-/// sensed force of a slip lies on the cone (the default `sensed_friction`).
+/// sensed force of a slip lies on the cone (both sensed rules; on this flat face the slide-start rule, the
+/// default, reads the same cone as the window mean).
 #[test]
 fn sensed_friction_recovers_mu_when_slides_are_slow() {
-    let mu_of = |sensed: bool| {
+    let mu_of = |rule: FrictionRule| {
         let mut h = PlaneHand::tilted([0.0, 10.0, 0.0], 0.5);
         // 0.02 m/s per N beyond the cone: a 1 N force 2 deg outside slides 0.6 mm in a 0.75 s trial
         h.slip_mobility = Some(0.02);
         let mut p = ExploreParams::default();
-        p.slip.friction_rule = if sensed {
-            FrictionRule::Sensed
-        } else {
-            FrictionRule::Commanded
-        };
+        p.slip.friction_rule = rule;
         let m = run(&mut h, &p).unwrap().model;
-        let rule = if sensed {
-            "sensed-median"
-        } else {
-            "commanded-min"
-        };
-        assert_eq!(m.params.alpha_rule, rule);
+        assert_eq!(m.params.alpha_rule, rule.alpha_rule());
         for f in m.fingers.iter().filter(|f| f.alpha_mu.is_some()) {
             let sensed_steps: Vec<f64> = f.search.iter().filter_map(|s| s.sensed_angle).collect();
             assert_eq!(
@@ -121,10 +113,17 @@ fn sensed_friction_recovers_mu_when_slides_are_slow() {
         }
         m.errors.unwrap().mu_abs.unwrap()
     };
-    let (commanded, sensed) = (mu_of(false), mu_of(true));
-    eprintln!("mu error: commanded {commanded:.4}, sensed {sensed:.4}");
+    assert_eq!(
+        ExploreParams::default().slip.friction_rule,
+        FrictionRule::SensedStart
+    );
+    let commanded = mu_of(FrictionRule::Commanded);
+    let sensed = mu_of(FrictionRule::Sensed);
+    let start = mu_of(FrictionRule::SensedStart);
+    eprintln!("mu error: commanded {commanded:.4}, sensed {sensed:.4}, sensed at the slide start {start:.4}");
     assert!(commanded > 0.05, "the commanded angle is biased high here");
     assert!(sensed < 0.01, "sensed {sensed}");
+    assert!(start < 0.01, "sensed at the slide start {start}");
 }
 
 #[test]
@@ -781,6 +780,35 @@ fn logged(dir: &std::path::Path) -> (std::path::PathBuf, Exploration) {
     let path = dir.join("explore.mcap");
     write_log(&path, &ex.trace, &hx::log::RunInfo::new("test")).unwrap();
     (path, ex)
+}
+
+/// A log written before `friction_rule` was recorded is re-estimated by its `sensed_friction` flag (the
+/// window-mean rule, `sensed-median`); `--friction-from` overrides either.
+#[test]
+fn a_log_without_friction_rule_is_re_estimated_by_its_sensed_friction_flag() {
+    let dir = tempfile::tempdir().unwrap();
+    let (_, ex) = logged(dir.path());
+    assert_eq!(ex.model.params.alpha_rule, "sensed-start-median");
+    let mut old = ex.trace.clone();
+    let start = old
+        .events
+        .iter_mut()
+        .find(|e| e.kind == EventKind::Start)
+        .unwrap();
+    assert!(start.data["friction_rule"].is_string());
+    start.data.as_object_mut().unwrap().remove("friction_rule");
+    let m = reestimate_trace(&old, &ReestimateParams::default(), "old.mcap").unwrap();
+    assert_eq!(m.params.alpha_rule, "sensed-median");
+    let back = reestimate_trace(
+        &old,
+        &ReestimateParams {
+            friction: Some(FrictionRule::SensedStart),
+            ..Default::default()
+        },
+        "old.mcap",
+    )
+    .unwrap();
+    assert_eq!(back, ex.model);
 }
 
 #[test]

@@ -48,8 +48,9 @@ pub struct Args {
     /// Stage-2 search mode, `parallel` or `sequential` (the paper) [default: the parameters' (parallel)].
     #[arg(long, value_enum)]
     mode: Option<SearchMode>,
-    /// A finger's cone angle from the `sensed` force at its stage-2 slips or the smallest `commanded` angle
-    /// that slipped (the paper's Alg. 2) [default: the parameters' (sensed); offline: the recorded one].
+    /// A finger's cone angle from the sensed force at its stage-2 slips, at each slide's start
+    /// (`sensed-start`) or its mean before the detection (`sensed`), or the smallest `commanded` angle that
+    /// slipped (the paper's Alg. 2) [default: the parameters' (sensed-start); offline: the recorded one].
     #[arg(long, value_enum)]
     friction_from: Option<FrictionRule>,
     /// Where to write the contact model (JSON); without it only the summary is printed.
@@ -83,7 +84,6 @@ pub fn run(args: Args, ui: &Ui) -> anyhow::Result<()> {
         .as_deref()
         .map(|s| hx::explore::parse_distance("--slip-threshold", s))
         .transpose()?;
-    let sensed_friction = args.friction_from.map(|f| f == FrictionRule::Sensed);
     let online = |args: &Args| -> anyhow::Result<(ExploreParams, Preset)> {
         let (mut params, preset) = load_params(args.params.as_deref(), args.preset)?;
         if let Some(a) = slip_threshold {
@@ -148,7 +148,7 @@ pub fn run(args: Args, ui: &Ui) -> anyhow::Result<()> {
                 log,
                 &hx::explore::ReestimateParams {
                     slip_threshold,
-                    sensed_friction,
+                    friction: args.friction_from,
                 },
             )?
         }
