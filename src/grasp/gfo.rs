@@ -47,6 +47,13 @@
 //! forces, and the retry was a third of the solver time on infeasible ticks.) The least-violation problem
 //! below is solved the same way: fast first, refined only if the fast solve is not checked.
 //!
+//! **Tolerances.** Clarabel stops at a feasibility residual of 1e-8 (scaled units, two orders below the
+//! independent check) and a duality gap of 1e-7, absolute or relative: the objective is optimal to about 1e-7
+//! of itself, the order of [`GFO_TOLERANCE`] for forces of a few newtons. Its steps go at most 0.97 of the
+//! way to the cone boundary (clarabel's default is 0.99). Together these take fewer iterations than a gap of 1e-8
+//! with the default step, on the exact solves and more on the least-violation ones (docs/grasp.md); the
+//! forces differ from those by about as much as either differs from a solve to 1e-11.
+//!
 //! **Infeasible streaks.** A grasp at the feasibility boundary stays infeasible for many consecutive ticks
 //! (obj2, task 2: 9 324 of 18 302). After a call that found eq. 7 infeasible and whose least-violation forces
 //! leave a wrench residual above [`CLEARLY_INFEASIBLE`] (1e-3, a thousand times [`GFO_TOLERANCE`]), the next

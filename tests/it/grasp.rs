@@ -454,10 +454,10 @@ fn cli_malformed_problems_exit_2_naming_file_and_field() {
     assert!(err.contains("absent.json"));
 }
 
-/// The one infeasible problem of the inclined family proptest found to need more than a call's budget
-/// (`GFO_MAX_ITERATIONS`, 100): 105 iterations, where the 441 problems around it take 43 (median) to 69. With
-/// the default budget the call stops at 100 with the flagged centre-bound forces; with 200 the least-violation
-/// forces come out, inside every cone and bound.
+/// The infeasible problem of the inclined family proptest found to need more than a call's budget with the
+/// former solver settings (105 iterations; gap tolerance 1e-8, step fraction 0.99): it takes 27 now. With a
+/// budget of 10 the call stops there with the flagged centre-bound forces; with the default one the
+/// least-violation forces come out, inside every cone and bound.
 #[test]
 fn an_infeasible_problem_past_the_iteration_budget_falls_back_flagged() {
     let n = 4;
@@ -466,16 +466,8 @@ fn an_infeasible_problem_past_the_iteration_budget_falls_back_flagged() {
         f_min: 1.0,
         f_max: 10.0,
     };
-    let r = GfoSolver::new(n)
-        .unwrap()
-        .solve(&cs, &bd, &Vector6::zeros())
-        .unwrap();
-    assert_eq!(r.status, GfoStatus::Infeasible);
-    assert!(r.over_budget && r.fallback);
-    assert_eq!(r.iterations, hx::grasp::GFO_MAX_ITERATIONS);
-    assert_eq!(r.fallback_kind, Some(hx::grasp::GfoFallback::CentreBound));
     let budget = hx::grasp::GfoBudget {
-        max_iterations: 200,
+        max_iterations: 10,
         time_limit: None,
     };
     let r = GfoSolver::new(n)
@@ -484,8 +476,16 @@ fn an_infeasible_problem_past_the_iteration_budget_falls_back_flagged() {
         .unwrap()
         .solve(&cs, &bd, &Vector6::zeros())
         .unwrap();
+    assert_ne!(r.status, GfoStatus::Solved, "{r:?}");
+    assert!(r.over_budget && r.fallback, "{r:?}");
+    assert_eq!(r.iterations, 10);
+    assert_eq!(r.fallback_kind, Some(hx::grasp::GfoFallback::CentreBound));
+    let r = GfoSolver::new(n)
+        .unwrap()
+        .solve(&cs, &bd, &Vector6::zeros())
+        .unwrap();
     assert_eq!(r.status, GfoStatus::Infeasible);
-    assert!(!r.over_budget && r.iterations > 100);
+    assert!(!r.over_budget && r.iterations > 10 && r.iterations < hx::grasp::GFO_MAX_ITERATIONS);
     assert_eq!(
         r.fallback_kind,
         Some(hx::grasp::GfoFallback::LeastViolation)

@@ -10,11 +10,11 @@ use nalgebra::Vector3;
 use std::time::{Duration, Instant};
 
 /// Interior-point iterations a call may use over all its attempts by default ([`GfoBudget`]): clarabel's former
-/// per-attempt limit, now for the whole call. Measured (hx gfo on the infeasible family of `tests/it/grasp.rs`,
-/// 2-5 contacts tilted 10-40 deg, mu below tan(tilt)): the exact attempt plus the least-violation ones take up
-/// to 62 iterations on a 640-problem grid and 69 on a case proptest found; 60 cut that one short. One isolated
-/// problem proptest found takes 105 (4 contacts tilted 23.764 deg; 43-69 in the 441 around it): it ends over
-/// budget with the flagged centre-bound forces (`tests/it/grasp.rs`).
+/// per-attempt limit, now for the whole call. Measured on the infeasible family of `tests/it/grasp.rs` (2-5
+/// contacts tilted 10-40 deg in 2 deg steps, mu = 0.05-0.95 tan(tilt), 640 problems solved in turn by one solver
+/// per contact count): the exact attempt plus the least-violation ones take up to 47 iterations (52 with
+/// clarabel's default step fraction and a gap tolerance of 1e-8). The isolated problem proptest found to take
+/// 105 with those settings (4 contacts tilted 23.764 deg) takes 27 (`tests/it/grasp.rs`).
 pub const GFO_MAX_ITERATIONS: u32 = 100;
 
 /// Work bound of one GFO call (module doc, "Budget").
@@ -90,17 +90,23 @@ impl std::fmt::Display for GfoFallback {
     }
 }
 
-/// Clarabel settings: quiet, tight tolerances, structure kept fixed for data updates; iterative refinement
-/// of the KKT solves only on the careful retry (it costs about a third of the solve time); the iteration and
-/// time limits (s) what is left of the call's budget.
+/// Clarabel settings: quiet, structure kept fixed for data updates; iterative refinement of the KKT solves
+/// only on the careful retry (it costs about a third of the solve time); the iteration and time limits (s)
+/// what is left of the call's budget.
+///
+/// Tolerances (scaled units): feasibility 1e-8, two orders below the independent check ([`super::GFO_TOLERANCE`],
+/// which the returned forces must pass); duality gap 1e-7 absolute or relative, so the objective is optimal to
+/// about 1e-7 of itself (1e-6 N for 10 N of total force, the size of the check). The step is at most
+/// [`MAX_STEP_FRACTION`] of the way to the cone boundary.
 pub(super) fn settings(refine: bool, (max_iter, time_limit): (u32, f64)) -> DefaultSettings<f64> {
     DefaultSettings {
         verbose: false,
         max_iter,
         time_limit,
         tol_feas: 1e-8,
-        tol_gap_abs: 1e-8,
-        tol_gap_rel: 1e-8,
+        tol_gap_abs: 1e-7,
+        tol_gap_rel: 1e-7,
+        max_step_fraction: MAX_STEP_FRACTION,
         presolve_enable: false,
         input_sparse_dropzeros: false,
         equilibrate_enable: false,
@@ -108,6 +114,13 @@ pub(super) fn settings(refine: bool, (max_iter, time_limit): (u32, f64)) -> Defa
         ..DefaultSettings::default()
     }
 }
+
+/// Largest fraction of the step to the cone boundary an interior-point iteration takes (clarabel's default is
+/// 0.99). Measured on the GFO problems of `hx manipulate` task 2 as run at 075196c (obj1-obj3, seed 1; obj2
+/// seed 2; each run's problems solved again in turn by one solver), with the gap tolerance of [`settings`]:
+/// 0.97 takes the fewest iterations per call (mean, 0.99 -> 0.97: obj1 7.86 -> 7.05, obj2 12.99 -> 9.77, obj3
+/// 10.26 -> 9.68, obj2 seed 2 12.98 -> 9.53; 0.96 and 0.98 take more on obj1 or obj2).
+const MAX_STEP_FRACTION: f64 = 0.97;
 
 /// The fallback forces (module doc): centre-bound directions, magnitudes balanced within the bounds.
 pub(super) fn fallback_forces(
