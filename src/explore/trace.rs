@@ -87,17 +87,15 @@ pub fn slide_start_angle(
     normal: &Vector3<f64>,
     a_slip: f64,
 ) -> Option<f64> {
-    let touching = |s: &Fingertips, j: usize| s.touch.get(j).copied().unwrap_or(false);
-    let all_touch = |s: &Fingertips| touching(s, i) && anchors.iter().all(|&j| touching(s, j));
-    let reference = tips.iter().find(|s| s.t >= t_ref && all_touch(s));
+    let reference = tips
+        .iter()
+        .find(|s| s.t >= t_ref && touching_all(s, i, anchors));
     let points: Vec<(f64, f64)> = reference
         .map(|r| {
-            let p0: Vec<Point3<f64>> = r.position.iter().map(pt).collect();
             tips.iter()
-                .filter(|s| s.t > r.t && s.t <= t_slip && all_touch(s))
+                .filter(|s| s.t > r.t && s.t <= t_slip)
                 .filter_map(|s| {
-                    let p1: Vec<Point3<f64>> = s.position.iter().map(pt).collect();
-                    let d = math::rigid_residual(&p0, &p1, i, anchors).norm();
+                    let d = anchored_displacement(r, s, i, anchors)?.norm();
                     let f = v3(s.force.get(i)?);
                     (d >= a_slip / 4.0 && f.norm() > 0.0)
                         .then(|| (d, math::angle_between(&f, normal)))
@@ -146,19 +144,30 @@ pub fn slip_relative(
     anchors: &[usize],
     a_slip: f64,
 ) -> Option<Vector3<f64>> {
-    // a reading without touch has no contact point (the hand reports the tip centre, a tip radius off):
-    // no slip is judged on it
-    if !touching_both(reference, sample, finger)
-        || anchors
-            .iter()
-            .any(|&j| !touching_both(reference, sample, j))
-    {
+    anchored_displacement(reference, sample, finger, anchors).filter(|d| math::is_slip(d, a_slip))
+}
+
+/// The displacement of `finger` from `reference` to `sample` beyond the object's rigid motion fitted to the
+/// `anchors` ([`math::rigid_residual`]); `None` unless the finger and every anchor touch at both readings (a
+/// reading without touch has no contact point: the hand reports the tip centre, a tip radius off).
+fn anchored_displacement(
+    reference: &Fingertips,
+    sample: &Fingertips,
+    finger: usize,
+    anchors: &[usize],
+) -> Option<Vector3<f64>> {
+    if !touching_all(reference, finger, anchors) || !touching_all(sample, finger, anchors) {
         return None;
     }
     let p0: Vec<Point3<f64>> = reference.position.iter().map(pt).collect();
     let p1: Vec<Point3<f64>> = sample.position.iter().map(pt).collect();
-    let d = math::rigid_residual(&p0, &p1, finger, anchors);
-    math::is_slip(&d, a_slip).then_some(d)
+    Some(math::rigid_residual(&p0, &p1, finger, anchors))
+}
+
+/// `finger` and every one of the `anchors` touch at reading `s`.
+fn touching_all(s: &Fingertips, finger: usize, anchors: &[usize]) -> bool {
+    let touching = |j: usize| s.touch.get(j).copied().unwrap_or(false);
+    touching(finger) && anchors.iter().all(|&j| touching(j))
 }
 
 /// Finger `j` touches at both readings (a reading without touch has no contact point).
