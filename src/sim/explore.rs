@@ -8,6 +8,7 @@ use crate::error::Result;
 use crate::explore::{explore_into, write_log, ContactModel, ExploreParams, Progress, Trace};
 use crate::hand::HandSensors;
 use crate::log::msg::Stage;
+use nalgebra::Vector3;
 use std::path::PathBuf;
 
 /// What to explore and how.
@@ -35,6 +36,8 @@ pub struct SimExploration {
     pub model: Result<ContactModel>,
     /// Everything observed and decided.
     pub trace: Trace,
+    /// Gravity in the palm frame during the exploration (m/s^2; the palm does not move).
+    pub gravity_palm: Option<Vector3<f64>>,
 }
 
 /// Sets up the scene, pre-grasps, explores (the hand's ground truth, true normals at the initial contacts and
@@ -56,6 +59,7 @@ pub fn explore_simulated(
             scene.hand.observe().t
         ),
     });
+    let gravity_palm = scene.hand.gravity_palm();
     let mut trace = Trace::default();
     let model = explore_into(&mut scene.hand, &opts.params, &name, &mut trace, progress);
     if let Some(path) = &opts.log {
@@ -66,5 +70,9 @@ pub fn explore_simulated(
         );
         write_log(path, &trace, &info)?;
     }
-    Ok(SimExploration { model, trace })
+    Ok(SimExploration {
+        model,
+        trace,
+        gravity_palm,
+    })
 }

@@ -56,7 +56,7 @@ fn tiny_suite_end_to_end_and_shards_merge_into_the_unsharded_outputs() {
     assert!(err.contains("[1/2] ") && err.contains("[2/2] "), "{err}");
 
     let v: Value = serde_json::from_slice(&read(&whole.join("benchmark.json"))).unwrap();
-    assert_eq!(v["version"], 1);
+    assert_eq!(v["version"], 2);
     assert!(v["shard"].is_null());
     let cases = v["cases"].as_array().unwrap();
     assert_eq!(cases.len(), 2);
@@ -76,6 +76,8 @@ fn tiny_suite_end_to_end_and_shards_merge_into_the_unsharded_outputs() {
         if e["finished"].as_bool().unwrap() {
             finished += 1;
             assert!(e["stop_reason"].is_null());
+            // the simulator knows the truth: whether the grasp can hold the object is known
+            assert!(e["holdable"].is_boolean(), "{e}");
             let fingers = e["fingers"].as_array().unwrap();
             assert_eq!(fingers.len(), 4);
             assert_eq!(fingers.iter().filter(|f| f["thumb"] == true).count(), 1);

@@ -1,4 +1,4 @@
-//! The benchmark's results file (`benchmark.json`, version 1), its summary, `benchmark.csv`,
+//! The benchmark's results file (`benchmark.json`, version 2), its summary, `benchmark.csv`,
 //! `benchmark.md`, and the merge of shards. Formats: `docs/formats.md`; the measures: `docs/benchmark.md`.
 
 use super::suite::Shard;
@@ -6,8 +6,9 @@ use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
-/// Version of `benchmark.json`.
-pub const BENCHMARK_VERSION: u32 = 1;
+/// Version of `benchmark.json` (2: each finished exploration's `holdable` and the summary's rates on the
+/// holdable grasps; a version-1 file is read with them unknown).
+pub const BENCHMARK_VERSION: u32 = 2;
 
 /// An identified friction coefficient more than this below the truth is counted apart (an estimate the GFO
 /// would trust with too little grip).
@@ -122,6 +123,13 @@ pub struct Exploration {
     pub trials: Option<usize>,
     /// Simulated time of the exploration (s).
     pub sim_time_s: Option<f64>,
+    /// Whether the explored grasp can hold the object at rest under the truth: eq. 7 with the method's force
+    /// bounds and load (the weight at the virtual frame's origin) at the initial contacts, with the true
+    /// normals and the true mu, is feasible. `None` when not known (a stopped exploration, no ground truth, a
+    /// solver that ended without a solution or a certificate). `false` says that no forces inside the true
+    /// friction cones hold the object at these point contacts, whatever the exploration found.
+    #[serde(default)]
+    pub holdable: Option<bool>,
 }
 
 impl Exploration {
@@ -134,6 +142,7 @@ impl Exploration {
             mu: None,
             trials: None,
             sim_time_s: None,
+            holdable: None,
         }
     }
 }
@@ -251,7 +260,7 @@ impl Spread {
 }
 
 /// Successes among runs.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Rate {
     /// Runs counted.
@@ -302,6 +311,19 @@ pub struct Summary {
     pub baseline: Rate,
     /// The baseline, over the cases whose exploration finished (the method's cases).
     pub baseline_on_explored: Rate,
+    /// Finished explorations whose grasp holds the object at rest under the truth
+    /// ([`Exploration::holdable`]).
+    #[serde(default)]
+    pub holdable: usize,
+    /// Finished explorations whose grasp cannot hold it (no forces inside the true cones do).
+    #[serde(default)]
+    pub not_holdable: usize,
+    /// The method, over the finished explorations whose grasp is holdable.
+    #[serde(default)]
+    pub method_on_holdable: Rate,
+    /// The baseline, over the same cases.
+    #[serde(default)]
+    pub baseline_on_holdable: Rate,
     /// e_pos of the method's successful runs (m).
     pub method_e_pos_m: Spread,
     /// e_pos of the baseline's successful runs (m).
@@ -338,6 +360,11 @@ impl Summary {
             }
             r
         };
+        let holdable: Vec<&Case> = explored
+            .iter()
+            .copied()
+            .filter(|c| c.exploration.holdable == Some(true))
+            .collect();
         let vals = |f: &dyn Fn(&Case) -> Option<f64>| -> Spread {
             Spread::of(&cases.iter().filter_map(f).collect::<Vec<f64>>())
         };
@@ -354,6 +381,13 @@ impl Summary {
             method: rate(&mut explored.iter().map(|c| &c.method)),
             baseline: rate(&mut cases.iter().map(|c| &c.baseline)),
             baseline_on_explored: rate(&mut explored.iter().map(|c| &c.baseline)),
+            holdable: holdable.len(),
+            not_holdable: explored
+                .iter()
+                .filter(|c| c.exploration.holdable == Some(false))
+                .count(),
+            method_on_holdable: rate(&mut holdable.iter().map(|c| &c.method)),
+            baseline_on_holdable: rate(&mut holdable.iter().map(|c| &c.baseline)),
             method_e_pos_m: vals(&|c| c.method.e_pos_m),
             baseline_e_pos_m: vals(&|c| c.baseline.e_pos_m),
             method_e_rot_rad: vals(&|c| c.method.e_rot_rad),
@@ -398,12 +432,12 @@ impl BenchmarkFile {
             crate::output::read_json_of(&path, crate::kind::FileKind::BenchmarkResult)?;
         let src = path.display().to_string();
         match v.get("version").and_then(|v| v.as_u64()) {
-            Some(v) if v == BENCHMARK_VERSION as u64 => {}
+            Some(v) if (1..=BENCHMARK_VERSION as u64).contains(&v) => {}
             other => {
                 return Err(Error::invalid_found(
                     src,
                     "version",
-                    format!("{BENCHMARK_VERSION} (a benchmark results file)"),
+                    format!("1 to {BENCHMARK_VERSION} (a benchmark results file)"),
                     other.map_or("none".to_string(), |v| v.to_string()),
                 ))
             }
@@ -482,6 +516,14 @@ pub fn merge(dirs: &[PathBuf]) -> Result<BenchmarkFile> {
     let mut seen = vec![None; count];
     for (d, f) in &files {
         let src = d.join("benchmark.json").display().to_string();
+        if f.version != first.version {
+            return Err(Error::invalid_found(
+                src,
+                "version",
+                format!("{} (as {})", first.version, d0.display()),
+                f.version.to_string(),
+            ));
+        }
         if f.suite != first.suite || f.settings != first.settings {
             return Err(Error::invalid_found(
                 src,

@@ -11,15 +11,16 @@ use super::report::{
     SuiteObjectInfo,
 };
 use super::suite::{Shard, Suite, SuiteObject};
-use crate::control::{ManipulateParams, Method, DEFAULT_VSF_SQUEEZE_PER_WEIGHT};
+use crate::control::{weight_wrench, ManipulateParams, Method, DEFAULT_VSF_SQUEEZE_PER_WEIGHT};
 use crate::error::{Error, Result};
 use crate::eval::{read_run, RunRecord, DEFAULT_TOUCH_THRESHOLD};
 use crate::explore::{ContactModel, ExploreParams};
-use crate::grasp::GfoBounds;
+use crate::grasp::{Contact, GfoBounds, GfoSolver, GfoStatus};
 use crate::sim::scene::load_object;
 use crate::sim::{
     explore_simulated, run_simulated, Fidelity, ObjectVariation, SimExploreOptions, SimulatedRun,
 };
+use nalgebra::Vector3;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -149,7 +150,8 @@ fn run_case(
         .tempdir()
         .map_err(|e| Error::io(std::env::temp_dir(), e))?;
     let path = object.path.to_string_lossy().into_owned();
-    let true_mu = load_object(&path, seed, ObjectVariation::Seeded)?.mu;
+    let spec = load_object(&path, seed, ObjectVariation::Seeded)?;
+    let true_mu = spec.mu;
     let explore_opts = SimExploreOptions {
         object: path.clone(),
         fidelity: opts.fidelity,
@@ -163,7 +165,13 @@ fn run_case(
         Err(e) => (Exploration::stopped(format!("setup failed: {e}")), None),
         Ok(out) => match out.model {
             Err(e) => (Exploration::stopped(e.to_string()), None),
-            Ok(m) => (exploration_of(&m, true_mu), Some(m)),
+            Ok(m) => {
+                let mut e = exploration_of(&m, true_mu);
+                e.holdable = out
+                    .gravity_palm
+                    .and_then(|g| holdable_of(&m, spec.mass, &g));
+                (e, Some(m))
+            }
         },
     };
     let run = |method: Method, log: &Path| -> Manipulation {
@@ -226,6 +234,45 @@ fn run_case(
     })
 }
 
+/// Whether the explored grasp holds the object at rest under the truth ([`Exploration::holdable`]): the
+/// model's initial contacts and true normals into [`holds_at_rest`] with the true mu.
+fn holdable_of(m: &ContactModel, mass: f64, gravity: &Vector3<f64>) -> Option<bool> {
+    let truth = m.ground_truth.as_ref()?;
+    if truth.normals.len() != m.fingers.len() {
+        return None;
+    }
+    let origin = Vector3::from(m.object_frame.position);
+    let contacts: Vec<Contact> = m
+        .fingers
+        .iter()
+        .zip(&truth.normals)
+        .map(|(f, n)| {
+            Contact::new(
+                Vector3::from(f.contact_palm) - origin,
+                Vector3::from(*n),
+                truth.mu,
+            )
+        })
+        .collect();
+    holds_at_rest(&contacts, mass, gravity)
+}
+
+/// Whether point contacts can hold an object of `mass` at rest: eq. 7 with the method's bounds
+/// ([`GFO_BOUNDS`]) and load (the weight, `gravity` in the contacts' frame, at their origin, as `hx manipulate`
+/// loads its GFO) is feasible. `None` when the solver ends without a solution or a certificate of
+/// infeasibility.
+fn holds_at_rest(contacts: &[Contact], mass: f64, gravity: &Vector3<f64>) -> Option<bool> {
+    let mut solver = GfoSolver::new(contacts.len()).ok()?;
+    let r = solver
+        .solve(contacts, &GFO_BOUNDS, &weight_wrench(mass, gravity))
+        .ok()?;
+    match r.status {
+        GfoStatus::Solved => Some(true),
+        GfoStatus::Infeasible => Some(false),
+        GfoStatus::Failed => None,
+    }
+}
+
 /// The results of a finished exploration: per finger, the normal error against the simulator's true normal
 /// at the initial contact, and the friction estimate, or `unidentified` where the finger has none.
 fn exploration_of(m: &ContactModel, true_mu: f64) -> Exploration {
@@ -263,5 +310,33 @@ fn exploration_of(m: &ContactModel, true_mu: f64) -> Exploration {
         mu: m.mu,
         trials: Some(m.trials),
         sim_time_s: Some(m.duration.total_s),
+        holdable: None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 0.1 kg object pinched by two opposite contacts 3 cm from its centre, gravity across the pinch axis:
+    /// held where friction carries the weight, not where the cones are too narrow or the faces lean out.
+    #[test]
+    fn a_pinch_holds_where_friction_carries_the_weight() {
+        let g = Vector3::new(0.0, 0.0, -9.81);
+        let pinch = |mu: f64, lean_deg: f64| {
+            // the faces' inward normals tilted `lean_deg` downward (the object narrows toward its top)
+            let (s, c) = lean_deg.to_radians().sin_cos();
+            [
+                Contact::new(Vector3::new(0.03, 0.0, 0.0), Vector3::new(-c, 0.0, -s), mu),
+                Contact::new(Vector3::new(-0.03, 0.0, 0.0), Vector3::new(c, 0.0, -s), mu),
+            ]
+        };
+        assert_eq!(holds_at_rest(&pinch(0.5, 0.0), 0.1, &g), Some(true));
+        // two forces of at most 10 N carry 0.98 N only with mu >= 0.049
+        assert_eq!(holds_at_rest(&pinch(0.06, 0.0), 0.1, &g), Some(true));
+        assert_eq!(holds_at_rest(&pinch(0.04, 0.0), 0.1, &g), Some(false));
+        // faces leaning 30 deg, beyond the 26.6 deg cone of mu 0.5: every force pushes the object down
+        assert_eq!(holds_at_rest(&pinch(0.5, 30.0), 0.1, &g), Some(false));
+        assert_eq!(holds_at_rest(&pinch(0.5, 20.0), 0.1, &g), Some(true));
     }
 }

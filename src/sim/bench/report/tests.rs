@@ -29,6 +29,7 @@ fn case(index: usize, finished: bool, mu: Option<f64>, method_ok: bool) -> Case 
                 mu,
                 trials: Some(3),
                 sim_time_s: Some(9.0),
+                holdable: Some(index % 4 != 1),
             }
         } else {
             Exploration::stopped("exploration stopped: finger index lost touch, at t = 1 s".into())
@@ -92,10 +93,29 @@ fn summary_counts_what_the_cases_say() {
     assert_eq!((s.method.runs, s.method.successes), (3, 2));
     assert_eq!((s.baseline.runs, s.baseline.successes), (4, 4));
     assert_eq!(s.baseline_on_explored.runs, 3);
+    // case 1's grasp cannot hold the object under the truth: the rates on holdable grasps leave it out
+    assert_eq!((s.holdable, s.not_holdable), (2, 1));
+    assert_eq!(
+        (s.method_on_holdable.runs, s.method_on_holdable.successes),
+        (2, 2)
+    );
+    assert_eq!(s.baseline_on_holdable.runs, 2);
+    let md = to_markdown(&file(cases.clone(), None));
+    assert!(
+        md.contains("o0 seed 1, method: object lost (the grasp cannot hold the object at rest under the truth)"),
+        "{md}"
+    );
+    assert!(md.contains("| 2 / 1 / 0 |"), "{md}");
     assert_eq!(quantile(&[1.0, 2.0, 3.0, 4.0, 5.0], 0.9), Some(4.6));
     assert_eq!(quantile(&[], 0.5), None);
     let csv = to_csv(&file(cases, None));
     assert_eq!(csv.lines().count(), 5);
+    assert!(csv.lines().next().unwrap().contains(",model_mu,holdable,"));
+    assert!(
+        csv.lines().nth(2).unwrap().contains(",false,failed,"),
+        "{csv}"
+    );
+    assert!(csv.lines().nth(3).unwrap().contains(",,not_run,"), "{csv}");
     assert!(csv.contains("\"exploration stopped: finger index lost touch, at t = 1 s\""));
     assert!(csv.lines().nth(2).unwrap().contains(",unidentified,"));
     // a measured lower bound is written as such, never as an estimate
@@ -137,6 +157,32 @@ fn merge_rejects_missing_duplicate_and_foreign_shards() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("each shard once"), "{e}");
+    // A version-1 file (before `holdable`) is read with it unknown; shards of two versions are not merged.
+    let v1 = dir.path().join("v1");
+    std::fs::create_dir_all(&v1).unwrap();
+    let mut j: serde_json::Value =
+        serde_json::to_value(file(vec![all[1].clone(), all[3].clone()], Some(s1))).unwrap();
+    j["version"] = 1.into();
+    for c in j["cases"].as_array_mut().unwrap() {
+        c["exploration"].as_object_mut().unwrap().remove("holdable");
+    }
+    for k in [
+        "holdable",
+        "not_holdable",
+        "method_on_holdable",
+        "baseline_on_holdable",
+    ] {
+        j["summary"].as_object_mut().unwrap().remove(k);
+    }
+    std::fs::write(
+        v1.join("benchmark.json"),
+        serde_json::to_string(&j).unwrap(),
+    )
+    .unwrap();
+    let old = BenchmarkFile::read(&v1).unwrap();
+    assert!(old.cases.iter().all(|c| c.exploration.holdable.is_none()));
+    let e = merge(&[a.clone(), v1]).unwrap_err().to_string();
+    assert!(e.contains("version"), "{e}");
     // A shard whose cases are not its own is refused when read.
     let wrong = put("w", &file(vec![all[1].clone()], Some(s0)));
     let e = merge(&[wrong, b]).unwrap_err().to_string();

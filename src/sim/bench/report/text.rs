@@ -30,7 +30,7 @@ pub fn to_csv(f: &BenchmarkFile) -> String {
     for n in CSV_FINGERS {
         let _ = write!(s, ",{n}_normal_error_rad,{n}_mu");
     }
-    s.push_str(",model_mu");
+    s.push_str(",model_mu,holdable");
     for m in ["method", "baseline"] {
         let _ = write!(
             s,
@@ -64,7 +64,12 @@ pub fn to_csv(f: &BenchmarkFile) -> String {
                 None => s.push_str(",,"),
             }
         }
-        let _ = write!(s, ",{}", num(e.mu));
+        let _ = write!(
+            s,
+            ",{},{}",
+            num(e.mu),
+            e.holdable.map_or(String::new(), |h| h.to_string())
+        );
         for m in [&c.method, &c.baseline] {
             let _ = write!(
                 s,
@@ -158,6 +163,24 @@ fn summary_rows(s: &Summary) -> Vec<(String, String)> {
         (
             "baseline (virtual springs) success, all cases".into(),
             s.baseline.percent(),
+        ),
+        (
+            "explored grasps that hold the object at rest under the truth / cannot / not known"
+                .into(),
+            format!(
+                "{} / {} / {}",
+                s.holdable,
+                s.not_holdable,
+                s.explorations_finished - s.holdable - s.not_holdable
+            ),
+        ),
+        (
+            "method success, explored cases whose grasp holds under the truth".into(),
+            s.method_on_holdable.percent(),
+        ),
+        (
+            "baseline success, the same cases".into(),
+            s.baseline_on_holdable.percent(),
         ),
         (
             "e_pos, method (median / p90 of successful runs)".into(),
@@ -268,10 +291,15 @@ pub fn to_markdown(f: &BenchmarkFile) -> String {
     for (c, which, r) in failed {
         let _ = writeln!(
             m,
-            "- {} seed {}, {which}: {}",
+            "- {} seed {}, {which}: {}{}",
             c.object,
             c.seed,
-            r.reason.as_deref().unwrap_or("")
+            r.reason.as_deref().unwrap_or(""),
+            if c.exploration.holdable == Some(false) {
+                " (the grasp cannot hold the object at rest under the truth)"
+            } else {
+                ""
+            }
         );
     }
     m
