@@ -93,7 +93,7 @@ fn rotation_x_to(a: &Vector3<f64>) -> UnitQuaternion<f64> {
     })
 }
 
-fn shape_of(model: &HandModel, link: usize, s: &Shape) -> Result<SharedShape> {
+pub(super) fn shape_of(model: &HandModel, link: usize, s: &Shape) -> Result<SharedShape> {
     Ok(match s {
         Shape::Box { size } => SharedShape::cuboid(size.x as f32 / 2.0, size.y as f32 / 2.0, size.z as f32 / 2.0),
         Shape::Cylinder { radius, length } => {

@@ -2,12 +2,15 @@
 //! ([`plan_pregrasp`], the articulated hand's [`choose_placement`]), the articulated hand's approach preshape and
 //! the hand's lowest point while it preshapes (`docs/sim.md`).
 
+use super::conv::{pose_to_rapier, vec_to_rapier};
 use super::object::ObjectSpec;
 use crate::error::{Error, Result};
 use crate::hand::HandModel;
 use nalgebra::{
     DVector, Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3,
 };
+use rapier3d::parry::query::{self, ShapeCastOptions};
+use rapier3d::prelude::{Pose, SharedShape};
 
 /// Gap between tip and grasp point of the articulated hand's approach (m): it descends with its tips this far
 /// out (the links above a tip curl inward, over the object), then closes.
@@ -34,15 +37,17 @@ pub(super) fn lowest_hand_point(model: &HandModel, palm: &Isometry3<f64>, q: &DV
 }
 
 /// The articulated hand's approach preshape: every finger's tip [`APPROACH_GAP`] outside its grasp point (IK from
-/// the pre-grasp joints; a finger that cannot reach it keeps its pre-grasp joints).
+/// the pre-grasp joints; a finger that cannot reach it keeps its pre-grasp joints), and each finger's
+/// [`descent_clearance`] onto it (m).
 pub(super) fn approach_q(
     model: &HandModel,
     object: &ObjectSpec,
     palm_obj: &Isometry3<f64>,
     q_pre: &DVector<f64>,
-) -> Result<DVector<f64>> {
+) -> Result<(DVector<f64>, Vec<f64>)> {
     let c = object.grasp_centre();
     let r = model.tip_radius;
+    let obj = super::world::object_shape(object, false)?;
     let mut q = q_pre.clone();
     for k in 0..model.fingers.len().min(object.grasp_points.len()) {
         let u = (object.grasp_points[k] - c).normalize();
@@ -53,7 +58,78 @@ pub(super) fn approach_q(
             q = res.q;
         }
     }
-    Ok(q)
+    let clearances = (0..model.fingers.len())
+        .map(|k| descent_clearance(model, object, &obj, palm_obj, &q, k))
+        .collect::<Result<Vec<f64>>>()?;
+    Ok((q, clearances))
+}
+
+/// Clearance (m) between the object and the fingers that [`choose_with_clear_descent`] asks of the hand's
+/// descent onto its approach preshape: none may touch the object on the way down.
+const DESCENT_CLEARANCE: f64 = 0.0;
+
+/// How finger `k`'s collision shapes (its tip's included) come down onto joints `q`, the palm at `palm`
+/// (object frame), in the hand's straight descent (the arm moves down along world z), against the object's
+/// shape `obj` (object frame; [`super::world::object_shape`]): each shape cast by parry from above the object's
+/// top down to its place. Returns the smallest clearance (m): the distance left at the end where no shape meets
+/// the object, else minus the descent's travel after the first shape meets it (how far it would push).
+pub(super) fn descent_clearance(
+    model: &HandModel,
+    object: &ObjectSpec,
+    obj: &(Pose, SharedShape),
+    palm: &Isometry3<f64>,
+    q: &DVector<f64>,
+    k: usize,
+) -> Result<f64> {
+    let Some(&first) = model.fingers.get(k).and_then(|f| f.joints.first()) else {
+        return Ok(f64::INFINITY);
+    };
+    let up = object.world_pose().rotation.inverse() * Vector3::z();
+    let top = super::object::support(&object.parts, &up);
+    let poses = model.fk(q);
+    let unsupported = |e: query::Unsupported| {
+        Error::failed(format!("pre-grasp of {}: descent check: {e}", object.name))
+    };
+    let mut clear = f64::INFINITY;
+    for (l, link) in model.tree.links.iter().enumerate() {
+        if !link.chain.contains(&first) {
+            continue;
+        }
+        for g in &link.collisions {
+            let shape = super::articulated::shape_of(model, l, &g.shape)?;
+            let end = palm * poses[l] * g.origin;
+            let reach = f64::from(shape.compute_local_bounding_sphere().radius);
+            // from where the shape is above the object's top, down to its place
+            let rise = (top + reach - end.translation.vector.dot(&up)).max(0.0) + 0.001;
+            let start =
+                Isometry3::from_parts((end.translation.vector + up * rise).into(), end.rotation);
+            let hit = query::cast_shapes(
+                &pose_to_rapier(&start),
+                vec_to_rapier(&(-up * rise)),
+                shape.as_ref(),
+                &obj.0,
+                vec_to_rapier(&Vector3::zeros()),
+                obj.1.as_ref(),
+                ShapeCastOptions::with_max_time_of_impact(1.0),
+            )
+            .map_err(unsupported)?;
+            let c = match hit {
+                Some(h) => -(1.0 - f64::from(h.time_of_impact)) * rise,
+                None => f64::from(
+                    query::distance(
+                        &pose_to_rapier(&end),
+                        shape.as_ref(),
+                        &obj.0,
+                        obj.1.as_ref(),
+                    )
+                    .map_err(unsupported)?
+                    .distance,
+                ),
+            };
+            clear = clear.min(c);
+        }
+    }
+    Ok(clear)
 }
 
 /// Palm axes in the object frame for the pre-grasp: palm z (fingers) along object x (toward the finger side),
@@ -149,6 +225,7 @@ fn min_joint_margin(q: &DVector<f64>, limits: &[(f64, f64)]) -> f64 {
 /// A palm placement tried by [`plan_pregrasp`]: IK error (m) of the pre-grasp points, palm pose (object
 /// frame), pre-grasp joints, the room between the object's top and the palm's face (m), and at the planned
 /// grasp (tips on the grasp points) the links' clearance (m) and the joints' [`min_joint_margin`] (rad).
+#[derive(Clone)]
 struct Placement {
     err: f64,
     headroom: f64,
@@ -163,30 +240,72 @@ struct Placement {
 /// nearly as clear of the object as the clearest one does ([`PREGRASP_CLEARANCE_SLACK`], clearance counted up
 /// to [`PREGRASP_CLEARANCE_ENOUGH`]), and among them the one whose joints are farthest inside their limits, so
 /// that a task has room to move the object both ways.
-fn choose_placement(mut placements: Vec<Placement>) -> Option<Placement> {
-    if placements
+fn choose_placement(placements: &[Placement]) -> Option<usize> {
+    let with_headroom = placements
         .iter()
-        .any(|p| p.err <= 0.004 && p.headroom >= PREGRASP_HEADROOM)
-    {
-        placements.retain(|p| p.headroom >= PREGRASP_HEADROOM);
-    }
-    let reachable = placements.iter().filter(|p| p.err <= 0.004);
-    let clearest = reachable
-        .map(|p| p.clearance.min(PREGRASP_CLEARANCE_ENOUGH))
+        .any(|p| p.err <= 0.004 && p.headroom >= PREGRASP_HEADROOM);
+    let candidates = || {
+        placements
+            .iter()
+            .enumerate()
+            .filter(move |(_, p)| !with_headroom || p.headroom >= PREGRASP_HEADROOM)
+    };
+    let clearest = candidates()
+        .filter(|(_, p)| p.err <= 0.004)
+        .map(|(_, p)| p.clearance.min(PREGRASP_CLEARANCE_ENOUGH))
         .fold(f64::NEG_INFINITY, f64::max);
     if clearest == f64::NEG_INFINITY {
         // nothing reachable: the smallest IK error, for the error message
-        return placements
-            .into_iter()
-            .min_by(|a, b| a.err.total_cmp(&b.err));
+        return candidates()
+            .min_by(|a, b| a.1.err.total_cmp(&b.1.err))
+            .map(|(i, _)| i);
     }
-    placements
-        .into_iter()
-        .filter(|p| {
+    candidates()
+        .filter(|(_, p)| {
             p.err <= 0.004
                 && p.clearance.min(PREGRASP_CLEARANCE_ENOUGH) >= clearest - PREGRASP_CLEARANCE_SLACK
         })
-        .max_by(|a, b| a.margin.total_cmp(&b.margin).then(b.err.total_cmp(&a.err)))
+        .max_by(|a, b| {
+            a.1.margin
+                .total_cmp(&b.1.margin)
+                .then(b.1.err.total_cmp(&a.1.err))
+        })
+        .map(|(i, _)| i)
+}
+
+/// How many of [`choose_placement`]'s choices [`choose_with_clear_descent`] looks at, at most.
+const DESCENT_TRIES: usize = 40;
+
+/// [`choose_placement`]'s choice, unless the hand's descent onto its approach preshape ([`approach_q`]) would
+/// meet the object (a finger's [`descent_clearance`] below [`DESCENT_CLEARANCE`]): then the choice among the
+/// placements left with that one set aside, and so on, for at most [`DESCENT_TRIES`] choices; if none comes
+/// down clear, the first choice.
+fn choose_with_clear_descent(
+    model: &HandModel,
+    object: &ObjectSpec,
+    mut placements: Vec<Placement>,
+) -> Result<Option<Placement>> {
+    let Some(mut i) = choose_placement(&placements) else {
+        return Ok(None);
+    };
+    if placements[i].err > 0.004 {
+        return Ok(Some(placements.swap_remove(i)));
+    }
+    let first = placements[i].clone();
+    for _ in 0..DESCENT_TRIES {
+        let p = &placements[i];
+        let (_, clearances) = approach_q(model, object, &p.palm, &p.q)?;
+        let clear = clearances.iter().copied().fold(f64::INFINITY, f64::min);
+        if clear >= DESCENT_CLEARANCE {
+            return Ok(Some(placements.swap_remove(i)));
+        }
+        placements.swap_remove(i);
+        match choose_placement(&placements) {
+            Some(j) if placements[j].err <= 0.004 => i = j,
+            _ => break,
+        }
+    }
+    Ok(Some(first))
 }
 
 /// Finds where the palm must be (object frame) so that IK reaches every pre-grasp point, and the joint values.
@@ -268,7 +387,7 @@ pub(super) fn plan_pregrasp(
         }
     }
     let best = if clear_links {
-        choose_placement(placements)
+        choose_with_clear_descent(model, object, placements)?
     } else {
         placements
             .into_iter()

@@ -470,6 +470,24 @@ fn pregrasp_touches_all_fingers() {
     }
 }
 
+/// A cylinder as wide as the hand spans (r 38.8 mm, 67 mm high, no grasp points: the hand finds its own), on
+/// which the middle finger's links, preshaped 2 cm outside the contacts, would come down on the rim at the
+/// placement chosen for the grasp alone: the descent pushed it 10.3 mm toward the thumb and the fingers then
+/// closed 3 cm without a touch. The placement whose descent comes down clear is taken instead.
+#[test]
+fn pregrasp_descends_clear_of_a_wide_tall_cylinder() {
+    let text = r#"{"version": 1, "name": "wide-cylinder", "mass": 0.105, "mu": 0.226,
+        "parts": [{"type": "cylinder", "radius": 0.038786, "half_height": 0.033511, "position": [0, 0, 0]}],
+        "placement": {"x": 0, "y": 0, "yaw": 0}}"#;
+    let object = ObjectSpec::from_json_str("wide-cylinder", text).unwrap();
+    let mut h = SimHand::new(object, Fidelity::Articulated, 0).unwrap();
+    let start = h.true_object_pose_world();
+    h.pregrasp().unwrap();
+    let moved = (h.true_object_pose_world().translation.vector - start.translation.vector).norm();
+    assert!(moved < 1e-3, "the pre-grasp moved the object {moved} m");
+    assert!(h.observe().touch.iter().all(|t| *t));
+}
+
 /// Largest distance of a finger base from the palm (articulated: the fingers are multibodies of their own, each
 /// on its own arm; 0 for the fingertips fidelity).
 fn base_drift(h: &SimHand) -> f64 {
