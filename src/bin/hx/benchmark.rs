@@ -215,11 +215,14 @@ pub fn run(args: Args, ui: &crate::ui::Ui) -> anyhow::Result<()> {
     }
     let s = &result.summary;
     println!(
-        "{} cases: {} explorations finished, method {}/{} successes, baseline {}/{}; {:.1} s",
+        "{} cases: {} explorations finished, method {}/{} successes ({}/{} on the grasps that can hold \
+         the object), baseline {}/{}; {:.1} s",
         s.cases,
         s.explorations_finished,
         s.method.successes,
         s.method.runs,
+        s.method_on_holdable.successes,
+        s.method_on_holdable.runs,
         s.baseline.successes,
         s.baseline.runs,
         result.wall_time_s
