@@ -257,14 +257,20 @@ fn holdable_of(m: &ContactModel, mass: f64, gravity: &Vector3<f64>) -> Option<bo
     holds_at_rest(&contacts, mass, gravity)
 }
 
-/// Whether point contacts can hold an object of `mass` at rest: eq. 7 with the method's bounds
-/// ([`GFO_BOUNDS`]) and load (the weight, `gravity` in the contacts' frame, at their origin, as `hx manipulate`
-/// loads its GFO) is feasible. `None` when the solver ends without a solution or a certificate of
-/// infeasibility.
+/// The force bounds of [`holds_at_rest`]: any normal force from zero (the method's lower bound is a squeeze it
+/// chooses, not physics) up to the method's upper bound.
+const HOLD_BOUNDS: GfoBounds = GfoBounds {
+    f_min: 0.0,
+    f_max: GFO_BOUNDS.f_max,
+};
+
+/// Whether point contacts can hold an object of `mass` at rest: eq. 7 with [`HOLD_BOUNDS`] and the method's
+/// load (the weight, `gravity` in the contacts' frame, at their origin, as `hx manipulate` loads its GFO) is
+/// feasible. `None` when the solver ends without a solution or a certificate of infeasibility.
 fn holds_at_rest(contacts: &[Contact], mass: f64, gravity: &Vector3<f64>) -> Option<bool> {
     let mut solver = GfoSolver::new(contacts.len()).ok()?;
     let r = solver
-        .solve(contacts, &GFO_BOUNDS, &weight_wrench(mass, gravity))
+        .solve(contacts, &HOLD_BOUNDS, &weight_wrench(mass, gravity))
         .ok()?;
     match r.status {
         GfoStatus::Solved => Some(true),
@@ -335,6 +341,40 @@ mod tests {
         // two forces of at most 10 N carry 0.98 N only with mu >= 0.049
         assert_eq!(holds_at_rest(&pinch(0.06, 0.0), 0.1, &g), Some(true));
         assert_eq!(holds_at_rest(&pinch(0.04, 0.0), 0.1, &g), Some(false));
+        // three fingers against a thumb whose normal is 30 deg off theirs: the method's 3 N on every finger
+        // needs more than 10 N of the thumb, but the grasp holds with less squeeze
+        let (s30, c30) = 30f64.to_radians().sin_cos();
+        let mut four = vec![
+            Contact::new(
+                Vector3::new(0.03, 0.02, 0.0),
+                Vector3::new(-1.0, 0.0, 0.0),
+                0.5,
+            ),
+            Contact::new(
+                Vector3::new(0.03, 0.0, 0.0),
+                Vector3::new(-1.0, 0.0, 0.0),
+                0.5,
+            ),
+            Contact::new(
+                Vector3::new(0.03, -0.02, 0.0),
+                Vector3::new(-1.0, 0.0, 0.0),
+                0.5,
+            ),
+            Contact::new(
+                Vector3::new(-0.03, 0.0, 0.0),
+                Vector3::new(c30, s30, 0.0),
+                0.5,
+            ),
+        ];
+        let mut solver = GfoSolver::new(4).unwrap();
+        let w = weight_wrench(0.1, &g);
+        assert_eq!(
+            solver.solve(&four, &GFO_BOUNDS, &w).unwrap().status,
+            GfoStatus::Infeasible
+        );
+        assert_eq!(holds_at_rest(&four, 0.1, &g), Some(true));
+        four[3].n = Vector3::new(1.0, 0.0, 0.0);
+        assert_eq!(holds_at_rest(&four, 0.1, &g), Some(true));
         // faces leaning 30 deg, beyond the 26.6 deg cone of mu 0.5: every force pushes the object down
         assert_eq!(holds_at_rest(&pinch(0.5, 30.0), 0.1, &g), Some(false));
         assert_eq!(holds_at_rest(&pinch(0.5, 20.0), 0.1, &g), Some(true));
