@@ -215,8 +215,8 @@ pub fn run(args: Args, ui: &crate::ui::Ui) -> anyhow::Result<()> {
     }
     let s = &result.summary;
     println!(
-        "{} cases: {} explorations finished, method {}/{} successes ({}/{} on the grasps that can hold \
-         the object), baseline {}/{}; {:.1} s",
+        "{} cases: {} explorations finished, method {}/{} successes ({}/{} where the initial contacts \
+         can hold the object), baseline {}/{}; {:.1} s",
         s.cases,
         s.explorations_finished,
         s.method.successes,

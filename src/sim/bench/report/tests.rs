@@ -102,7 +102,7 @@ fn summary_counts_what_the_cases_say() {
     assert_eq!(s.baseline_on_holdable.runs, 2);
     let md = to_markdown(&file(cases.clone(), None));
     assert!(
-        md.contains("o0 seed 1, method: object lost (the grasp cannot hold the object at rest under the truth)"),
+        md.contains("o0 seed 1, method: object lost (its initial contacts cannot hold the object at rest under the truth)"),
         "{md}"
     );
     assert!(md.contains("| 2 / 1 / 0 |"), "{md}");

@@ -165,7 +165,7 @@ fn summary_rows(s: &Summary) -> Vec<(String, String)> {
             s.baseline.percent(),
         ),
         (
-            "explored grasps that hold the object at rest under the truth / cannot / not known"
+            "explored grasps whose initial contacts hold the object at rest under the truth / cannot / not known"
                 .into(),
             format!(
                 "{} / {} / {}",
@@ -175,7 +175,7 @@ fn summary_rows(s: &Summary) -> Vec<(String, String)> {
             ),
         ),
         (
-            "method success, explored cases whose grasp holds under the truth".into(),
+            "method success, explored cases whose initial contacts hold under the truth".into(),
             s.method_on_holdable.percent(),
         ),
         (
@@ -296,7 +296,7 @@ pub fn to_markdown(f: &BenchmarkFile) -> String {
             c.seed,
             r.reason.as_deref().unwrap_or(""),
             if c.exploration.holdable == Some(false) {
-                " (the grasp cannot hold the object at rest under the truth)"
+                " (its initial contacts cannot hold the object at rest under the truth)"
             } else {
                 ""
             }
