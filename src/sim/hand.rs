@@ -99,7 +99,8 @@ impl SimHand {
         let n = model.dof();
         let mut q_approach = q_pre.clone();
         let fingers = if fidelity == Fidelity::Articulated {
-            q_approach = approach_q(&model, &object, &palm_obj, &q_pre)?.0;
+            let obj = super::world::object_shape(&object, false)?;
+            q_approach = approach_q(&model, &object, &obj, &palm_obj, &q_pre)?.0;
             // start high enough that no link reaches the object's top while preshaping (joint targets ramp
             // linearly from 0 to the approach preshape)
             let top = world.pw.colliders[world.object_collider]

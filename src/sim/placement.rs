@@ -42,12 +42,12 @@ pub(super) fn lowest_hand_point(model: &HandModel, palm: &Isometry3<f64>, q: &DV
 pub(super) fn approach_q(
     model: &HandModel,
     object: &ObjectSpec,
+    obj: &(Pose, SharedShape),
     palm_obj: &Isometry3<f64>,
     q_pre: &DVector<f64>,
 ) -> Result<(DVector<f64>, Vec<f64>)> {
     let c = object.grasp_centre();
     let r = model.tip_radius;
-    let obj = super::world::object_shape(object, false)?;
     let mut q = q_pre.clone();
     for k in 0..model.fingers.len().min(object.grasp_points.len()) {
         let u = (object.grasp_points[k] - c).normalize();
@@ -59,7 +59,7 @@ pub(super) fn approach_q(
         }
     }
     let clearances = (0..model.fingers.len())
-        .map(|k| descent_clearance(model, object, &obj, palm_obj, &q, k))
+        .map(|k| descent_clearance(model, object, obj, palm_obj, &q, k))
         .collect::<Result<Vec<f64>>>()?;
     Ok((q, clearances))
 }
@@ -192,6 +192,9 @@ fn link_clearance(
     clear
 }
 
+/// Summed IK error (m) of the four pre-grasp points within which a placement reaches them.
+const REACH_TOLERANCE: f64 = 0.004;
+
 /// How much less clearance (m) than the clearest placement's a pre-grasp placement may leave between the
 /// object and the finger links other than the tips, at the planned grasp.
 const PREGRASP_CLEARANCE_SLACK: f64 = 0.0005;
@@ -243,7 +246,7 @@ struct Placement {
 fn choose_placement(placements: &[Placement]) -> Option<usize> {
     let with_headroom = placements
         .iter()
-        .any(|p| p.err <= 0.004 && p.headroom >= PREGRASP_HEADROOM);
+        .any(|p| p.err <= REACH_TOLERANCE && p.headroom >= PREGRASP_HEADROOM);
     let candidates = || {
         placements
             .iter()
@@ -251,7 +254,7 @@ fn choose_placement(placements: &[Placement]) -> Option<usize> {
             .filter(move |(_, p)| !with_headroom || p.headroom >= PREGRASP_HEADROOM)
     };
     let clearest = candidates()
-        .filter(|(_, p)| p.err <= 0.004)
+        .filter(|(_, p)| p.err <= REACH_TOLERANCE)
         .map(|(_, p)| p.clearance.min(PREGRASP_CLEARANCE_ENOUGH))
         .fold(f64::NEG_INFINITY, f64::max);
     if clearest == f64::NEG_INFINITY {
@@ -262,7 +265,7 @@ fn choose_placement(placements: &[Placement]) -> Option<usize> {
     }
     candidates()
         .filter(|(_, p)| {
-            p.err <= 0.004
+            p.err <= REACH_TOLERANCE
                 && p.clearance.min(PREGRASP_CLEARANCE_ENOUGH) >= clearest - PREGRASP_CLEARANCE_SLACK
         })
         .max_by(|a, b| {
@@ -288,20 +291,21 @@ fn choose_with_clear_descent(
     let Some(mut i) = choose_placement(&placements) else {
         return Ok(None);
     };
-    if placements[i].err > 0.004 {
+    if placements[i].err > REACH_TOLERANCE {
         return Ok(Some(placements.swap_remove(i)));
     }
     let first = placements[i].clone();
+    let obj = super::world::object_shape(object, false)?;
     for _ in 0..DESCENT_TRIES {
         let p = &placements[i];
-        let (_, clearances) = approach_q(model, object, &p.palm, &p.q)?;
+        let (_, clearances) = approach_q(model, object, &obj, &p.palm, &p.q)?;
         let clear = clearances.iter().copied().fold(f64::INFINITY, f64::min);
         if clear >= DESCENT_CLEARANCE {
             return Ok(Some(placements.swap_remove(i)));
         }
         placements.swap_remove(i);
         match choose_placement(&placements) {
-            Some(j) if placements[j].err <= 0.004 => i = j,
+            Some(j) if placements[j].err <= REACH_TOLERANCE => i = j,
             _ => break,
         }
     }
@@ -361,7 +365,7 @@ pub(super) fn plan_pregrasp(
                 err += res.error;
                 q = res.q;
             }
-            let (clearance, margin) = if clear_links && err <= 0.004 {
+            let (clearance, margin) = if clear_links && err <= REACH_TOLERANCE {
                 // the links and joints with the tips on the grasp points (where the closing ends)
                 let mut qc = q.clone();
                 for k in 0..4 {
@@ -405,7 +409,7 @@ pub(super) fn plan_pregrasp(
         total += res.error;
         q = res.q;
     }
-    if total.min(err) > 0.004 {
+    if total.min(err) > REACH_TOLERANCE {
         return Err(Error::failed(format!(
             "pre-grasp: the hand cannot reach the grasp points of {} (IK error {:.1} mm)",
             object.name,
