@@ -38,7 +38,7 @@ pub(super) fn lowest_hand_point(model: &HandModel, palm: &Isometry3<f64>, q: &DV
 
 /// The articulated hand's approach preshape: every finger's tip [`APPROACH_GAP`] outside its grasp point (IK from
 /// the pre-grasp joints; a finger that cannot reach it keeps its pre-grasp joints), and each finger's
-/// [`descent_clearance`] onto it (m).
+/// [`descent_clearances`] onto it (m).
 pub(super) fn approach_q(
     model: &HandModel,
     object: &ObjectSpec,
@@ -58,9 +58,7 @@ pub(super) fn approach_q(
             q = res.q;
         }
     }
-    let clearances = (0..model.fingers.len())
-        .map(|k| descent_clearance(model, object, obj, palm_obj, &q, k))
-        .collect::<Result<Vec<f64>>>()?;
+    let clearances = descent_clearances(model, object, obj, palm_obj, &q)?;
     Ok((q, clearances))
 }
 
@@ -68,33 +66,35 @@ pub(super) fn approach_q(
 /// descent onto its approach preshape: none may touch the object on the way down.
 const DESCENT_CLEARANCE: f64 = 0.0;
 
-/// How finger `k`'s collision shapes (its tip's included) come down onto joints `q`, the palm at `palm`
+/// How each finger's collision shapes (its tip's included) come down onto joints `q`, the palm at `palm`
 /// (object frame), in the hand's straight descent (the arm moves down along world z), against the object's
 /// shape `obj` (object frame; [`super::world::object_shape`]): each shape cast by parry from above the object's
-/// top down to its place. Returns the smallest clearance (m): the distance left at the end where no shape meets
-/// the object, else minus the descent's travel after the first shape meets it (how far it would push).
-pub(super) fn descent_clearance(
+/// top down to its place. Returns per finger the smallest clearance (m): the distance left at the end where no
+/// shape meets the object, else minus the descent's travel after the first shape meets it (how far it would
+/// push).
+fn descent_clearances(
     model: &HandModel,
     object: &ObjectSpec,
     obj: &(Pose, SharedShape),
     palm: &Isometry3<f64>,
     q: &DVector<f64>,
-    k: usize,
-) -> Result<f64> {
-    let Some(&first) = model.fingers.get(k).and_then(|f| f.joints.first()) else {
-        return Ok(f64::INFINITY);
-    };
+) -> Result<Vec<f64>> {
     let up = object.world_pose().rotation.inverse() * Vector3::z();
     let top = super::object::support(&object.parts, &up);
     let poses = model.fk(q);
     let unsupported = |e: query::Unsupported| {
         Error::failed(format!("pre-grasp of {}: descent check: {e}", object.name))
     };
-    let mut clear = f64::INFINITY;
+    let mut clear = vec![f64::INFINITY; model.fingers.len()];
     for (l, link) in model.tree.links.iter().enumerate() {
-        if !link.chain.contains(&first) {
+        // the finger whose first joint moves this link (none: the palm's)
+        let Some(k) = model
+            .fingers
+            .iter()
+            .position(|f| f.joints.first().is_some_and(|j| link.chain.contains(j)))
+        else {
             continue;
-        }
+        };
         for g in &link.collisions {
             let shape = super::articulated::shape_of(model, l, &g.shape)?;
             let end = palm * poses[l] * g.origin;
@@ -126,7 +126,7 @@ pub(super) fn descent_clearance(
                     .distance,
                 ),
             };
-            clear = clear.min(c);
+            clear[k] = clear[k].min(c);
         }
     }
     Ok(clear)
@@ -280,7 +280,7 @@ fn choose_placement(placements: &[Placement]) -> Option<usize> {
 const DESCENT_TRIES: usize = 40;
 
 /// [`choose_placement`]'s choice, unless the hand's descent onto its approach preshape ([`approach_q`]) would
-/// meet the object (a finger's [`descent_clearance`] below [`DESCENT_CLEARANCE`]): then the choice among the
+/// meet the object (a finger's [`descent_clearances`] below [`DESCENT_CLEARANCE`]): then the choice among the
 /// placements left with that one set aside, and so on, for at most [`DESCENT_TRIES`] choices; if none comes
 /// down clear, the first choice.
 fn choose_with_clear_descent(
