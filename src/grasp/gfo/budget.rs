@@ -94,16 +94,25 @@ impl std::fmt::Display for GfoFallback {
 /// only on the careful retry (it costs about a third of the solve time); the iteration and time limits (s)
 /// what is left of the call's budget.
 ///
-/// Tolerances (scaled units): feasibility 1e-8, two orders below the independent check ([`super::GFO_TOLERANCE`],
-/// which the returned forces must pass); duality gap 1e-7 absolute or relative, so the objective is optimal to
+/// Tolerances (scaled units): feasibility 1e-8 for eq. 7, two orders below the independent check
+/// ([`super::GFO_TOLERANCE`], which the returned forces must pass), and [`LEAST_VIOLATION_TOL_FEAS`] for the
+/// least-violation problem (`relaxed`); duality gap 1e-7 absolute or relative, so the objective is optimal to
 /// about 1e-7 of itself (1e-6 N for 10 N of total force, the size of the check). The step is at most
 /// [`MAX_STEP_FRACTION`] of the way to the cone boundary.
-pub(super) fn settings(refine: bool, (max_iter, time_limit): (u32, f64)) -> DefaultSettings<f64> {
+pub(super) fn settings(
+    refine: bool,
+    relaxed: bool,
+    (max_iter, time_limit): (u32, f64),
+) -> DefaultSettings<f64> {
     DefaultSettings {
         verbose: false,
         max_iter,
         time_limit,
-        tol_feas: 1e-8,
+        tol_feas: if relaxed {
+            LEAST_VIOLATION_TOL_FEAS
+        } else {
+            1e-8
+        },
         tol_gap_abs: 1e-7,
         tol_gap_rel: 1e-7,
         max_step_fraction: MAX_STEP_FRACTION,
@@ -114,6 +123,17 @@ pub(super) fn settings(refine: bool, (max_iter, time_limit): (u32, f64)) -> Defa
         ..DefaultSettings::default()
     }
 }
+
+/// Feasibility tolerance of the least-violation problem (scaled units). Its forces pass the same independent
+/// check of the cones and bounds as eq. 7's (to [`super::GFO_TOLERANCE`]), and its wrench residual is its
+/// objective, not a constraint, so its feasibility residual is held to the check's size rather than two orders
+/// below it. At 1e-8, the solve without iterative refinement stopped on `InsufficientProgress` in 6 303 of the
+/// 17 368 least-violation calls of a method run (cylinder-016 of the suite of seed 20261225, exploration seed
+/// 0, task 2, the GFO at the friction bound `mu >= 0.032`) and was solved again with refinement: 16.6
+/// iterations per call, against 10.1 at 1e-6 (the calls replayed by one solver at 9ce9494; 233 -> 130 us per
+/// call, the forces within 0.55 mN of each other; on obj2's 17 570 least-violation calls of task 2 the
+/// iterations and forces are the same at both).
+pub(super) const LEAST_VIOLATION_TOL_FEAS: f64 = 1e-6;
 
 /// Largest fraction of the step to the cone boundary an interior-point iteration takes (clarabel's default is
 /// 0.99). Measured on the GFO problems of `hx manipulate` task 2 as run at 075196c (obj1-obj3, seed 1; obj2
