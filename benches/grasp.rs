@@ -1,5 +1,5 @@
 //! Benchmarks of `hx::grasp`: GFO with the solver structure reused (3, 4, 5 contacts; aligned and
-//! 25-degree-inclined normals), force balancing and virtual springs.
+//! 25-degree-inclined normals; a streak of infeasible ticks), force balancing and virtual springs.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use hx::grasp::{balance, Contact, GfoBounds, GfoSolver, GfoStatus, VirtualSprings};
@@ -61,6 +61,27 @@ fn bench_gfo(c: &mut Criterion) {
             });
         }
     }
+    // an infeasible streak far from balance (data/gfo/far-infeasible.json, a tick of a method run of the
+    // benchmark suite): every call after the first answers with the least-violation forces alone
+    let far = hx::grasp::problem::parse(
+        "far-infeasible.json",
+        include_str!("../data/gfo/far-infeasible.json"),
+    )
+    .expect("problem");
+    let mut solver = GfoSolver::new(far.contacts.len()).expect("solver");
+    let r = solver
+        .solve(&far.contacts, &far.bounds, &far.wrench)
+        .expect("solve");
+    assert_eq!(r.status, GfoStatus::Infeasible, "{r:?}");
+    g.bench_function("4_far_infeasible_streak", |b| {
+        b.iter(|| {
+            black_box(
+                solver
+                    .solve(black_box(&far.contacts), &far.bounds, &far.wrench)
+                    .expect("solve"),
+            )
+        })
+    });
     let problem = layout(4, 0.0, 0.8, 0.0);
     g.bench_function("4_aligned_fresh", |b| {
         b.iter(|| {

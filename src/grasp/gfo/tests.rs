@@ -321,80 +321,22 @@ fn an_infeasible_streak_skips_the_exact_solve_with_the_same_answers() {
     }
 }
 
-/// A grasp the GFO cannot balance by far (a method run of the benchmark suite, cylinder-016 of seed 20261225:
-/// three fingers opposite the thumb at the friction bound mu >= 0.032, 3 N each, the 0.152 kg object's weight
-/// along +x): the least-violation problem, solved first in the streak, is solved in one attempt, without the
-/// refined retry that its fast solve needed at eq. 7's feasibility tolerance ([`LEAST_VIOLATION_TOL_FEAS`]).
+/// A grasp the GFO cannot balance by far (`data/gfo/far-infeasible.json`, from a method run of the benchmark
+/// suite: cylinder-016 of seed 20261225, three fingers opposite the thumb at the friction bound mu >= 0.032,
+/// 3 N each, the 0.152 kg object's weight along +x): the least-violation problem, solved first in the streak,
+/// is solved in one attempt, without the refined retry that its fast solve needed at eq. 7's feasibility
+/// tolerance ([`LEAST_VIOLATION_TOL_FEAS`]).
 #[test]
 fn a_far_infeasible_grasp_is_answered_by_one_least_violation_attempt() {
-    let mu = 0.03206547449672423;
-    let c = |p: [f64; 3], n: [f64; 3]| Contact::new(Vector3::from(p), Vector3::from(n), mu);
-    let cs = vec![
-        c(
-            [
-                -3.298782665174527e-5,
-                0.01997791309127851,
-                0.03662829978012614,
-            ],
-            [
-                3.9851339456918426e-4,
-                -0.481237362801157,
-                -0.8765902359890064,
-            ],
-        ),
-        c(
-            [
-                7.992062130191407e-4,
-                -4.831344198634531e-4,
-                0.042096415384482236,
-            ],
-            [
-                -0.02287352759193297,
-                0.03149440904144366,
-                -0.9992421648102282,
-            ],
-        ),
-        c(
-            [
-                5.2894905885128574e-5,
-                -0.020960367623364406,
-                0.03690479876181004,
-            ],
-            [
-                -0.0015326946424809897,
-                0.48657764611881504,
-                -0.8736359912140789,
-            ],
-        ),
-        c(
-            [
-                -5.100566596547562e-4,
-                3.134746569693181e-4,
-                -0.042101643732657006,
-            ],
-            [
-                0.012206474522530304,
-                -0.0030446862633456413,
-                0.9999208628012962,
-            ],
-        ),
-    ];
-    let b = GfoBounds {
-        f_min: 3.0,
-        f_max: 10.0,
-    };
-    let w = Vector6::new(
-        1.4894032499999996,
-        0.0,
-        -2.69695377141943e-16,
-        0.0,
-        0.0,
-        0.0,
-    );
-    let mut s = GfoSolver::new(4).unwrap();
-    let first = s.solve(&cs, &b, &w).unwrap();
+    let p = crate::grasp::problem::parse(
+        "far-infeasible.json",
+        include_str!("../../../data/gfo/far-infeasible.json"),
+    )
+    .unwrap();
+    let mut s = GfoSolver::new(p.contacts.len()).unwrap();
+    let first = s.solve(&p.contacts, &p.bounds, &p.wrench).unwrap();
     assert_eq!(first.status, GfoStatus::Infeasible);
-    let r = s.solve(&cs, &b, &w).unwrap();
+    let r = s.solve(&p.contacts, &p.bounds, &p.wrench).unwrap();
     assert_eq!(r.solver_status, "LeastViolationResidual", "{r:?}");
     assert!(r.residuals.wrench > CLEARLY_INFEASIBLE, "{r:?}");
     assert!(
