@@ -49,8 +49,8 @@
 //!
 //! **Tolerances.** Clarabel stops at a feasibility residual of 1e-8 (scaled units, two orders below the
 //! independent check; 1e-6 for the least-violation problem, whose residual is its objective:
-//! [`budget::LEAST_VIOLATION_TOL_FEAS`]) and a duality gap of 1e-7, absolute or relative: the objective is optimal to about 1e-7
-//! of itself, the order of [`GFO_TOLERANCE`] for forces of a few newtons. Its steps go at most 0.97 of the
+//! [`budget::LEAST_VIOLATION_TOL_FEAS`]) and a duality gap of 1e-7, absolute or relative: the objective is
+//! optimal to about 1e-7 of itself, the order of [`GFO_TOLERANCE`] for forces of a few newtons. Its steps go at most 0.97 of the
 //! way to the cone boundary (clarabel's default is 0.99). Together these take fewer iterations than a gap of 1e-8
 //! with the default step, on the exact solves and more on the least-violation ones (docs/grasp.md); the
 //! forces differ from those by about as much as either differs from a solve to 1e-11.

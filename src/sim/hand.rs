@@ -92,15 +92,18 @@ impl SimHand {
         cfg: SimConfig,
     ) -> Result<SimHand> {
         let mut world = World::new(&object, cfg.physics)?;
-        let (palm_obj, q_pre) =
-            plan_pregrasp(&model, &object, 0.008, fidelity == Fidelity::Articulated)?;
+        // the object's shape for the articulated hand's link checks, built once
+        let obj = match fidelity {
+            Fidelity::Articulated => Some(super::world::object_shape(&object, false)?),
+            Fidelity::Fingertips => None,
+        };
+        let (palm_obj, q_pre) = plan_pregrasp(&model, &object, 0.008, obj.as_ref())?;
         let palm0 = object.world_pose() * palm_obj;
         let tip_pos = model.tip_positions(&q_pre);
         let n = model.dof();
         let mut q_approach = q_pre.clone();
-        let fingers = if fidelity == Fidelity::Articulated {
-            let obj = super::world::object_shape(&object, false)?;
-            q_approach = approach_q(&model, &object, &obj, &palm_obj, &q_pre)?.0;
+        let fingers = if let Some(obj) = &obj {
+            q_approach = approach_q(&model, &object, obj, &palm_obj, &q_pre)?.0;
             // start high enough that no link reaches the object's top while preshaping (joint targets ramp
             // linearly from 0 to the approach preshape)
             let top = world.pw.colliders[world.object_collider]

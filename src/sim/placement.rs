@@ -286,6 +286,7 @@ const DESCENT_TRIES: usize = 40;
 fn choose_with_clear_descent(
     model: &HandModel,
     object: &ObjectSpec,
+    obj: &(Pose, SharedShape),
     mut placements: Vec<Placement>,
 ) -> Result<Option<Placement>> {
     let Some(mut i) = choose_placement(&placements) else {
@@ -295,10 +296,9 @@ fn choose_with_clear_descent(
         return Ok(Some(placements.swap_remove(i)));
     }
     let first = placements[i].clone();
-    let obj = super::world::object_shape(object, false)?;
     for _ in 0..DESCENT_TRIES {
         let p = &placements[i];
-        let (_, clearances) = approach_q(model, object, &obj, &p.palm, &p.q)?;
+        let (_, clearances) = approach_q(model, object, obj, &p.palm, &p.q)?;
         let clear = clearances.iter().copied().fold(f64::INFINITY, f64::min);
         if clear >= DESCENT_CLEARANCE {
             return Ok(Some(placements.swap_remove(i)));
@@ -315,14 +315,16 @@ fn choose_with_clear_descent(
 /// Finds where the palm must be (object frame) so that IK reaches every pre-grasp point, and the joint values.
 /// The placements tried put the grasp centre 3 cm or more below the palm along its normal and some cm along the
 /// fingers: for the fingertips hand 3-12 cm and 2-13 cm in 1 cm steps, and it takes the smallest IK error; for
-/// the articulated hand 3-12.5 cm and -2 to 7.5 cm in 5 mm steps. The articulated hand (`clear_links`:
-/// its finger links collide, its joints stop at their limits) takes [`choose_placement`]'s.
+/// the articulated hand 3-12.5 cm and -2 to 7.5 cm in 5 mm steps. The articulated hand (`links`: its finger
+/// links collide, with the object's shape ([`super::world::object_shape`]) in its descent check, and its joints
+/// stop at their limits) takes [`choose_with_clear_descent`]'s.
 pub(super) fn plan_pregrasp(
     model: &HandModel,
     object: &ObjectSpec,
     gap: f64,
-    clear_links: bool,
+    links: Option<&(Pose, SharedShape)>,
 ) -> Result<(Isometry3<f64>, DVector<f64>)> {
+    let clear_links = links.is_some();
     if model.fingers.len() != 4 {
         return Err(Error::invalid_found(
             &model.tree.source,
@@ -390,8 +392,8 @@ pub(super) fn plan_pregrasp(
             });
         }
     }
-    let best = if clear_links {
-        choose_with_clear_descent(model, object, placements)?
+    let best = if let Some(obj) = links {
+        choose_with_clear_descent(model, object, obj, placements)?
     } else {
         placements
             .into_iter()

@@ -94,8 +94,7 @@ impl std::fmt::Display for GfoFallback {
 /// only on the careful retry (it costs about a third of the solve time); the iteration and time limits (s)
 /// what is left of the call's budget.
 ///
-/// Tolerances (scaled units): feasibility 1e-8 for eq. 7, two orders below the independent check
-/// ([`super::GFO_TOLERANCE`], which the returned forces must pass), and [`LEAST_VIOLATION_TOL_FEAS`] for the
+/// Tolerances (scaled units): feasibility [`EXACT_TOL_FEAS`] for eq. 7 and [`LEAST_VIOLATION_TOL_FEAS`] for the
 /// least-violation problem (`relaxed`); duality gap 1e-7 absolute or relative, so the objective is optimal to
 /// about 1e-7 of itself (1e-6 N for 10 N of total force, the size of the check). The step is at most
 /// [`MAX_STEP_FRACTION`] of the way to the cone boundary.
@@ -111,7 +110,7 @@ pub(super) fn settings(
         tol_feas: if relaxed {
             LEAST_VIOLATION_TOL_FEAS
         } else {
-            1e-8
+            EXACT_TOL_FEAS
         },
         tol_gap_abs: 1e-7,
         tol_gap_rel: 1e-7,
@@ -124,14 +123,18 @@ pub(super) fn settings(
     }
 }
 
+/// Feasibility tolerance of eq. 7 (scaled units): two orders below the independent check
+/// ([`super::GFO_TOLERANCE`]) that its forces must pass.
+const EXACT_TOL_FEAS: f64 = 1e-8;
+
 /// Feasibility tolerance of the least-violation problem (scaled units). Its forces pass the same independent
 /// check of the cones and bounds as eq. 7's (to [`super::GFO_TOLERANCE`]), and its wrench residual is its
 /// objective, not a constraint, so its feasibility residual is held to the check's size rather than two orders
 /// below it. At 1e-8, the solve without iterative refinement stopped on `InsufficientProgress` in 6 303 of the
 /// 17 368 least-violation calls of a method run (cylinder-016 of the suite of seed 20261225, exploration seed
 /// 0, task 2, the GFO at the friction bound `mu >= 0.032`) and was solved again with refinement: 16.6
-/// iterations per call, against 10.1 at 1e-6 (the calls replayed by one solver at 9ce9494; 233 -> 130 us per
-/// call, the forces within 0.55 mN of each other; on obj2's 17 570 least-violation calls of task 2 the
+/// iterations per call, against 10.1 at 1e-6 (the calls replayed by one solver at 9ce9494 on the 2-core
+/// machine; 233 -> 130 us per call, the forces within 0.55 mN of each other; on obj2's 17 570 least-violation calls of task 2 the
 /// iterations and forces are the same at both).
 pub(super) const LEAST_VIOLATION_TOL_FEAS: f64 = 1e-6;
 

@@ -125,8 +125,8 @@ pub struct Exploration {
     pub sim_time_s: Option<f64>,
     /// Whether the explored grasp can hold the object at rest under the truth: eq. 7 at the initial contacts,
     /// with the true normals and the true mu, normal forces from zero up to the method's upper bound and the
-    /// method's load (the weight at the virtual frame's origin), is feasible. `None` when not known (a stopped exploration, no ground truth, a
-    /// solver that ended without a solution or a certificate). `false` says that no forces inside the true
+    /// method's load (the weight at the virtual frame's origin), is feasible. `None` when not known (a stopped
+    /// exploration, no ground truth, a solver that ended without a solution or a certificate). `false` says that no forces inside the true
     /// friction cones hold the object at these point contacts, whatever the exploration found.
     #[serde(default)]
     pub holdable: Option<bool>,
