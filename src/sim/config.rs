@@ -56,6 +56,8 @@ pub struct SimConfig {
     pub encoder_noise: f64,
     /// Fingertip position noise, standard deviation per axis (m) (the encoders' effect through FK).
     pub tip_noise: f64,
+    /// Which point of each fingertip is reported as its position.
+    pub tip_position: super::sense::TipPosition,
     /// Marker tracker rate (Hz).
     pub marker_rate: f64,
     /// Marker position noise, standard deviation per axis (m).
@@ -97,6 +99,7 @@ impl Default for SimConfig {
             touch_threshold: 0.1,
             encoder_noise: 2e-4,
             tip_noise: 5e-5,
+            tip_position: super::sense::TipPosition::ContactPoint,
             marker_rate: 30.0,
             marker_position_noise: 5e-4,
             marker_rotation_noise: 0.5f64.to_radians(),

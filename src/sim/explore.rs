@@ -20,6 +20,8 @@ pub struct SimExploreOptions {
     pub fidelity: Fidelity,
     /// The fingertips' contact model.
     pub tip_contact: TipContactModel,
+    /// Which point of each fingertip the hand reports as its position.
+    pub tip_position: super::TipPosition,
     /// Noise seed.
     pub seed: u64,
     /// Exploration parameters.
@@ -49,7 +51,8 @@ pub fn explore_simulated(
 ) -> Result<SimExploration> {
     let mut scene = Scene::grasped(
         &SceneOptions::trial(&opts.object, opts.fidelity, opts.seed)
-            .with_tip_contact(opts.tip_contact),
+            .with_tip_contact(opts.tip_contact)
+            .with_tip_position(opts.tip_position),
     )?;
     let name = scene.object.name.clone();
     progress(&Progress {

@@ -23,6 +23,8 @@ pub struct SimRunOptions {
     pub fidelity: Fidelity,
     /// The fingertips' contact model.
     pub tip_contact: super::contact::TipContactModel,
+    /// Which point of each fingertip the hand reports as its position.
+    pub tip_position: super::TipPosition,
     /// Noise seed.
     pub seed: u64,
     /// Arm lift during the hold (m, 0 for none).
@@ -177,6 +179,7 @@ pub fn run_sim(opts: &SimRunOptions) -> Result<SimSummary> {
     let scene = Scene::new(&SceneOptions {
         variation: ObjectVariation::Nominal,
         tip_contact: opts.tip_contact,
+        tip_position: opts.tip_position,
         ..SceneOptions::trial(&opts.object, opts.fidelity, opts.seed)
     })?;
     let mut log = match &opts.log {

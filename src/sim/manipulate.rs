@@ -28,6 +28,8 @@ pub struct SimulatedRun {
     pub fidelity: Fidelity,
     /// The fingertips' contact model.
     pub tip_contact: TipContactModel,
+    /// Which point of each fingertip the hand reports as its position.
+    pub tip_position: super::TipPosition,
     /// GFO force bounds.
     pub bounds: crate::grasp::GfoBounds,
     /// Baseline: initial spring force per finger as a multiple of the object weight (the paper's hand-tuned
@@ -48,7 +50,9 @@ pub struct SimulatedRun {
 pub fn run_simulated(run: &SimulatedRun) -> Result<Outcome> {
     let (_, dmp, _) = crate::dmp::ModelFile::read(&run.dmp)?;
     let mut scene = Scene::new(
-        &SceneOptions::trial(&run.object, run.fidelity, run.seed).with_tip_contact(run.tip_contact),
+        &SceneOptions::trial(&run.object, run.fidelity, run.seed)
+            .with_tip_contact(run.tip_contact)
+            .with_tip_position(run.tip_position),
     )?;
     let contact = match &run.method {
         Method::Exploration(p) => Some((p.clone(), crate::explore::ContactModel::load(p)?)),

@@ -43,4 +43,5 @@ pub use noise::Noise;
 pub use object::{GraspSource, ObjectSpec, Part, Placement};
 pub use record::{record, RecordOptions, RecordSummary};
 pub use scene::{ObjectVariation, Scene, SceneOptions};
+pub use sense::TipPosition;
 pub use world::{PhysicsSettings, World};

@@ -7,6 +7,7 @@
 use super::contact::TipContactModel;
 use super::hand::{Fidelity, SimConfig, SimHand};
 use super::object::ObjectSpec;
+use super::sense::TipPosition;
 use super::variation::vary;
 use crate::error::Result;
 use crate::hand::HandModel;
@@ -35,6 +36,8 @@ pub struct SceneOptions {
     pub variation: ObjectVariation,
     /// The fingertips' contact model.
     pub tip_contact: TipContactModel,
+    /// Which point of each fingertip the hand reports as its position.
+    pub tip_position: TipPosition,
 }
 
 impl SceneOptions {
@@ -46,6 +49,7 @@ impl SceneOptions {
             seed,
             variation: ObjectVariation::Seeded,
             tip_contact: TipContactModel::Point,
+            tip_position: TipPosition::ContactPoint,
         }
     }
 
@@ -53,6 +57,14 @@ impl SceneOptions {
     pub fn with_tip_contact(self, tip_contact: TipContactModel) -> Self {
         SceneOptions {
             tip_contact,
+            ..self
+        }
+    }
+
+    /// The same scene with the fingertip position `tip_position`.
+    pub fn with_tip_position(self, tip_position: TipPosition) -> Self {
+        SceneOptions {
+            tip_position,
             ..self
         }
     }
@@ -76,6 +88,7 @@ impl Scene {
         let model = HandModel::allegro()?;
         let mut cfg = SimConfig::for_fidelity(opts.fidelity);
         cfg.physics.tip_contact = opts.tip_contact.for_tip(model.tip_radius);
+        cfg.tip_position = opts.tip_position;
         let hand = SimHand::with_model(model, object.clone(), opts.fidelity, opts.seed, cfg)?;
         Ok(Scene {
             object,
@@ -93,7 +106,7 @@ impl Scene {
 
     /// The run information of a log of this scene: the command line, the seed, the object's source, and the
     /// object's name, the fidelity and the true friction coefficient (for reports only), and the fingertip
-    /// contact where it is not the default point contact.
+    /// contact and position where they are not the defaults (point contact, contact point).
     pub fn run_info(&self, command_line: &str) -> RunInfo {
         let mut info = RunInfo::new(command_line);
         info.seed = Some(self.seed);
@@ -110,6 +123,11 @@ impl Scene {
         if tip_contact != super::contact::TipContact::Point {
             info.extra
                 .insert("tip_contact".into(), tip_contact.describe());
+        }
+        let tip_position = self.hand.config().tip_position;
+        if tip_position != TipPosition::ContactPoint {
+            info.extra
+                .insert("tip_position".into(), tip_position.as_str().to_string());
         }
         info
     }

@@ -7,6 +7,61 @@ use crate::hand::Observation;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use rapier3d::prelude::*;
 
+/// The point of each fingertip the simulated hand reports as its position ([`Observation::tips`]), for every
+/// reader of it: the explorer's slip test (eq. 5), the virtual frame, the manipulation's contact targets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum TipPosition {
+    /// The true contact point: the tip sphere's point touching the object (its centre minus the tip radius
+    /// along the true contact normal), as a hand with contact-location sensing would report it. A tip that
+    /// rolls over an edge or onto the next facet reports a jump of the tip radius times the angle between
+    /// the facets (5.5 mm between two faces of a 16-sided frustum), without sliding on the object.
+    #[default]
+    ContactPoint,
+    /// Forward kinematics of the tip sphere's centre, shifted by a constant: the centre-to-contact vector
+    /// (palm frame) at the finger's first touch, so that it starts at the contact point and moves as the
+    /// centre moves. What a hand without contact-location sensing reports: the paper's Allegro with OMD
+    /// sensors measures fingertip positions through its encoders (Sec. IV-B3: "fingertip displacement as the
+    /// indicator of gross slips"). Rolling over an edge moves it only as far as the centre moves.
+    Fingertip,
+}
+
+impl TipPosition {
+    /// The reported position (world frame) of a fingertip whose sphere of radius `r` is centred at `centre`
+    /// (world), touching along the outward object normal `contact` (world; `None` out of touch), with the palm
+    /// at `palm`; `held` is the finger's centre-to-reported-point offset in the palm frame (zero before its
+    /// first touch), updated here.
+    ///
+    /// A touching finger reports its contact point (`centre - r n`) and keeps that offset; a finger out of
+    /// touch reports the point of its sphere that last touched, the same point its contact-point targets
+    /// are taken for (`Hand::command`), not its centre: no tip-radius jump when the touch flag drops. With
+    /// [`TipPosition::Fingertip`] the offset of the first touch is kept from then on, touching or not.
+    pub fn reported(
+        self,
+        centre: &Point3<f64>,
+        contact: Option<&Vector3<f64>>,
+        r: f64,
+        palm: &UnitQuaternion<f64>,
+        held: &mut Vector3<f64>,
+    ) -> Point3<f64> {
+        let track = self == TipPosition::ContactPoint || *held == Vector3::zeros();
+        match contact {
+            Some(n) if track => {
+                *held = palm.inverse() * (n * r);
+                centre - n * r
+            }
+            _ => centre - palm * *held,
+        }
+    }
+
+    /// Its name on the command line and in reports.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            TipPosition::ContactPoint => "contact-point",
+            TipPosition::Fingertip => "fingertip",
+        }
+    }
+}
+
 impl SimHand {
     /// Ground truth: object pose in the world.
     pub fn true_object_pose_world(&self) -> Isometry3<f64> {
@@ -74,16 +129,14 @@ impl SimHand {
                     self.noise.normal(self.cfg.force_noise),
                 );
             let touching = f_palm.norm() > self.cfg.touch_threshold;
-            let mut p = centres_world[k];
-            if let (true, Some(n)) = (touching, c.normal) {
-                p -= n * r;
-                self.held_offsets[k] = inv.rotation * (n * r);
-            } else {
-                // a finger out of touch reports the point of its sphere that last touched, the same point its
-                // contact-point targets are taken for (`Hand::command`), not its centre: no tip-radius jump in
-                // the contact point when the touch flag drops (both fidelities; zero before the first touch)
-                p -= palm.rotation * self.held_offsets[k];
-            }
+            let contact = c.normal.filter(|_| touching);
+            let p = self.cfg.tip_position.reported(
+                &centres_world[k],
+                contact.as_ref(),
+                r,
+                &palm.rotation,
+                &mut self.held_offsets[k],
+            );
             let noise = Vector3::new(
                 self.noise.normal(self.cfg.tip_noise),
                 self.noise.normal(self.cfg.tip_noise),
@@ -146,5 +199,45 @@ impl SimHand {
             touch,
             marker,
         };
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::TipPosition;
+    use nalgebra::{Point3, UnitQuaternion, Vector3};
+
+    /// A tip of radius 14 mm touching a facet, then the next facet of a 16-sided prism (22.5 deg further
+    /// round) without its centre moving, then lifted off: the contact point jumps by 2 r sin(11.25 deg) =
+    /// 5.5 mm, the fingertip position not at all; out of touch both keep their last offset.
+    #[test]
+    fn a_tip_rolling_onto_the_next_facet_jumps_only_as_a_contact_point() {
+        let r = 0.014;
+        let palm = UnitQuaternion::from_euler_angles(0.3, -0.2, 1.1);
+        let centre = Point3::new(0.1, 0.02, 0.05);
+        let a = 22.5f64.to_radians();
+        let n1 = Vector3::new(1.0, 0.0, 0.0);
+        let n2 = Vector3::new(a.cos(), a.sin(), 0.0);
+        for (mode, jump) in [
+            (TipPosition::ContactPoint, 2.0 * r * (a / 2.0).sin()),
+            (TipPosition::Fingertip, 0.0),
+        ] {
+            let mut held = Vector3::zeros();
+            // before the first touch: the centre
+            let free = mode.reported(&centre, None, r, &palm, &mut held);
+            assert_eq!(free, centre);
+            let p1 = mode.reported(&centre, Some(&n1), r, &palm, &mut held);
+            assert!((p1 - (centre - n1 * r)).norm() < 1e-15);
+            let p2 = mode.reported(&centre, Some(&n2), r, &palm, &mut held);
+            assert!(
+                ((p2 - p1).norm() - jump).abs() < 1e-12,
+                "{mode:?}: {}",
+                (p2 - p1).norm()
+            );
+            // lifted off, the centre moved 1 mm: the last offset, moved with the centre
+            let moved = centre + Vector3::new(0.0, 0.0, 0.001);
+            let p3 = mode.reported(&moved, None, r, &palm, &mut held);
+            assert!((p3 - (p2 + Vector3::new(0.0, 0.0, 0.001))).norm() < 1e-12);
+        }
     }
 }

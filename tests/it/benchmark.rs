@@ -56,7 +56,8 @@ fn tiny_suite_end_to_end_and_shards_merge_into_the_unsharded_outputs() {
     assert!(err.contains("[1/2] ") && err.contains("[2/2] "), "{err}");
 
     let v: Value = serde_json::from_slice(&read(&whole.join("benchmark.json"))).unwrap();
-    assert_eq!(v["version"], 2);
+    assert_eq!(v["version"], 3);
+    assert_eq!(v["settings"]["tip_position"], "contact-point");
     assert!(v["shard"].is_null());
     let cases = v["cases"].as_array().unwrap();
     assert_eq!(cases.len(), 2);

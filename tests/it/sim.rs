@@ -931,3 +931,48 @@ fn kinematic_multibody_root_does_not_carry_its_links_contacts() {
         "teleported root: object carried {carried} m of 0.025 m"
     );
 }
+
+/// `--tip-position fingertip` reaches the simulated hand (`SimConfig::tip_position`) and its log's run
+/// information; the default reports the contact point, the tip radius from each sphere's centre.
+/// `TipPosition::reported` is tested on its own in `hx::sim::sense`; its effect on explorations is measured
+/// in docs/benchmark.md.
+#[test]
+fn the_fingertip_position_reaches_the_hand_and_the_log() {
+    use hx::sim::{Scene, SceneOptions, TipPosition};
+    let opts = SceneOptions::trial("obj1", Fidelity::Fingertips, 2);
+    let s = Scene::grasped(&opts.clone().with_tip_position(TipPosition::Fingertip)).unwrap();
+    assert_eq!(s.hand.config().tip_position, TipPosition::Fingertip);
+    assert_eq!(s.run_info("x").extra["tip_position"], "fingertip");
+    let d = Scene::grasped(&opts).unwrap();
+    assert_eq!(d.hand.config().tip_position, TipPosition::ContactPoint);
+    assert!(!d.run_info("x").extra.contains_key("tip_position"));
+    let r = d.hand.model().tip_radius;
+    let (o, c) = (d.hand.observe(), d.hand.true_tip_centres());
+    for (k, (c, p)) in c.iter().zip(&o.tips).enumerate() {
+        let off = (c - p).norm();
+        assert!(
+            (off - r).abs() < 3e-4,
+            "finger {k}: contact point {off} m from the centre"
+        );
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("f.mcap");
+    assert_cmd::Command::cargo_bin("hx")
+        .unwrap()
+        .args(["sim", "--object", "obj1", "--seconds", "0.1"])
+        .args([
+            "--fidelity",
+            "fingertips",
+            "--tip-position",
+            "fingertip",
+            "--log",
+        ])
+        .arg(&log)
+        .assert()
+        .success();
+    let rd = hx::log::LogReader::open(&log).unwrap();
+    assert_eq!(
+        rd.info().unwrap().unwrap().extra["tip_position"],
+        "fingertip"
+    );
+}

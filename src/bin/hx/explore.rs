@@ -29,6 +29,11 @@ pub struct Args {
     /// compliance; articulated hand only); docs/sim.md.
     #[arg(long, value_enum, default_value_t = TipContactModel::Point)]
     tip_contact: TipContactModel,
+    /// Fingertip position reported by the simulated hand: `contact-point` (the true contact point, as a
+    /// contact-location sensor would give it) or `fingertip` (the tip sphere's centre by forward kinematics,
+    /// offset to the first touch's contact, as the paper's hand measures it); docs/sim.md.
+    #[arg(long, value_enum, default_value_t = hx::sim::TipPosition::ContactPoint)]
+    tip_position: hx::sim::TipPosition,
     /// The exploration parameters: a params file (kind hx.explore_params, docs/explore.md); the fields it
     /// leaves out come from its preset.
     #[arg(long, value_name = "FILE", conflicts_with = "preset")]
@@ -110,6 +115,7 @@ pub fn run(args: Args, ui: &Ui) -> anyhow::Result<()> {
                 object: object.clone(),
                 fidelity: args.fidelity,
                 tip_contact: args.tip_contact,
+                tip_position: args.tip_position,
                 seed: args.seed,
                 params,
                 log: args.log.clone(),

@@ -46,6 +46,11 @@ pub struct Args {
     /// compliance; articulated hand only); docs/sim.md.
     #[arg(long, value_enum, default_value_t = TipContactModel::Point)]
     tip_contact: TipContactModel,
+    /// Fingertip position reported by the simulated hand: `contact-point` (the true contact point, as a
+    /// contact-location sensor would give it) or `fingertip` (the tip sphere's centre by forward kinematics,
+    /// offset to the first touch's contact, as the paper's hand measures it); docs/sim.md.
+    #[arg(long, value_enum, default_value_t = hx::sim::TipPosition::ContactPoint)]
+    tip_position: hx::sim::TipPosition,
     /// Lower bound of the GFO normal forces (N); the default is about the baseline's initial squeeze (3
     /// object weights for the 0.1-0.14 kg objects), so both methods grip about as hard.
     #[arg(long, default_value_t = DEFAULT_GFO_BOUNDS.f_min)]
@@ -173,6 +178,7 @@ pub fn run(args: Args, ui: &Ui) -> anyhow::Result<()> {
         seed: args.seed,
         fidelity: args.fidelity,
         tip_contact: args.tip_contact,
+        tip_position: args.tip_position,
         bounds: hx::grasp::GfoBounds {
             f_min: args.f_min,
             f_max: args.f_max,

@@ -22,6 +22,11 @@ pub struct Args {
     /// compliance; articulated hand only); docs/sim.md.
     #[arg(long, value_enum, default_value_t = TipContactModel::Point)]
     tip_contact: TipContactModel,
+    /// Fingertip position reported by the simulated hand: `contact-point` (the true contact point, as a
+    /// contact-location sensor would give it) or `fingertip` (the tip sphere's centre by forward kinematics,
+    /// offset to the first touch's contact, as the paper's hand measures it); docs/sim.md.
+    #[arg(long, value_enum, default_value_t = hx::sim::TipPosition::ContactPoint)]
+    tip_position: hx::sim::TipPosition,
     /// Noise seed (same seed, same log).
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -44,6 +49,7 @@ pub fn run(args: Args, ui: &Ui) -> anyhow::Result<()> {
         seconds: args.seconds,
         fidelity,
         tip_contact: args.tip_contact,
+        tip_position: args.tip_position,
         seed: args.seed,
         lift: args.lift,
         log: args.output.clone(),

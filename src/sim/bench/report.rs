@@ -1,4 +1,4 @@
-//! The benchmark's results file (`benchmark.json`, version 2), its summary, `benchmark.csv`,
+//! The benchmark's results file (`benchmark.json`, version 3), its summary, `benchmark.csv`,
 //! `benchmark.md`, and the merge of shards. Formats: `docs/formats.md`; the measures: `docs/benchmark.md`.
 
 use super::suite::Shard;
@@ -7,8 +7,9 @@ use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 /// Version of `benchmark.json` (2: each finished exploration's `holdable` and the summary's rates on the
-/// holdable grasps; a version-1 file is read with them unknown).
-pub const BENCHMARK_VERSION: u32 = 2;
+/// holdable grasps, a version-1 file is read with them unknown; 3: the settings' `tip_position`, a version-1
+/// or -2 file is read with `contact-point`).
+pub const BENCHMARK_VERSION: u32 = 3;
 
 /// An identified friction coefficient more than this below the truth is counted apart (an estimate the GFO
 /// would trust with too little grip).
@@ -71,6 +72,10 @@ pub struct Settings {
     pub task_duration_s: f64,
     /// Simulator fidelity.
     pub fidelity: String,
+    /// The fingertip position the simulated hand reports ([`crate::sim::TipPosition`]: `contact-point` or
+    /// `fingertip`; `contact-point` in a file of version 1 or 2, which had no choice).
+    #[serde(default = "contact_point")]
+    pub tip_position: String,
     /// Exploration parameters (`default`: hx's defaults).
     pub explore: String,
     /// GFO lower normal-force bound (N).
@@ -83,6 +88,10 @@ pub struct Settings {
     pub lift_height_m: f64,
     /// Touch threshold of the contact loss (N).
     pub touch_threshold_n: f64,
+}
+
+fn contact_point() -> String {
+    crate::sim::TipPosition::ContactPoint.as_str().to_string()
 }
 
 /// One object x seed.

@@ -44,6 +44,8 @@ pub struct BenchmarkOptions {
     pub dmp_source: String,
     /// Simulator fidelity of the explorations and runs.
     pub fidelity: Fidelity,
+    /// Which point of each fingertip the simulated hand reports, in the explorations and runs.
+    pub tip_position: crate::sim::TipPosition,
     /// Task duration (s); `None`: the demonstration's.
     pub duration: Option<f64>,
     /// Exploration parameters.
@@ -84,6 +86,7 @@ pub fn run_benchmark(
         dmp: opts.dmp_source.clone(),
         task_duration_s: duration,
         fidelity: opts.fidelity.as_str().to_string(),
+        tip_position: opts.tip_position.as_str().to_string(),
         explore: opts.explore_name.clone(),
         gfo_f_min_n: GFO_BOUNDS.f_min,
         gfo_f_max_n: GFO_BOUNDS.f_max,
@@ -156,6 +159,7 @@ fn run_case(
         object: path.clone(),
         fidelity: opts.fidelity,
         tip_contact: crate::sim::TipContactModel::Point,
+        tip_position: opts.tip_position,
         seed,
         params: opts.explore.clone(),
         log: None,
@@ -188,6 +192,7 @@ fn run_case(
             seed,
             fidelity: opts.fidelity,
             tip_contact: crate::sim::TipContactModel::Point,
+            tip_position: opts.tip_position,
             bounds: GFO_BOUNDS,
             vsf_squeeze_per_weight: DEFAULT_VSF_SQUEEZE_PER_WEIGHT,
             params,

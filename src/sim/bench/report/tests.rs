@@ -63,6 +63,7 @@ fn file(cases: Vec<Case>, shard: Option<Shard>) -> BenchmarkFile {
             dmp: "d".into(),
             task_duration_s: 1.0,
             fidelity: "articulated".into(),
+            tip_position: "contact-point".into(),
             explore: "default".into(),
             gfo_f_min_n: 3.0,
             gfo_f_max_n: 10.0,
@@ -157,12 +158,17 @@ fn merge_rejects_missing_duplicate_and_foreign_shards() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("each shard once"), "{e}");
-    // A version-1 file (before `holdable`) is read with it unknown; shards of two versions are not merged.
+    // A version-1 file (before `holdable` and `tip_position`) is read with `holdable` unknown and the
+    // contact point; shards of two versions are not merged.
     let v1 = dir.path().join("v1");
     std::fs::create_dir_all(&v1).unwrap();
     let mut j: serde_json::Value =
         serde_json::to_value(file(vec![all[1].clone(), all[3].clone()], Some(s1))).unwrap();
     j["version"] = 1.into();
+    j["settings"]
+        .as_object_mut()
+        .unwrap()
+        .remove("tip_position");
     for c in j["cases"].as_array_mut().unwrap() {
         c["exploration"].as_object_mut().unwrap().remove("holdable");
     }
@@ -181,6 +187,7 @@ fn merge_rejects_missing_duplicate_and_foreign_shards() {
     .unwrap();
     let old = BenchmarkFile::read(&v1).unwrap();
     assert!(old.cases.iter().all(|c| c.exploration.holdable.is_none()));
+    assert_eq!(old.settings.tip_position, "contact-point");
     let e = merge(&[a.clone(), v1]).unwrap_err().to_string();
     assert!(e.contains("version"), "{e}");
     // A shard whose cases are not its own is refused when read.

@@ -211,7 +211,7 @@ pub fn to_markdown(f: &BenchmarkFile) -> String {
     let _ = writeln!(
         m,
         "Suite: {} ({} objects) x seeds {} = {} cases{}. Task {} (DMP: {}, {} s), {} hand, exploration \
-         parameters `{}`; GFO bounds {}-{} N, baseline squeeze {} object weights.\n",
+         parameters `{}`{}; GFO bounds {}-{} N, baseline squeeze {} object weights.\n",
         f.suite.source,
         f.suite.objects.len(),
         seeds.join(","),
@@ -230,6 +230,11 @@ pub fn to_markdown(f: &BenchmarkFile) -> String {
         st.task_duration_s,
         st.fidelity,
         st.explore,
+        if st.tip_position == crate::sim::TipPosition::ContactPoint.as_str() {
+            String::new()
+        } else {
+            format!(", fingertip positions `{}`", st.tip_position)
+        },
         st.gfo_f_min_n,
         st.gfo_f_max_n,
         st.vsf_squeeze_per_weight
