@@ -545,6 +545,7 @@ impl Hand for SimHand {
     /// moved by its current contact-to-centre offset (the tip radius along the contact normal) to the
     /// tip-sphere centre the simulator tracks. A free finger's contact point is the point of its sphere that
     /// last touched (its last touching offset is kept; its centre before the first touch), in both fidelities.
+    /// With [`super::TipPosition::Fingertip`] the offset is the first touch's, touching or not.
     fn command(&mut self, command: &Command) -> Result<()> {
         let mut c = command.clone();
         let offsets = &self.held_offsets;
