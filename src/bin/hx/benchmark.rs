@@ -72,11 +72,8 @@ struct RunArgs {
     /// Simulator fidelity.
     #[arg(long, value_enum, default_value_t = hx::sim::Fidelity::Articulated)]
     fidelity: hx::sim::Fidelity,
-    /// Fingertip position reported by the simulated hand: `contact-point` (the true contact point, as a
-    /// contact-location sensor would give it) or `fingertip` (the tip sphere's centre by forward kinematics,
-    /// offset to the first touch's contact, as the paper's hand measures it); docs/sim.md.
-    #[arg(long, value_enum, default_value_t = hx::sim::TipPosition::ContactPoint)]
-    tip_position: hx::sim::TipPosition,
+    #[command(flatten)]
+    tip: crate::tips::TipPositionArg,
     /// The explorations' parameters: a params file (as `hx explore --params`).
     #[arg(long, value_name = "FILE", conflicts_with = "preset")]
     params: Option<PathBuf>,
@@ -207,7 +204,7 @@ pub fn run(args: Args, ui: &crate::ui::Ui) -> anyhow::Result<()> {
         dmp,
         dmp_source,
         fidelity,
-        tip_position: a.tip_position,
+        tip_position: a.tip.tip_position,
         duration: a.duration,
         explore,
         explore_name,

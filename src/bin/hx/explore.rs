@@ -4,7 +4,7 @@
 
 use crate::ui::{self, Ui};
 use hx::explore::{ExploreParams, FrictionRule, Preset, SearchMode};
-use hx::sim::{Fidelity, TipContactModel};
+use hx::sim::Fidelity;
 use serde_json::json;
 use std::path::PathBuf;
 
@@ -24,16 +24,8 @@ pub struct Args {
     /// Simulated hand.
     #[arg(long, value_enum, default_value_t = Fidelity::Articulated)]
     fidelity: Fidelity,
-    /// Fingertip contact: `point` (the rigid sphere's point contact), `patch` (the OMD dome's contact patch,
-    /// whose friction also resists a twist about the contact normal) or `dome` (the patch on the dome's
-    /// compliance; articulated hand only); docs/sim.md.
-    #[arg(long, value_enum, default_value_t = TipContactModel::Point)]
-    tip_contact: TipContactModel,
-    /// Fingertip position reported by the simulated hand: `contact-point` (the true contact point, as a
-    /// contact-location sensor would give it) or `fingertip` (the tip sphere's centre by forward kinematics,
-    /// offset to the first touch's contact, as the paper's hand measures it); docs/sim.md.
-    #[arg(long, value_enum, default_value_t = hx::sim::TipPosition::ContactPoint)]
-    tip_position: hx::sim::TipPosition,
+    #[command(flatten)]
+    tips: crate::tips::TipArgs,
     /// The exploration parameters: a params file (kind hx.explore_params, docs/explore.md); the fields it
     /// leaves out come from its preset.
     #[arg(long, value_name = "FILE", conflicts_with = "preset")]
@@ -114,8 +106,8 @@ pub fn run(args: Args, ui: &Ui) -> anyhow::Result<()> {
             let opts = hx::sim::SimExploreOptions {
                 object: object.clone(),
                 fidelity: args.fidelity,
-                tip_contact: args.tip_contact,
-                tip_position: args.tip_position,
+                tip_contact: args.tips.tip_contact,
+                tip_position: args.tips.position.tip_position,
                 seed: args.seed,
                 params,
                 log: args.log.clone(),

@@ -13,6 +13,7 @@ mod objects;
 mod record;
 mod reproduce;
 mod sim;
+mod tips;
 mod ui;
 
 use clap::{Parser, Subcommand};

@@ -6,7 +6,7 @@ use hx::control::{
     task_name, ManipulateParams, Method, TargetMode, DEFAULT_GFO_BOUNDS,
     DEFAULT_VSF_SQUEEZE_PER_WEIGHT,
 };
-use hx::sim::{run_simulated, Fidelity, SimulatedRun, TipContactModel};
+use hx::sim::{run_simulated, Fidelity, SimulatedRun};
 use serde_json::json;
 use std::path::PathBuf;
 
@@ -41,16 +41,8 @@ pub struct Args {
     /// Simulator fidelity.
     #[arg(long, value_enum, default_value_t = Fidelity::Articulated)]
     fidelity: Fidelity,
-    /// Fingertip contact: `point` (the rigid sphere's point contact), `patch` (the OMD dome's contact patch,
-    /// whose friction also resists a twist about the contact normal) or `dome` (the patch on the dome's
-    /// compliance; articulated hand only); docs/sim.md.
-    #[arg(long, value_enum, default_value_t = TipContactModel::Point)]
-    tip_contact: TipContactModel,
-    /// Fingertip position reported by the simulated hand: `contact-point` (the true contact point, as a
-    /// contact-location sensor would give it) or `fingertip` (the tip sphere's centre by forward kinematics,
-    /// offset to the first touch's contact, as the paper's hand measures it); docs/sim.md.
-    #[arg(long, value_enum, default_value_t = hx::sim::TipPosition::ContactPoint)]
-    tip_position: hx::sim::TipPosition,
+    #[command(flatten)]
+    tips: crate::tips::TipArgs,
     /// Lower bound of the GFO normal forces (N); the default is about the baseline's initial squeeze (3
     /// object weights for the 0.1-0.14 kg objects), so both methods grip about as hard.
     #[arg(long, default_value_t = DEFAULT_GFO_BOUNDS.f_min)]
@@ -177,8 +169,8 @@ pub fn run(args: Args, ui: &Ui) -> anyhow::Result<()> {
         method,
         seed: args.seed,
         fidelity: args.fidelity,
-        tip_contact: args.tip_contact,
-        tip_position: args.tip_position,
+        tip_contact: args.tips.tip_contact,
+        tip_position: args.tips.position.tip_position,
         bounds: hx::grasp::GfoBounds {
             f_min: args.f_min,
             f_max: args.f_max,

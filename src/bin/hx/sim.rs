@@ -1,7 +1,7 @@
 //! `hx sim`: a quick look at a simulated grasp.
 
 use crate::ui::{self, Ui};
-use hx::sim::{run_sim, Fidelity, SimRunOptions, TipContactModel};
+use hx::sim::{run_sim, Fidelity, SimRunOptions};
 use serde_json::json;
 use std::path::PathBuf;
 
@@ -17,16 +17,8 @@ pub struct Args {
     /// Hand fidelity.
     #[arg(long, value_enum, default_value_t = Fidelity::Articulated)]
     fidelity: Fidelity,
-    /// Fingertip contact: `point` (the rigid sphere's point contact), `patch` (the OMD dome's contact patch,
-    /// whose friction also resists a twist about the contact normal) or `dome` (the patch on the dome's
-    /// compliance; articulated hand only); docs/sim.md.
-    #[arg(long, value_enum, default_value_t = TipContactModel::Point)]
-    tip_contact: TipContactModel,
-    /// Fingertip position reported by the simulated hand: `contact-point` (the true contact point, as a
-    /// contact-location sensor would give it) or `fingertip` (the tip sphere's centre by forward kinematics,
-    /// offset to the first touch's contact, as the paper's hand measures it); docs/sim.md.
-    #[arg(long, value_enum, default_value_t = hx::sim::TipPosition::ContactPoint)]
-    tip_position: hx::sim::TipPosition,
+    #[command(flatten)]
+    tips: crate::tips::TipArgs,
     /// Noise seed (same seed, same log).
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -48,8 +40,8 @@ pub fn run(args: Args, ui: &Ui) -> anyhow::Result<()> {
         object: args.object,
         seconds: args.seconds,
         fidelity,
-        tip_contact: args.tip_contact,
-        tip_position: args.tip_position,
+        tip_contact: args.tips.tip_contact,
+        tip_position: args.tips.position.tip_position,
         seed: args.seed,
         lift: args.lift,
         log: args.output.clone(),
